@@ -1,0 +1,47 @@
+//! Criterion benchmarks of the solver's hot paths: a warm-started Newton solve, the
+//! operator (kernel) build, and the dense LU it rests on.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use elastica::solver::{Lu, Operator};
+use elastica::spectral::Grid;
+use elastica::{Params, Resolution, Solver};
+use std::hint::black_box;
+use std::sync::Arc;
+
+fn warm_solve(c: &mut Criterion) {
+    for n in [64, 128] {
+        let mut solver = Solver::new(Resolution::Fixed(n));
+        let start = solver
+            .reach(&Params::kernel(8.0, 1.5, 0.22, 0.0))
+            .unwrap()
+            .0;
+        let target = Params::kernel(8.0, 1.51, 0.22, 0.0);
+        c.bench_function(&format!("warm_solve_mixed_N{n}"), |b| {
+            b.iter(|| solver.solve(black_box(&target), Some(&start)).unwrap())
+        });
+    }
+}
+
+fn operator_build(c: &mut Criterion) {
+    let grid = Arc::new(Grid::new(64));
+    c.bench_function("operator_nonlocal_N64", |b| {
+        b.iter(|| Operator::new(grid.clone(), black_box(0.1), black_box(0.3)))
+    });
+}
+
+fn dense_lu(c: &mut Criterion) {
+    let grid = Grid::new(64);
+    let a = grid.d2().clone();
+    let rhs: Vec<f64> = (0..65).map(|i| i as f64).collect();
+    c.bench_function("lu_solve_65", |b| {
+        b.iter(|| {
+            let mut lu = Lu::new(black_box(a.as_ref()));
+            let mut x = rhs.clone();
+            lu.solve_in_place(&mut x);
+            x
+        })
+    });
+}
+
+criterion_group!(benches, warm_solve, operator_build, dense_lu);
+criterion_main!(benches);

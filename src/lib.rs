@@ -1,0 +1,15 @@
+//! elastica — equilibria of a sagging elastica with intrinsic curvature sensing and
+//! actuation (arXiv:2509.17572): spectral grid → model → solver → observables.
+//!
+//! Transcendentals in the hot paths go through the `libm` crate rather than the system
+//! libm: on this project's machines glibc's `exp`/`sin`/`cos` ran 35× slower (140 ns per
+//! call) right after faer's AVX matrix kernels, while `libm`'s stayed at 4 ns.
+
+pub mod model;
+pub mod solver;
+pub mod spectral;
+
+pub use model::{Params, Regime, Resolution, TipBc};
+pub use solver::{Solution, SolveError, Solver};
+pub mod cli;
+pub mod output;

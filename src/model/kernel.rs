@@ -1,0 +1,70 @@
+//! The truncated Gaussian convolution (K_w f)(s) = ∫₀¹ g_w(s − s') f(s') ds' as a matrix
+//! on the grid, with Clenshaw–Curtis weights, and a check of how well it is resolved.
+
+use crate::spectral::Grid;
+use faer::Mat;
+use std::f64::consts::PI;
+
+/// Full-line-normalised Gaussian of width w.
+fn gaussian(d: f64, w: f64) -> f64 {
+    libm::exp(-(d * d) / (2.0 * w * w)) / ((2.0 * PI).sqrt() * w)
+}
+
+/// Matrix K with (K f)_i = Σ_j w_j g_w(s_i − s_j) f_j. Width 0 gives the identity.
+pub fn gaussian_convolution(grid: &Grid, w: f64) -> Mat<f64> {
+    let n = grid.len();
+    if w == 0.0 {
+        return Mat::identity(n, n);
+    }
+    let s = grid.nodes();
+    let cc = grid.weights();
+    Mat::from_fn(n, n, |i, j| cc[j] * gaussian(s[i] - s[j], w))
+}
+
+/// Largest error of the quadrature on the constant function: Σ_j w_j g(s_i − s_j) against
+/// the exact ½[erf((1 − s_i)/(√2 w)) + erf(s_i/(√2 w))]. Zero for w = 0.
+pub fn kernel_quadrature_error(grid: &Grid, w: f64) -> f64 {
+    if w == 0.0 {
+        return 0.0;
+    }
+    let s = grid.nodes();
+    let cc = grid.weights();
+    let r = std::f64::consts::SQRT_2 * w;
+    s.iter()
+        .map(|&si| {
+            let quad: f64 = s
+                .iter()
+                .zip(cc)
+                .map(|(&sj, &wj)| wj * gaussian(si - sj, w))
+                .sum();
+            let exact = 0.5 * (libm::erf((1.0 - si) / r) + libm::erf(si / r));
+            (quad - exact).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolved_kernel_integrates_constants() {
+        assert!(kernel_quadrature_error(&Grid::new(64), 0.2) < 1e-14);
+        assert!(kernel_quadrature_error(&Grid::new(32), 0.01) > 1e-3);
+        assert!(kernel_quadrature_error(&Grid::new(400), 0.01) < 1e-13);
+    }
+
+    #[test]
+    fn convolution_of_a_linear_function_in_the_interior() {
+        // Far from the ends the truncation is invisible: K s = s.
+        let g = Grid::new(128);
+        let k = gaussian_convolution(&g, 0.05);
+        let f: Vec<f64> = g.nodes().to_vec();
+        let kf = crate::spectral::mat_vec(&k, &f);
+        for (i, &s) in g.nodes().iter().enumerate() {
+            if (0.4..0.6).contains(&s) {
+                assert!((kf[i] - s).abs() < 1e-12, "s={s}: {}", kf[i]);
+            }
+        }
+    }
+}

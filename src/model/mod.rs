@@ -1,0 +1,9 @@
+//! The physical model: parameters and regimes, the Gaussian sensing/actuation kernels,
+//! and the small-angle (linear) solutions used as references.
+
+mod kernel;
+pub mod linear;
+mod params;
+
+pub use kernel::{gaussian_convolution, kernel_quadrature_error};
+pub use params::{MAX_N, MIN_N, ParamError, Params, Regime, Resolution, TipBc};

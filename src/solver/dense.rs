@@ -1,0 +1,131 @@
+//! Dense LU through faer, sequential and with reusable storage: the solver's systems are
+//! small (N ≤ 1024), where threads cost more than they save.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::{Mat, MatRef, Par};
+
+/// An LU factorisation P A = L U kept in place, with the sign of det A.
+pub struct Lu {
+    lu: Mat<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    transpositions: usize,
+    buf: MemBuffer,
+}
+
+impl Lu {
+    /// Factors a copy of `a`.
+    pub fn new(a: MatRef<'_, f64>) -> Self {
+        let n = a.nrows();
+        let mut lu = Mat::zeros(n, n);
+        lu.copy_from(a);
+        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
+            .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+        let mut this = Self {
+            lu,
+            perm: vec![0; n],
+            perm_inv: vec![0; n],
+            transpositions: 0,
+            buf: MemBuffer::new(req),
+        };
+        this.factor();
+        this
+    }
+
+    /// Factors `a` (consumed, reused as storage).
+    pub fn from_owned(a: Mat<f64>) -> Self {
+        let n = a.nrows();
+        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
+            .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+        let mut this = Self {
+            lu: a,
+            perm: vec![0; n],
+            perm_inv: vec![0; n],
+            transpositions: 0,
+            buf: MemBuffer::new(req),
+        };
+        this.factor();
+        this
+    }
+
+    fn factor(&mut self) {
+        let stack = MemStack::new(&mut self.buf);
+        let (info, _) = factor::lu_in_place(
+            self.lu.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        self.transpositions = info.transposition_count;
+    }
+
+    /// Solves A x = b in place (b overwritten by x).
+    pub fn solve_in_place(&mut self, b: &mut [f64]) {
+        let n = b.len();
+        let stack = MemStack::new(&mut self.buf);
+        let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
+        let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
+        solve::solve_in_place(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            perm,
+            rhs,
+            Par::Seq,
+            stack,
+        );
+    }
+
+    /// Sign of det A (+1, −1, or 0 when a pivot is exactly zero) and log|det A|.
+    pub fn det_sign_log(&self) -> (f64, f64) {
+        let mut sign = if self.transpositions.is_multiple_of(2) {
+            1.0
+        } else {
+            -1.0
+        };
+        let mut log = 0.0;
+        for i in 0..self.lu.nrows() {
+            let d = self.lu[(i, i)];
+            if d == 0.0 {
+                return (0.0, f64::NEG_INFINITY);
+            }
+            if d < 0.0 {
+                sign = -sign;
+            }
+            log += d.abs().ln();
+        }
+        (sign, log)
+    }
+
+    /// True when some pivot is zero or not finite.
+    pub fn is_singular(&self) -> bool {
+        (0..self.lu.nrows()).any(|i| {
+            let d = self.lu[(i, i)];
+            d == 0.0 || !d.is_finite()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_and_signs() {
+        let a = Mat::from_fn(3, 3, |i, j| {
+            [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]][i][j]
+        });
+        // det = 0(1) − 2(1 − 0) + 1(0 − 3) = −5
+        let mut lu = Lu::new(a.as_ref());
+        let (sign, log) = lu.det_sign_log();
+        assert_eq!(sign, -1.0);
+        assert!((log - 5f64.ln()).abs() < 1e-14);
+        let mut b = vec![3.0, 2.0, 4.0]; // x = (1, 1, 1)
+        lu.solve_in_place(&mut b);
+        for v in b {
+            assert!((v - 1.0).abs() < 1e-14);
+        }
+    }
+}

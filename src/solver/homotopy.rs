@@ -1,0 +1,145 @@
+//! Reaching a strongly nonlinear point from the straight rod, as the paper's Methods do:
+//! ramp G with the feedback off, then ramp the gain (and α) up to the target, halving the
+//! step whenever Newton fails.
+
+use super::error::SolveError;
+use super::solution::Solution;
+use super::solve::Solver;
+use crate::model::{Params, Regime};
+use serde::Serialize;
+
+/// How a target was reached.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct HomotopyReport {
+    /// True when Newton from θ = 0 converged directly.
+    pub direct: bool,
+    /// Converged intermediate solves in the G ramp and in the gain ramp.
+    pub g_steps: usize,
+    pub gain_steps: usize,
+    /// Failed attempts (each followed by a halved step).
+    pub rejected: usize,
+}
+
+const MIN_STEP: f64 = 1.0 / 4096.0;
+const MAX_SOLVES: usize = 2000;
+
+impl Solver {
+    /// Solves at `target`, from θ = 0 if Newton gets there, otherwise by continuation.
+    pub fn reach(&mut self, target: &Params) -> Result<(Solution, HomotopyReport), SolveError> {
+        target.validate()?;
+        let mut report = HomotopyReport::default();
+        // Newton from the straight rod is trusted only when every iteration reduced the
+        // residual: a wandering iteration may land on a branch not connected to θ = 0.
+        if let Ok(sol) = self.solve(target, None)
+            && sol
+                .residual_history
+                .windows(2)
+                .all(|w| w[1] < w[0].max(1e-8))
+        {
+            report.direct = true;
+            return Ok((sol, report));
+        }
+        // Stage 1: the passive rod (feedback off; the local regime is the passive rod at G_eff).
+        let mut passive = Params {
+            a: 0.0,
+            alpha: 0.0,
+            ..*target
+        };
+        let g_end = if target.regime() == Regime::Local {
+            target.g_eff()
+        } else {
+            target.g
+        };
+        if target.regime() == Regime::Local {
+            passive.ws = 0.0;
+            passive.wa = 0.0;
+        }
+        let start = Params { g: 0.0, ..passive };
+        let mut current = self.solve(&start, None)?;
+        current = self.ramp(
+            &mut report,
+            "G",
+            current,
+            |t| Params {
+                g: t * g_end,
+                ..passive
+            },
+            true,
+        )?;
+        // Stage 2: the gain and the tip moment.
+        if target.regime() != Regime::Local {
+            let from = current.params;
+            current = self.ramp(
+                &mut report,
+                "gain",
+                current,
+                |t| Params {
+                    a: from.a + t * (target.a - from.a),
+                    alpha: from.alpha + t * (target.alpha - from.alpha),
+                    ..*target
+                },
+                false,
+            )?;
+        }
+        let sol = self.solve(target, Some(&current))?;
+        Ok((sol, report))
+    }
+
+    fn ramp(
+        &mut self,
+        report: &mut HomotopyReport,
+        stage: &'static str,
+        mut current: Solution,
+        at: impl Fn(f64) -> Params,
+        is_g: bool,
+    ) -> Result<Solution, SolveError> {
+        let (mut t, mut dt) = (0.0f64, 0.25f64);
+        let mut solves = 0;
+        while t < 1.0 {
+            let next = (t + dt).min(1.0);
+            solves += 1;
+            let attempt = if solves > MAX_SOLVES {
+                None
+            } else {
+                Some(self.solve(&at(next), Some(&current)))
+            };
+            match attempt {
+                Some(Ok(sol)) => {
+                    current = sol;
+                    t = next;
+                    dt = (dt * 1.5).min(0.5);
+                    if is_g {
+                        report.g_steps += 1
+                    } else {
+                        report.gain_steps += 1
+                    }
+                }
+                Some(Err(e)) if dt > MIN_STEP => {
+                    let _ = e;
+                    report.rejected += 1;
+                    dt *= 0.5;
+                }
+                Some(Err(e)) => {
+                    return Err(SolveError::ContinuationFailed {
+                        stage,
+                        reached: t,
+                        source: Box::new(e),
+                    });
+                }
+                None => {
+                    let e = SolveError::NotConverged {
+                        n: current.n,
+                        iterations: MAX_SOLVES,
+                        residual: f64::NAN,
+                    };
+                    return Err(SolveError::ContinuationFailed {
+                        stage,
+                        reached: t,
+                        source: Box::new(e),
+                    });
+                }
+            }
+        }
+        Ok(current)
+    }
+}

@@ -1,0 +1,186 @@
+//! Newton's method with the exact Jacobian on one grid: collocation rows
+//! L θ − G(1 − s) cos θ = 0, with the clamp row θ(0) = 0 and the tip row replacing the ends.
+
+use super::dense::Lu;
+use super::operator::Operator;
+use crate::model::{Params, Regime, TipBc};
+use faer::{Mat, MatRef};
+
+/// Stopping rules for Newton's method.
+#[derive(Debug, Clone, Copy)]
+pub struct NewtonOptions {
+    pub max_iterations: usize,
+    /// Converged when the update is below this, relative to max(1, ‖θ‖∞).
+    pub step_tol: f64,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 30,
+            step_tol: 1e-12,
+        }
+    }
+}
+
+/// What one Newton run produced (converged or not).
+#[derive(Debug, Clone)]
+pub struct NewtonRun {
+    pub theta: Vec<f64>,
+    pub iterations: usize,
+    /// ‖R‖∞ before each update and after the last one.
+    pub history: Vec<f64>,
+    pub converged: bool,
+}
+
+/// The discretised system for one parameter point on one operator.
+pub struct System<'a> {
+    op: &'a Operator,
+    lin: Mat<f64>,
+    tip_row: Vec<f64>,
+    tip_value: f64,
+    load: Vec<f64>,
+}
+
+impl<'a> System<'a> {
+    pub fn new(op: &'a Operator, p: &Params) -> Self {
+        let global = p.regime() == Regime::Global;
+        let a = if global { 0.0 } else { p.a };
+        let lin = op.linear(a);
+        let n = op.grid.degree();
+        let d = op.grid.d1();
+        let tip_row: Vec<f64> = (0..=n)
+            .map(|j| {
+                let base = d[(n, j)];
+                if !global && p.bc == TipBc::Moment {
+                    base + a * op.moment[(n, j)]
+                } else {
+                    base
+                }
+            })
+            .collect();
+        let tip_value = if global { p.alpha } else { 0.0 };
+        let load = op.grid.nodes().iter().map(|s| p.g * (1.0 - s)).collect();
+        Self {
+            op,
+            lin,
+            tip_row,
+            tip_value,
+            load,
+        }
+    }
+
+    /// The operator this system is built on.
+    pub fn operator(&self) -> &Operator {
+        self.op
+    }
+
+    /// The linear operator L for this point (before boundary rows).
+    pub fn linear(&self) -> MatRef<'_, f64> {
+        self.lin.as_ref()
+    }
+
+    /// R(θ) with the boundary rows in place of the end rows.
+    pub fn residual(&self, theta: &[f64]) -> Vec<f64> {
+        let mut r = crate::spectral::mat_vec(&self.lin, theta);
+        for ((ri, &t), &q) in r.iter_mut().zip(theta).zip(&self.load) {
+            *ri -= q * libm::cos(t);
+        }
+        let n = theta.len() - 1;
+        r[0] = theta[0];
+        r[n] = self
+            .tip_row
+            .iter()
+            .zip(theta)
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            - self.tip_value;
+        r
+    }
+
+    /// ∂R/∂θ with the boundary rows.
+    pub fn jacobian(&self, theta: &[f64]) -> Mat<f64> {
+        let n = theta.len() - 1;
+        let mut j = self.lin.clone();
+        for (i, (&t, &q)) in theta.iter().zip(&self.load).enumerate() {
+            j[(i, i)] += q * libm::sin(t);
+        }
+        for c in 0..=n {
+            j[(0, c)] = if c == 0 { 1.0 } else { 0.0 };
+            j[(n, c)] = self.tip_row[c];
+        }
+        j
+    }
+
+    /// Derivative of the residual with respect to G (zero in the boundary rows).
+    pub fn d_residual_d_g(&self, theta: &[f64]) -> Vec<f64> {
+        let n = theta.len() - 1;
+        let s = self.op.grid.nodes();
+        let mut v: Vec<f64> = theta
+            .iter()
+            .zip(s)
+            .map(|(&t, s)| -(1.0 - s) * libm::cos(t))
+            .collect();
+        v[0] = 0.0;
+        v[n] = 0.0;
+        v
+    }
+
+    /// Runs Newton from `theta0`.
+    pub fn newton(&self, theta0: Vec<f64>, opts: &NewtonOptions) -> NewtonRun {
+        let mut theta = theta0;
+        let mut history = Vec::with_capacity(8);
+        let mut converged = false;
+        let mut iterations = 0;
+        let mut r = self.residual(&theta);
+        let mut prev_step = f64::INFINITY;
+        for _ in 0..opts.max_iterations {
+            let rnorm = inf_norm(&r);
+            history.push(rnorm);
+            if !rnorm.is_finite() {
+                break;
+            }
+            let mut lu = Lu::from_owned(self.jacobian(&theta));
+            let mut delta = r.clone();
+            lu.solve_in_place(&mut delta);
+            iterations += 1;
+            let mut step = 0.0f64;
+            for (t, d) in theta.iter_mut().zip(&delta) {
+                *t -= d;
+                step = step.max(d.abs());
+            }
+            r = self.residual(&theta);
+            let size = inf_norm(&theta).max(1.0);
+            if !step.is_finite() || !size.is_finite() || size > 1e4 {
+                break;
+            }
+            // Stop when the update, or the error left after it (estimated from the observed
+            // contraction step/prev_step), is below tolerance.
+            let rate = step / prev_step;
+            if step <= opts.step_tol * size
+                || (prev_step.is_finite() && rate < 0.1 && rate * step <= opts.step_tol * size)
+            {
+                converged = true;
+                break;
+            }
+            prev_step = step;
+        }
+        history.push(inf_norm(&r));
+        if !history.last().is_some_and(|v| v.is_finite()) {
+            converged = false;
+        }
+        NewtonRun {
+            theta,
+            iterations,
+            history,
+            converged,
+        }
+    }
+}
+
+pub(crate) fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(
+        0.0f64,
+        |m, x| if x.is_nan() { f64::NAN } else { m.max(x.abs()) },
+    )
+}

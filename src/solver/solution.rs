@@ -1,0 +1,192 @@
+//! A converged equilibrium and everything derived from it: curvature, the centreline
+//! (spectral integration from the clamp), sensing and actuation profiles, observables.
+
+use super::operator::Operator;
+use crate::model::{Params, Regime};
+use crate::spectral::{lobatto_interpolate, mat_vec, tail_size};
+use serde::Serialize;
+
+/// One equilibrium on a Chebyshev grid of degree `n`.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub params: Params,
+    pub n: usize,
+    /// Nodes s_j, clamp first.
+    pub s: Vec<f64>,
+    pub theta: Vec<f64>,
+    pub kappa: Vec<f64>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Sensed curvature S = K_s θ'.
+    pub sensing: Vec<f64>,
+    /// Actuation moment m_a = A K_a K_s θ'.
+    pub moment: Vec<f64>,
+    pub kappa0: f64,
+    pub tip_x: f64,
+    pub tip_y: f64,
+    pub iterations: usize,
+    pub residual: f64,
+    /// ‖R‖∞ before each Newton update and after the last.
+    pub residual_history: Vec<f64>,
+    /// Largest trailing Chebyshev coefficient (relative) of θ and m_a.
+    pub tail: f64,
+    /// Quadrature error of the kernels on this grid.
+    pub kernel_error: f64,
+}
+
+/// A point of the centreline at arbitrary s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ShapePoint {
+    pub s: f64,
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub kappa: f64,
+    pub moment: f64,
+}
+
+/// The scalar results of a solve, for printing and JSON.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub regime: String,
+    pub bc: String,
+    #[serde(rename = "G")]
+    pub g: f64,
+    #[serde(rename = "A")]
+    pub a: f64,
+    #[serde(rename = "Ws")]
+    pub ws: f64,
+    #[serde(rename = "Wa")]
+    pub wa: f64,
+    pub alpha: f64,
+    pub kappa0: f64,
+    pub tip_y: f64,
+    pub tip_x: f64,
+    pub iterations: usize,
+    pub residual: f64,
+    #[serde(rename = "N")]
+    pub n: usize,
+    pub tail: f64,
+    pub converged: bool,
+}
+
+impl Solution {
+    pub(crate) fn build(
+        params: Params,
+        op: &Operator,
+        theta: Vec<f64>,
+        iterations: usize,
+        history: Vec<f64>,
+    ) -> Self {
+        let grid = &op.grid;
+        let kappa = grid.derivative(&theta);
+        let cos: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
+        let sin: Vec<f64> = theta.iter().map(|&t| libm::sin(t)).collect();
+        let mut x = grid.cumulative(&cos);
+        let mut y = grid.cumulative(&sin);
+        // The clamp is the origin by definition; remove the rounding of the integral there.
+        x[0] = 0.0;
+        y[0] = 0.0;
+        let n = grid.degree();
+        let (sensing, moment) = if params.regime() == Regime::Global {
+            let total = theta[n] - theta[0];
+            (vec![total; n + 1], vec![params.a * total; n + 1])
+        } else {
+            let s = mat_vec(&op.sensing, &theta);
+            let m = mat_vec(&op.moment, &theta)
+                .into_iter()
+                .map(|v| params.a * v)
+                .collect();
+            (s, m)
+        };
+        let mut tail = tail_size(&grid.coefficients(&theta));
+        if params.a != 0.0 && params.regime() != Regime::Global {
+            tail = tail.max(tail_size(&grid.coefficients(&moment)));
+        }
+        let residual = *history.last().unwrap_or(&f64::NAN);
+        Self {
+            params,
+            n,
+            s: grid.nodes().to_vec(),
+            kappa0: kappa[0],
+            tip_x: x[n],
+            tip_y: y[n],
+            theta,
+            kappa,
+            x,
+            y,
+            sensing,
+            moment,
+            iterations,
+            residual,
+            residual_history: history,
+            tail,
+            kernel_error: op.kernel_error,
+        }
+    }
+
+    /// The shape at arbitrary s ∈ [0, 1] (barycentric interpolation).
+    pub fn eval(&self, s: f64) -> ShapePoint {
+        let t = s.clamp(0.0, 1.0);
+        let f = |v: &[f64]| lobatto_interpolate(&self.s, v, t);
+        ShapePoint {
+            s: t,
+            x: f(&self.x),
+            y: f(&self.y),
+            theta: f(&self.theta),
+            kappa: f(&self.kappa),
+            moment: f(&self.moment),
+        }
+    }
+
+    /// `count` equally spaced points from clamp to tip, for drawing.
+    pub fn sample(&self, count: usize) -> Vec<ShapePoint> {
+        let m = count.max(2);
+        (0..m)
+            .map(|i| self.eval(i as f64 / (m - 1) as f64))
+            .collect()
+    }
+
+    pub fn summary(&self) -> Summary {
+        let p = &self.params;
+        Summary {
+            regime: p.regime().to_string(),
+            bc: if p.regime() == Regime::Global {
+                "alpha".into()
+            } else {
+                p.bc.to_string()
+            },
+            g: p.g,
+            a: p.a,
+            ws: p.ws,
+            wa: p.wa,
+            alpha: p.alpha,
+            kappa0: self.kappa0,
+            tip_y: self.tip_y,
+            tip_x: self.tip_x,
+            iterations: self.iterations,
+            residual: self.residual,
+            n: self.n,
+            tail: self.tail,
+            converged: true,
+        }
+    }
+
+    /// CSV of the nodal profiles: s, x, y, θ, κ, S, m_a.
+    pub fn shape_csv(&self) -> String {
+        let mut out = String::from("s,x,y,theta,kappa,S,m_a\n");
+        for i in 0..self.s.len() {
+            out.push_str(&format!(
+                "{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e}\n",
+                self.s[i],
+                self.x[i],
+                self.y[i],
+                self.theta[i],
+                self.kappa[i],
+                self.sensing[i],
+                self.moment[i]
+            ));
+        }
+        out
+    }
+}

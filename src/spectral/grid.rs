@@ -1,0 +1,252 @@
+//! One Chebyshev grid of N + 1 Lobatto nodes on s ∈ [0, 1], ordered from the clamp (s = 0)
+//! to the tip (s = 1), with its differentiation matrices and Clenshaw–Curtis weights.
+
+use super::chebyshev::{coefficient_matrix, cumulative_matrix};
+use faer::Mat;
+use std::f64::consts::PI;
+
+/// Nodes s_j = sin²(πj / 2N), j = 0..=N, and the operators that live on them.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    n: usize,
+    s: Vec<f64>,
+    cc: Vec<f64>,
+    d1: Mat<f64>,
+    d2: Mat<f64>,
+    coef: Mat<f64>,
+    cumint: Mat<f64>,
+}
+
+impl Grid {
+    /// Builds the grid of degree `n` (n + 1 nodes). `n` must be at least 2.
+    pub fn new(n: usize) -> Self {
+        assert!(n >= 2, "a Chebyshev grid needs degree ≥ 2");
+        let nf = n as f64;
+        let s: Vec<f64> = (0..=n)
+            .map(|j| {
+                let h = libm::sin(PI * j as f64 / (2.0 * nf));
+                h * h
+            })
+            .collect();
+        let bary: Vec<f64> = (0..=n)
+            .map(|j| {
+                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                if j == 0 || j == n { 0.5 * sign } else { sign }
+            })
+            .collect();
+        let d1 = differentiation_matrix(n, &bary);
+        let d2 = &d1 * &d1;
+        let cc = clenshaw_curtis_weights(n);
+        let coef = coefficient_matrix(n);
+        let cumint = cumulative_matrix(n, &coef);
+        Self {
+            n,
+            s,
+            cc,
+            d1,
+            d2,
+            coef,
+            cumint,
+        }
+    }
+
+    /// Polynomial degree N (the grid has N + 1 nodes).
+    pub fn degree(&self) -> usize {
+        self.n
+    }
+
+    /// Number of nodes, N + 1.
+    pub fn len(&self) -> usize {
+        self.n + 1
+    }
+
+    /// A grid is never empty; provided for clippy's `len_without_is_empty`.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The nodes, s_0 = 0 (clamp) … s_N = 1 (tip).
+    pub fn nodes(&self) -> &[f64] {
+        &self.s
+    }
+
+    /// Clenshaw–Curtis weights on [0, 1] (they sum to 1).
+    pub fn weights(&self) -> &[f64] {
+        &self.cc
+    }
+
+    /// First-derivative matrix d/ds.
+    pub fn d1(&self) -> &Mat<f64> {
+        &self.d1
+    }
+
+    /// Second-derivative matrix d²/ds² (= D·D).
+    pub fn d2(&self) -> &Mat<f64> {
+        &self.d2
+    }
+
+    /// ∫₀¹ f ds by Clenshaw–Curtis.
+    pub fn integrate(&self, f: &[f64]) -> f64 {
+        self.cc.iter().zip(f).map(|(w, v)| w * v).sum()
+    }
+
+    /// Chebyshev coefficients a_0..a_N of the interpolant through nodal values.
+    pub fn coefficients(&self, f: &[f64]) -> Vec<f64> {
+        mat_vec(&self.coef, f)
+    }
+
+    /// Nodal values of ∫₀ˢ f ds' (exact for the interpolant of f).
+    pub fn cumulative(&self, f: &[f64]) -> Vec<f64> {
+        mat_vec(&self.cumint, f)
+    }
+
+    /// Applies D to nodal values.
+    pub fn derivative(&self, f: &[f64]) -> Vec<f64> {
+        mat_vec(&self.d1, f)
+    }
+
+    /// Barycentric interpolation of nodal values `f` at an arbitrary point `t` ∈ [0, 1].
+    pub fn interpolate(&self, f: &[f64], t: f64) -> f64 {
+        lobatto_interpolate(&self.s, f, t)
+    }
+
+    /// Interpolates nodal values `f` given on this grid onto the nodes of `other`.
+    pub fn interpolate_onto(&self, f: &[f64], other: &Grid) -> Vec<f64> {
+        if other.n == self.n {
+            return f.to_vec();
+        }
+        other.s.iter().map(|&t| self.interpolate(f, t)).collect()
+    }
+}
+
+/// Barycentric interpolation through values on Chebyshev–Lobatto nodes (any N), whose
+/// weights are (−1)^j, halved at both ends.
+pub fn lobatto_interpolate(nodes: &[f64], f: &[f64], t: f64) -> f64 {
+    let n = nodes.len() - 1;
+    let mut num = 0.0;
+    let mut den = 0.0;
+    for (j, (&sj, &fj)) in nodes.iter().zip(f).enumerate() {
+        let d = t - sj;
+        if d == 0.0 {
+            return fj;
+        }
+        let mut wj = if j % 2 == 0 { 1.0 } else { -1.0 };
+        if j == 0 || j == n {
+            wj *= 0.5;
+        }
+        let c = wj / d;
+        num += c * fj;
+        den += c;
+    }
+    num / den
+}
+
+/// y = M x for a dense matrix and a slice.
+pub(crate) fn mat_vec(m: &Mat<f64>, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; m.nrows()];
+    for (j, &xj) in x.iter().enumerate() {
+        if xj == 0.0 {
+            continue;
+        }
+        let col = m.col(j);
+        for (yi, &mij) in y.iter_mut().zip(col.iter()) {
+            *yi += mij * xj;
+        }
+    }
+    y
+}
+
+/// Differentiation matrix on the nodes s_j = sin²(πj/2N) from the barycentric formula,
+/// with node differences computed by a product of sines (no cancellation) and the
+/// diagonal from the negative-sum trick, so D·1 = 0 to rounding.
+fn differentiation_matrix(n: usize, bary: &[f64]) -> Mat<f64> {
+    let nf = n as f64;
+    let mut d = Mat::<f64>::zeros(n + 1, n + 1);
+    for i in 0..=n {
+        let mut diag = 0.0;
+        for j in 0..=n {
+            if i == j {
+                continue;
+            }
+            // s_i − s_j = −sin(π(i+j)/2N) · sin(π(j−i)/2N)
+            let a = PI * (i + j) as f64 / (2.0 * nf);
+            let b = PI * (j as f64 - i as f64) / (2.0 * nf);
+            let diff = -libm::sin(a) * libm::sin(b);
+            let v = bary[j] / bary[i] / diff;
+            d[(i, j)] = v;
+            diag -= v;
+        }
+        d[(i, i)] = diag;
+    }
+    d
+}
+
+/// Clenshaw–Curtis weights for the Lobatto nodes, mapped to [0, 1].
+fn clenshaw_curtis_weights(n: usize) -> Vec<f64> {
+    let nf = n as f64;
+    let mut w = vec![0.0; n + 1];
+    let theta = |j: usize| PI * j as f64 / nf;
+    if n.is_multiple_of(2) {
+        w[0] = 1.0 / (nf * nf - 1.0);
+        w[n] = w[0];
+    } else {
+        w[0] = 1.0 / (nf * nf);
+        w[n] = w[0];
+    }
+    for (j, wj) in w.iter_mut().enumerate().take(n).skip(1) {
+        let mut v = 1.0;
+        let half = n / 2;
+        if n.is_multiple_of(2) {
+            v -= libm::cos(2.0 * half as f64 * theta(j)) / (4.0 * (half * half) as f64 - 1.0);
+            for k in 1..half {
+                v -= 2.0 * libm::cos(2.0 * k as f64 * theta(j)) / (4.0 * (k * k) as f64 - 1.0);
+            }
+        } else {
+            for k in 1..=half {
+                v -= 2.0 * libm::cos(2.0 * k as f64 * theta(j)) / (4.0 * (k * k) as f64 - 1.0);
+            }
+        }
+        *wj = 2.0 * v / nf;
+    }
+    // Map from [−1, 1] (weights sum to 2) to [0, 1].
+    w.iter_mut().for_each(|v| *v *= 0.5);
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_integrate_polynomials_exactly() {
+        for n in [8, 9, 32, 33] {
+            let g = Grid::new(n);
+            for p in 0..n {
+                let f: Vec<f64> = g.nodes().iter().map(|s| s.powi(p as i32)).collect();
+                let exact = 1.0 / (p as f64 + 1.0);
+                assert!((g.integrate(&f) - exact).abs() < 1e-14, "n={n} p={p}");
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_of_a_smooth_function() {
+        let g = Grid::new(40);
+        let f: Vec<f64> = g.nodes().iter().map(|s| (3.0 * s).sin()).collect();
+        let df = g.derivative(&f);
+        let d2f = mat_vec(g.d2(), &f);
+        for (k, &s) in g.nodes().iter().enumerate() {
+            assert!((df[k] - 3.0 * (3.0 * s).cos()).abs() < 1e-11);
+            assert!((d2f[k] + 9.0 * (3.0 * s).sin()).abs() < 1e-8);
+        }
+    }
+
+    #[test]
+    fn interpolation_reproduces_the_function() {
+        let g = Grid::new(30);
+        let f: Vec<f64> = g.nodes().iter().map(|s| (2.0 * s).exp()).collect();
+        for t in [0.0, 0.013, 0.5, 0.77, 1.0] {
+            assert!((g.interpolate(&f, t) - (2.0 * t).exp()).abs() < 1e-13);
+        }
+    }
+}

@@ -1,0 +1,9 @@
+//! Chebyshev–Gauss–Lobatto machinery on [0, 1]: nodes, differentiation, quadrature,
+//! coefficients, interpolation and integration. Knows nothing about the rod.
+
+mod chebyshev;
+mod grid;
+
+pub use chebyshev::{evaluate_series, tail_size};
+pub(crate) use grid::mat_vec;
+pub use grid::{Grid, lobatto_interpolate};
