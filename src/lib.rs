@@ -5,6 +5,7 @@
 //! libm: on this project's machines glibc's `exp`/`sin`/`cos` ran 35× slower (140 ns per
 //! call) right after faer's AVX matrix kernels, while `libm`'s stayed at 4 ns.
 
+pub mod continuation;
 pub mod model;
 pub mod solver;
 pub mod spectral;

@@ -1,5 +1,6 @@
 //! `elastica bench`: the standard timing cases, one JSON line each (median over repeats).
 
+use crate::continuation::{SweepOptions, SweepParam, natural};
 use crate::model::{Params, Resolution};
 use crate::solver::{Solution, Solver};
 use anyhow::{Context, Result};
@@ -47,17 +48,39 @@ fn cases() -> Vec<Sweep> {
     ]
 }
 
-/// Warm-started sweep; returns the number of solves.
-fn sweep(solver: &mut Solver, case: &Sweep) -> Result<usize> {
-    let mut prev: Option<Solution> = None;
-    for i in 0..STEPS {
-        let p = (case.at)(i as f64 / (STEPS - 1) as f64);
-        let sol = solver
-            .solve(&p, prev.as_ref())
-            .with_context(|| format!("{} step {i}", case.name))?;
-        prev = Some(sol);
+/// Natural continuation (secant predictor, no stability) along the case's path;
+/// returns the number of points solved.
+fn sweep(solver: &mut Solver, case: &Sweep, start: &Solution) -> Result<usize> {
+    let values: Vec<f64> = (0..STEPS).map(|i| i as f64 / (STEPS - 1) as f64).collect();
+    let base = (case.at)(0.0);
+    let end = (case.at)(1.0);
+    let param = if base.g != end.g {
+        SweepParam::G
+    } else {
+        SweepParam::A
+    };
+    let path: Vec<f64> = values.iter().map(|&t| param.get(&(case.at)(t))).collect();
+    let opts = SweepOptions {
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let branch = natural(
+        solver,
+        &base,
+        param,
+        &path,
+        Some(start.clone()),
+        &opts,
+        &mut |_, _| {},
+    )?;
+    if branch.failed_count() > 0 {
+        anyhow::bail!(
+            "{}: {} points did not converge",
+            case.name,
+            branch.failed_count()
+        );
     }
-    Ok(STEPS)
+    Ok(branch.points.len())
 }
 
 pub fn median(mut v: Vec<f64>) -> f64 {
@@ -87,12 +110,20 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 continue;
             }
             let mut solver = Solver::new(Resolution::Fixed(n));
-            sweep(&mut solver, &case)?; // builds and caches the operators
+            let start = solver
+                .reach(&(case.at)(0.0))
+                .with_context(|| format!("{name}: start"))?
+                .0;
+            // builds and caches the operators, and lets the CPU settle for ≥ 0.3 s
+            let warm = Instant::now();
+            while warm.elapsed().as_secs_f64() < 0.3 {
+                sweep(&mut solver, &case, &start)?;
+            }
             let mut times = Vec::with_capacity(repeats);
             let mut solves = 0;
             for _ in 0..repeats {
                 let t = Instant::now();
-                solves = sweep(&mut solver, &case)?;
+                solves = sweep(&mut solver, &case, &start)?;
                 times.push(t.elapsed().as_secs_f64() * 1e6 / solves as f64);
             }
             let line = Line {

@@ -14,6 +14,12 @@ pub struct Lu {
     buf: MemBuffer,
 }
 
+impl std::fmt::Debug for Lu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Lu({}×{})", self.lu.nrows(), self.lu.ncols())
+    }
+}
+
 impl Lu {
     /// Factors a copy of `a`.
     pub fn new(a: MatRef<'_, f64>) -> Self {
@@ -47,6 +53,23 @@ impl Lu {
         };
         this.factor();
         this
+    }
+
+    /// Factors `a` into the existing storage (same size), allocating nothing.
+    pub fn refactor(&mut self, a: MatRef<'_, f64>) {
+        self.lu.copy_from(a);
+        self.factor();
+    }
+
+    /// Lets `fill` write the matrix into the existing storage, then factors it.
+    pub fn refactor_with(&mut self, fill: impl FnOnce(&mut Mat<f64>)) {
+        fill(&mut self.lu);
+        self.factor();
+    }
+
+    /// Order of the factored matrix.
+    pub fn dim(&self) -> usize {
+        self.lu.nrows()
     }
 
     fn factor(&mut self) {

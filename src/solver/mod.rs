@@ -8,6 +8,7 @@ mod newton;
 mod operator;
 mod solution;
 mod solve;
+mod stability;
 
 pub use dense::Lu;
 pub use error::SolveError;
@@ -16,3 +17,4 @@ pub use newton::{NewtonOptions, NewtonRun, System};
 pub use operator::Operator;
 pub use solution::{ShapePoint, Solution, Summary};
 pub use solve::{AUTO_TAIL_TOL, Solver};
+pub use stability::{Stability, stability_of};

@@ -5,6 +5,7 @@ use super::dense::Lu;
 use super::operator::Operator;
 use crate::model::{Params, Regime, TipBc};
 use faer::{Mat, MatRef};
+use std::sync::Arc;
 
 /// Stopping rules for Newton's method.
 #[derive(Debug, Clone, Copy)]
@@ -31,12 +32,14 @@ pub struct NewtonRun {
     /// ‖R‖∞ before each update and after the last one.
     pub history: Vec<f64>,
     pub converged: bool,
+    /// Sign of det of the last Jacobian factored (+1/−1; 0 if none was).
+    pub det_sign: f64,
 }
 
 /// The discretised system for one parameter point on one operator.
 pub struct System<'a> {
     op: &'a Operator,
-    lin: Mat<f64>,
+    lin: Arc<Mat<f64>>,
     tip_row: Vec<f64>,
     tip_value: f64,
     load: Vec<f64>,
@@ -77,7 +80,7 @@ impl<'a> System<'a> {
 
     /// The linear operator L for this point (before boundary rows).
     pub fn linear(&self) -> MatRef<'_, f64> {
-        self.lin.as_ref()
+        self.lin.as_ref().as_ref()
     }
 
     /// R(θ) with the boundary rows in place of the end rows.
@@ -100,8 +103,15 @@ impl<'a> System<'a> {
 
     /// ∂R/∂θ with the boundary rows.
     pub fn jacobian(&self, theta: &[f64]) -> Mat<f64> {
+        let mut j = Mat::zeros(theta.len(), theta.len());
+        self.jacobian_into(theta, &mut j);
+        j
+    }
+
+    /// Writes ∂R/∂θ into `j` (same size), allocating nothing.
+    pub fn jacobian_into(&self, theta: &[f64], j: &mut Mat<f64>) {
         let n = theta.len() - 1;
-        let mut j = self.lin.clone();
+        j.copy_from(self.lin.as_ref());
         for (i, (&t, &q)) in theta.iter().zip(&self.load).enumerate() {
             j[(i, i)] += q * libm::sin(t);
         }
@@ -109,7 +119,6 @@ impl<'a> System<'a> {
             j[(0, c)] = if c == 0 { 1.0 } else { 0.0 };
             j[(n, c)] = self.tip_row[c];
         }
-        j
     }
 
     /// Derivative of the residual with respect to G (zero in the boundary rows).
@@ -126,21 +135,50 @@ impl<'a> System<'a> {
         v
     }
 
-    /// Runs Newton from `theta0`.
-    pub fn newton(&self, theta0: Vec<f64>, opts: &NewtonOptions) -> NewtonRun {
+    /// Derivative of the residual with respect to A (interior rows and, with the
+    /// zero-moment tip condition, the tip row); zero in the global regime.
+    pub fn d_residual_d_a(&self, theta: &[f64], p: &Params) -> Vec<f64> {
+        let n = theta.len() - 1;
+        if p.regime() == Regime::Global {
+            return vec![0.0; n + 1];
+        }
+        let mut v = crate::spectral::mat_vec(&self.op.feedback, theta);
+        v[0] = 0.0;
+        v[n] = if p.bc == TipBc::Moment {
+            (0..=n).map(|j| self.op.moment[(n, j)] * theta[j]).sum()
+        } else {
+            0.0
+        };
+        v
+    }
+
+    /// Derivative of the residual with respect to α (the tip row of the global regime).
+    pub fn d_residual_d_alpha(&self, theta: &[f64], p: &Params) -> Vec<f64> {
+        let n = theta.len() - 1;
+        let mut v = vec![0.0; n + 1];
+        if p.regime() == Regime::Global {
+            v[n] = -1.0;
+        }
+        v
+    }
+
+    /// Runs Newton from `theta0`, factoring in `lu` (reused storage of the right size).
+    pub fn newton(&self, theta0: Vec<f64>, opts: &NewtonOptions, lu: &mut Lu) -> NewtonRun {
         let mut theta = theta0;
         let mut history = Vec::with_capacity(8);
         let mut converged = false;
         let mut iterations = 0;
         let mut r = self.residual(&theta);
         let mut prev_step = f64::INFINITY;
+        let mut det_sign = 0.0;
         for _ in 0..opts.max_iterations {
             let rnorm = inf_norm(&r);
             history.push(rnorm);
             if !rnorm.is_finite() {
                 break;
             }
-            let mut lu = Lu::from_owned(self.jacobian(&theta));
+            lu.refactor_with(|m| self.jacobian_into(&theta, m));
+            det_sign = lu.det_sign_log().0;
             let mut delta = r.clone();
             lu.solve_in_place(&mut delta);
             iterations += 1;
@@ -174,6 +212,7 @@ impl<'a> System<'a> {
             iterations,
             history,
             converged,
+            det_sign,
         }
     }
 }

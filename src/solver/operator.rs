@@ -4,7 +4,7 @@
 use crate::model::{gaussian_convolution, kernel_quadrature_error};
 use crate::spectral::Grid;
 use faer::Mat;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// Feedback operators on one grid for given kernel widths.
 #[derive(Debug)]
@@ -20,6 +20,7 @@ pub struct Operator {
     pub feedback: Mat<f64>,
     /// Worst quadrature error of the two kernels on the constant function.
     pub kernel_error: f64,
+    last_linear: Mutex<Option<(u64, Arc<Mat<f64>>)>>,
 }
 
 impl Operator {
@@ -50,6 +51,7 @@ impl Operator {
             moment,
             feedback,
             kernel_error,
+            last_linear: Mutex::new(None),
         }
     }
 
@@ -59,12 +61,21 @@ impl Operator {
             && self.wa.to_bits() == wa.to_bits()
     }
 
-    /// L = D² + A·D K_a K_s D (A = 0 gives the passive operator).
-    pub fn linear(&self, a: f64) -> Mat<f64> {
+    /// L = D² + A·D K_a K_s D (A = 0 gives the passive operator), memoised for the last
+    /// gain asked for, so that sweeps in G build it once.
+    pub fn linear(&self, a: f64) -> Arc<Mat<f64>> {
+        let mut last = self.last_linear.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((bits, l)) = last.as_ref()
+            && *bits == a.to_bits()
+        {
+            return l.clone();
+        }
         let mut l = self.grid.d2().clone();
         if a != 0.0 {
             l += faer::Scale(a) * &self.feedback;
         }
+        let l = Arc::new(l);
+        *last = Some((a.to_bits(), l.clone()));
         l
     }
 }

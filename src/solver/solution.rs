@@ -13,6 +13,8 @@ pub struct Solution {
     pub n: usize,
     /// Nodes s_j, clamp first.
     pub s: Vec<f64>,
+    /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
+    pub weights: Vec<f64>,
     pub theta: Vec<f64>,
     pub kappa: Vec<f64>,
     pub x: Vec<f64>,
@@ -32,6 +34,8 @@ pub struct Solution {
     pub tail: f64,
     /// Quadrature error of the kernels on this grid.
     pub kernel_error: f64,
+    /// Sign of the Jacobian's determinant at (nearly) the solution; 0 when unknown.
+    pub det_sign: f64,
 }
 
 /// A point of the centreline at arbitrary s.
@@ -92,15 +96,22 @@ impl Solution {
             let total = theta[n] - theta[0];
             (vec![total; n + 1], vec![params.a * total; n + 1])
         } else {
-            let s = mat_vec(&op.sensing, &theta);
-            let m = mat_vec(&op.moment, &theta)
-                .into_iter()
-                .map(|v| params.a * v)
-                .collect();
-            (s, m)
+            // K_0 is the identity: skip the products it would cost.
+            let s = if op.ws > 0.0 {
+                mat_vec(&op.sensing, &theta)
+            } else {
+                kappa.clone()
+            };
+            let m = if op.wa > 0.0 {
+                mat_vec(&op.moment, &theta)
+            } else {
+                s.clone()
+            };
+            (s, m.into_iter().map(|v| params.a * v).collect::<Vec<_>>())
         };
         let mut tail = tail_size(&grid.coefficients(&theta));
-        if params.a != 0.0 && params.regime() != Regime::Global {
+        if params.a != 0.0 && params.regime() != Regime::Local && params.regime() != Regime::Global
+        {
             tail = tail.max(tail_size(&grid.coefficients(&moment)));
         }
         let residual = *history.last().unwrap_or(&f64::NAN);
@@ -108,6 +119,7 @@ impl Solution {
             params,
             n,
             s: grid.nodes().to_vec(),
+            weights: grid.weights().to_vec(),
             kappa0: kappa[0],
             tip_x: x[n],
             tip_y: y[n],
@@ -122,6 +134,7 @@ impl Solution {
             residual_history: history,
             tail,
             kernel_error: op.kernel_error,
+            det_sign: 0.0,
         }
     }
 

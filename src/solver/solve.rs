@@ -1,12 +1,14 @@
 //! The solver façade: grids and operators cached by (N, W_s, W_a), warm starts from any
 //! grid, fixed or automatic resolution.
 
+use super::dense::Lu;
 use super::error::SolveError;
 use super::newton::{NewtonOptions, NewtonRun, System};
 use super::operator::Operator;
 use super::solution::Solution;
 use crate::model::{MAX_N, MIN_N, Params, Resolution};
 use crate::spectral::Grid;
+use faer::Mat;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -27,6 +29,8 @@ pub struct Solver {
     operators: Vec<Arc<Operator>>,
     pub resolution: Resolution,
     pub newton: NewtonOptions,
+    /// LU storage reused by every Newton step on a grid of the same size.
+    workspace: Option<Lu>,
 }
 
 impl Solver {
@@ -74,30 +78,55 @@ impl Solver {
         }
     }
 
-    /// Newton on the grid of degree `n`, warm-started from `guess`.
+    /// Newton on the grid of degree `n`, warm-started from `guess` (interpolated if it
+    /// lives on another grid) or from θ = 0.
     pub fn solve_on(
         &mut self,
         n: usize,
         params: &Params,
         guess: Option<&Solution>,
     ) -> Result<Solution, SolveError> {
-        params.validate()?;
         if !(MIN_N..=MAX_N).contains(&n) {
             return Err(crate::model::ParamError::NOutOfRange(n).into());
         }
-        let op = self.operator(n, params);
         let theta0 = match guess {
             Some(g) if g.n == n => g.theta.clone(),
-            Some(g) => op.grid.nodes().iter().map(|&t| g.eval(t).theta).collect(),
+            Some(g) => self
+                .grid(n)
+                .nodes()
+                .iter()
+                .map(|&t| g.eval(t).theta)
+                .collect(),
             None => vec![0.0; n + 1],
         };
+        self.solve_from_theta(n, params, theta0)
+    }
+
+    /// Newton from nodal values `theta0` on the grid of degree `n` = `theta0.len() − 1`.
+    pub fn solve_from_theta(
+        &mut self,
+        n: usize,
+        params: &Params,
+        theta0: Vec<f64>,
+    ) -> Result<Solution, SolveError> {
+        params.validate()?;
+        if !(MIN_N..=MAX_N).contains(&n) || theta0.len() != n + 1 {
+            return Err(crate::model::ParamError::NOutOfRange(n).into());
+        }
+        let op = self.operator(n, params);
         let system = System::new(&op, params);
+        let mut lu = match self.workspace.take() {
+            Some(lu) if lu.dim() == n + 1 => lu,
+            _ => Lu::from_owned(Mat::identity(n + 1, n + 1)),
+        };
         let NewtonRun {
             theta,
             iterations,
             history,
             converged,
-        } = system.newton(theta0, &self.newton);
+            det_sign,
+        } = system.newton(theta0, &self.newton, &mut lu);
+        self.workspace = Some(lu);
         if !converged {
             let residual = history.last().copied().unwrap_or(f64::NAN);
             return Err(SolveError::NotConverged {
@@ -106,7 +135,9 @@ impl Solver {
                 residual,
             });
         }
-        Ok(Solution::build(*params, &op, theta, iterations, history))
+        let mut sol = Solution::build(*params, &op, theta, iterations, history);
+        sol.det_sign = det_sign;
+        Ok(sol)
     }
 
     /// Grows N along the ladder until the kernels and the solution are resolved.

@@ -141,15 +141,15 @@ pub fn lobatto_interpolate(nodes: &[f64], f: &[f64], t: f64) -> f64 {
     num / den
 }
 
-/// y = M x for a dense matrix and a slice.
+/// y = M x for a dense (column-major) matrix and a slice: axpy over contiguous columns,
+/// which the compiler vectorises.
 pub(crate) fn mat_vec(m: &Mat<f64>, x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; m.nrows()];
     for (j, &xj) in x.iter().enumerate() {
         if xj == 0.0 {
             continue;
         }
-        let col = m.col(j);
-        for (yi, &mij) in y.iter_mut().zip(col.iter()) {
+        for (yi, &mij) in y.iter_mut().zip(m.col_as_slice(j)) {
             *yi += mij * xj;
         }
     }

@@ -1,0 +1,156 @@
+//! The record a continuation produces, whichever method made it: one entry per point,
+//! with the events (jumps, folds, branch points) found along the way.
+
+use super::param::SweepParam;
+use crate::solver::{Solution, Stability};
+use serde::Serialize;
+
+/// One point of a branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct BranchPoint {
+    pub value: f64,
+    pub kappa0: f64,
+    pub tip_y: f64,
+    pub tip_x: f64,
+    pub converged: bool,
+    /// The solution left its branch on the way to this point (draw the segment dotted).
+    pub jump: bool,
+    /// This point is a located fold (limit point).
+    pub fold: bool,
+    pub stability: Option<Stability>,
+    pub iterations: usize,
+    pub residual: f64,
+    #[serde(rename = "N")]
+    pub n: usize,
+}
+
+impl BranchPoint {
+    pub fn from_solution(
+        value: f64,
+        sol: &Solution,
+        jump: bool,
+        stability: Option<Stability>,
+    ) -> Self {
+        Self {
+            value,
+            kappa0: sol.kappa0,
+            tip_y: sol.tip_y,
+            tip_x: sol.tip_x,
+            converged: true,
+            jump,
+            fold: false,
+            stability,
+            iterations: sol.iterations,
+            residual: sol.residual,
+            n: sol.n,
+        }
+    }
+
+    /// A point where no equilibrium was found: recorded, never faked.
+    pub fn failed(value: f64, iterations: usize, residual: f64, n: usize) -> Self {
+        Self {
+            value,
+            kappa0: f64::NAN,
+            tip_y: f64::NAN,
+            tip_x: f64::NAN,
+            converged: false,
+            jump: false,
+            fold: false,
+            stability: None,
+            iterations,
+            residual,
+            n,
+        }
+    }
+
+    /// Unstable when some eigenvalue has positive real part (unknown counts as stable).
+    pub fn is_unstable(&self) -> bool {
+        self.stability.is_some_and(|s| s.unstable > 0)
+    }
+}
+
+/// What kind of event happened between points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EventKind {
+    /// Natural continuation left the branch (a fold was passed).
+    Jump,
+    /// A limit point, where the branch turns back in the parameter.
+    Fold,
+    /// The determinant changed sign without a fold: two branches cross.
+    Branch,
+}
+
+/// A located event along a branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct Event {
+    pub kind: EventKind,
+    pub value: f64,
+    pub kappa0: f64,
+    pub tip_y: f64,
+    /// Index of the branch point at or just after the event.
+    pub index: usize,
+}
+
+/// A computed branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct Branch {
+    pub param: SweepParam,
+    pub method: &'static str,
+    pub points: Vec<BranchPoint>,
+    pub events: Vec<Event>,
+    /// Stopped early (cancelled or out of steps): what is here is valid but incomplete.
+    pub partial: bool,
+    #[serde(skip)]
+    pub solutions: Vec<Option<Solution>>,
+}
+
+impl Branch {
+    pub fn new(param: SweepParam, method: &'static str) -> Self {
+        Self {
+            param,
+            method,
+            points: Vec::new(),
+            events: Vec::new(),
+            partial: false,
+            solutions: Vec::new(),
+        }
+    }
+
+    pub fn failed_count(&self) -> usize {
+        self.points.iter().filter(|p| !p.converged).count()
+    }
+
+    pub fn events_of(&self, kind: EventKind) -> impl Iterator<Item = &Event> {
+        self.events.iter().filter(move |e| e.kind == kind)
+    }
+
+    /// CSV: one row per point.
+    pub fn to_csv(&self) -> String {
+        let mut out = format!(
+            "{},kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N\n",
+            self.param
+        );
+        for p in &self.points {
+            let unstable = p
+                .stability
+                .map(|s| s.unstable.to_string())
+                .unwrap_or_default();
+            out.push_str(&format!(
+                "{:.15e},{:.15e},{:.15e},{:.15e},{},{},{},{},{},{:.3e},{}\n",
+                p.value,
+                p.kappa0,
+                p.tip_y,
+                p.tip_x,
+                p.converged,
+                p.jump,
+                p.fold,
+                unstable,
+                p.iterations,
+                p.residual,
+                p.n
+            ));
+        }
+        out
+    }
+}

@@ -1,0 +1,52 @@
+//! Continuation and bifurcation: natural and pseudo-arclength continuation, stability,
+//! all equilibria at one point (deflation), and phase diagrams over parameter grids.
+
+mod branch;
+mod cancel;
+mod linearize;
+mod natural;
+mod param;
+mod relax;
+
+pub use branch::{Branch, BranchPoint, Event, EventKind};
+pub use cancel::CancelToken;
+pub use linearize::{Linearization, linearize};
+pub use natural::{SweepOptions, check_sweep, natural};
+pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam};
+pub use relax::relax;
+
+use crate::model::ParamError;
+use crate::solver::{Solution, SolveError, Solver, Stability, stability_of};
+use thiserror::Error;
+
+/// Why a continuation could not run at all (points that fail are recorded, not errors).
+#[derive(Debug, Clone, Error)]
+pub enum SweepError {
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    #[error(transparent)]
+    Range(#[from] RangeError),
+    #[error("steps must be between 2 and 1000000, got {0}")]
+    Steps(usize),
+    #[error("parameter alpha can only be swept in the global regime (--regime global)")]
+    AlphaNeedsGlobal,
+    #[error("no equilibrium at the start of the sweep: {0}")]
+    Start(SolveError),
+}
+
+/// Stability of a converged solution (eigenvalues of the constrained linearisation).
+pub fn stability_at(solver: &mut Solver, sol: &Solution) -> Option<Stability> {
+    let op = solver.operator(sol.n, &sol.params);
+    let j = crate::solver::System::new(&op, &sol.params).jacobian(&sol.theta);
+    stability_of(&j)
+}
+
+/// ‖a − b‖ in the Clenshaw–Curtis-weighted L² norm on the grid of `like`.
+pub(crate) fn weighted_norm(like: &Solution, a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(&like.weights)
+        .map(|((x, y), w)| w * (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
