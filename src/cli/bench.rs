@@ -1,6 +1,10 @@
 //! `elastica bench`: the standard timing cases, one JSON line each (median over repeats).
 
-use crate::continuation::{SweepOptions, SweepParam, natural};
+use crate::continuation::{
+    Along, ArclengthBounds, PhaseKind, PhaseSpec, Range, SweepOptions, SweepParam, arclength,
+    natural,
+};
+use crate::model::TipBc;
 use crate::model::{Params, Resolution};
 use crate::solver::{Solution, Solver};
 use anyhow::{Context, Result};
@@ -93,8 +97,92 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// Times `f` (which returns its number of solves) `repeats` times after a 0.3 s warm-up
+/// and prints the median per-solve time.
+fn timed(name: &str, n: usize, repeats: usize, mut f: impl FnMut() -> Result<usize>) -> Result<()> {
+    let warm = Instant::now();
+    while warm.elapsed().as_secs_f64() < 0.3 {
+        f()?;
+    }
+    let mut times = Vec::with_capacity(repeats);
+    let mut solves = 0;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        solves = f()?;
+        times.push(t.elapsed().as_secs_f64() * 1e6 / solves as f64);
+    }
+    let line = Line {
+        case: name.to_string(),
+        n,
+        solves,
+        us_per_solve: median(times),
+    };
+    say!("{}", serde_json::to_string(&line)?);
+    Ok(())
+}
+
+fn wanted(args: &BenchArgs, name: &str) -> bool {
+    args.only.as_ref().is_none_or(|o| name.contains(o.as_str()))
+}
+
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
+    if wanted(args, "mixed_A_sweep_arclength") {
+        // The mixed_A_sweep path (G = 8, W_s = 0.22, A: 0 → 1.6) by pseudo-arclength.
+        let mut solver = Solver::new(Resolution::Fixed(64));
+        let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+        let start = solver.reach(&base)?.0;
+        let opts = SweepOptions {
+            stability: false,
+            ..SweepOptions::default()
+        };
+        let bounds = ArclengthBounds {
+            from: 0.0,
+            to: 1.6,
+            steps: STEPS,
+            max_points: 50 * STEPS,
+        };
+        timed("mixed_A_sweep_arclength", 64, repeats, || {
+            let b = arclength(
+                &mut solver,
+                &base,
+                SweepParam::A,
+                bounds,
+                Some(start.clone()),
+                &opts,
+                &mut |_, _| {},
+            )?;
+            Ok(b.points.len())
+        })?;
+    }
+    if wanted(args, "phase_small") {
+        // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.
+        let spec = PhaseSpec {
+            kind: PhaseKind::Mixed,
+            g: Range {
+                from: 0.1,
+                to: 8.0,
+                count: 50,
+            },
+            w: Range {
+                from: 0.05,
+                to: 1.0,
+                count: 20,
+            },
+            gain: Range {
+                from: -5.0,
+                to: 5.0,
+                count: 20,
+            },
+            along: Along::G,
+            bc: TipBc::Paper,
+            resolution: Resolution::Auto,
+        };
+        timed("phase_small", 0, repeats.min(5), || {
+            let lines = spec.run(&|| {})?;
+            Ok(lines.iter().map(|l| l.points).sum())
+        })?;
+    }
     for case in cases() {
         for n in [64, 128] {
             let name = if n == 64 {
@@ -102,11 +190,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             } else {
                 format!("{}_N{n}", case.name)
             };
-            if args
-                .only
-                .as_ref()
-                .is_some_and(|o| !name.contains(o.as_str()))
-            {
+            if !wanted(args, &name) {
                 continue;
             }
             let mut solver = Solver::new(Resolution::Fixed(n));
@@ -114,25 +198,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 .reach(&(case.at)(0.0))
                 .with_context(|| format!("{name}: start"))?
                 .0;
-            // builds and caches the operators, and lets the CPU settle for ≥ 0.3 s
-            let warm = Instant::now();
-            while warm.elapsed().as_secs_f64() < 0.3 {
-                sweep(&mut solver, &case, &start)?;
-            }
-            let mut times = Vec::with_capacity(repeats);
-            let mut solves = 0;
-            for _ in 0..repeats {
-                let t = Instant::now();
-                solves = sweep(&mut solver, &case, &start)?;
-                times.push(t.elapsed().as_secs_f64() * 1e6 / solves as f64);
-            }
-            let line = Line {
-                case: name,
-                n,
-                solves,
-                us_per_solve: median(times),
-            };
-            println!("{}", serde_json::to_string(&line)?);
+            timed(&name, n, repeats, || sweep(&mut solver, &case, &start))?;
         }
     }
     Ok(())

@@ -1,7 +1,20 @@
 //! Command-line interface: argument definitions shared by the subcommands and dispatch.
 
+/// println! that ends the process quietly when stdout is closed (`elastica … | head`).
+macro_rules! say {
+    ($($t:tt)*) => { $crate::cli::emit(format_args!($($t)*), true) };
+}
+
+/// print! with the same behaviour on a closed stdout.
+macro_rules! say_raw {
+    ($($t:tt)*) => { $crate::cli::emit(format_args!($($t)*), false) };
+}
+
 mod bench;
+mod equilibria;
+mod phase;
 mod solve;
+mod sweep;
 
 use crate::model::{ParamError, Params, Regime, Resolution, TipBc};
 use anyhow::Result;
@@ -23,6 +36,12 @@ pub struct Cli {
 pub enum Command {
     /// Solve one parameter point and print κ0, ỹ(1), x̃(1).
     Solve(solve::SolveArgs),
+    /// Continue a branch in one parameter (natural or pseudo-arclength).
+    Sweep(sweep::SweepArgs),
+    /// Every equilibrium found at one point (deflated Newton), with stability.
+    Equilibria(equilibria::EquilibriaArgs),
+    /// Transition points over a parameter grid (paper Fig. 2C / Fig. 3).
+    Phase(phase::PhaseArgs),
     /// Time the standard cases; one JSON line per case.
     Bench(bench::BenchArgs),
 }
@@ -81,10 +100,33 @@ impl ModelArgs {
     }
 }
 
+/// Writes to stdout; a closed pipe ends the process with success, like a Unix filter.
+pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let result = out.write_fmt(args).and_then(|()| {
+        if newline {
+            out.write_all(b"\n")
+        } else {
+            Ok(())
+        }
+    });
+    if let Err(e) = result {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Some(Command::Solve(args)) => solve::run(&args),
+        Some(Command::Sweep(args)) => sweep::run(&args),
+        Some(Command::Equilibria(args)) => equilibria::run(&args),
+        Some(Command::Phase(args)) => phase::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         None => {
             anyhow::bail!(

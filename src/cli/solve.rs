@@ -35,26 +35,29 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let summary = sol.summary();
     if args.json {
         let value = serde_json::json!({ "solution": summary, "continuation": report });
-        println!("{value}");
+        say!("{value}");
     } else {
-        println!("regime      {} (tip: {})", summary.regime, summary.bc);
-        println!("kappa0      {:.12}", summary.kappa0);
-        println!("tip_y       {:.12}", summary.tip_y);
-        println!("tip_x       {:.12}", summary.tip_x);
-        println!("iterations  {}", summary.iterations);
-        println!("residual    {:.3e}", summary.residual);
-        println!(
+        say!("regime      {} (tip: {})", summary.regime, summary.bc);
+        say!("kappa0      {:.12}", summary.kappa0);
+        say!("tip_y       {:.12}", summary.tip_y);
+        say!("tip_x       {:.12}", summary.tip_x);
+        say!("iterations  {}", summary.iterations);
+        say!("residual    {:.3e}", summary.residual);
+        say!(
             "N           {} (trailing coefficients {:.1e})",
-            summary.n, summary.tail
+            summary.n,
+            summary.tail
         );
         if !report.direct {
-            println!(
+            say!(
                 "reached by continuation: {} G steps, {} gain steps, {} rejected",
-                report.g_steps, report.gain_steps, report.rejected
+                report.g_steps,
+                report.gain_steps,
+                report.rejected
             );
         }
         if let Some(path) = &args.shape {
-            println!("shape       {}", path.display());
+            say!("shape       {}", path.display());
         }
     }
     Ok(())

@@ -1,18 +1,24 @@
 //! Continuation and bifurcation: natural and pseudo-arclength continuation, stability,
 //! all equilibria at one point (deflation), and phase diagrams over parameter grids.
 
+mod arclength;
 mod branch;
 mod cancel;
+mod deflation;
 mod linearize;
 mod natural;
 mod param;
+mod phase;
 mod relax;
 
+pub use arclength::{ArclengthBounds, arclength};
 pub use branch::{Branch, BranchPoint, Event, EventKind};
 pub use cancel::CancelToken;
+pub use deflation::{Equilibrium, EquilibriumSummary, equilibria};
 pub use linearize::{Linearization, linearize};
 pub use natural::{SweepOptions, check_sweep, natural};
 pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam};
+pub use phase::{Along, LineResult, MAX_PHASE_POINTS, PhaseKind, PhaseSpec, Transition, phase_csv};
 pub use relax::relax;
 
 use crate::model::ParamError;

@@ -9,9 +9,10 @@
 use crate::model::Params;
 use crate::solver::{Lu, Solution, Solver, System};
 
-const MAX_STEPS: usize = 3000;
+const MAX_STEPS: usize = 20_000;
 const DT_MAX: f64 = 1.0;
-const SETTLED: f64 = 1e-9;
+/// Residual (2-norm) below which Newton finishes the job: far above rounding at any N.
+const SETTLED: f64 = 1e-7;
 
 /// Relaxes `start` under the parameters `p`; `None` when the dynamics do not settle.
 pub fn relax(solver: &mut Solver, p: &Params, start: &Solution) -> Option<Solution> {

@@ -140,6 +140,20 @@ impl Solver {
         Ok(sol)
     }
 
+    /// Wraps nodal values that another method (e.g. a bordered corrector) already
+    /// converged into a `Solution`, without further Newton steps.
+    pub fn assemble(
+        &mut self,
+        params: &Params,
+        theta: Vec<f64>,
+        iterations: usize,
+        residual: f64,
+    ) -> Solution {
+        let n = theta.len() - 1;
+        let op = self.operator(n, params);
+        Solution::build(*params, &op, theta, iterations, vec![residual])
+    }
+
     /// Grows N along the ladder until the kernels and the solution are resolved.
     fn solve_auto(
         &mut self,

@@ -1,0 +1,130 @@
+//! `elastica sweep`: a branch in one parameter, by natural or pseudo-arclength continuation.
+
+use super::ModelArgs;
+use crate::continuation::{
+    ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength, natural,
+};
+use crate::output::write_atomic;
+use crate::solver::Solver;
+use anyhow::{Result, bail};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Parameter to continue in: G, A, Ws, Wa or alpha.
+    #[arg(long)]
+    pub param: String,
+    #[arg(long, allow_negative_numbers = true)]
+    pub from: f64,
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Points of a natural sweep; nominal steps across the range for --arclength.
+    #[arg(long, default_value_t = 101)]
+    pub steps: usize,
+    /// Pseudo-arclength continuation (goes around folds) instead of natural.
+    #[arg(long)]
+    pub arclength: bool,
+    /// Skip the eigenvalue stability classification (faster).
+    #[arg(long)]
+    pub no_stability: bool,
+    /// Write the branch as CSV here.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print the branch as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &SweepArgs) -> Result<()> {
+    let (base, resolution) = args.model.params()?;
+    let param: SweepParam = args.param.parse()?;
+    if !args.from.is_finite() || !args.to.is_finite() {
+        bail!(
+            "--from and --to must be finite, got {} and {}",
+            args.from,
+            args.to
+        );
+    }
+    if args.from == args.to {
+        bail!("--from and --to are both {}: the range is empty", args.from);
+    }
+    if args.steps < 2 || args.steps > 1_000_000 {
+        bail!("--steps must be between 2 and 1000000, got {}", args.steps);
+    }
+    let mut solver = Solver::new(resolution);
+    let opts = SweepOptions {
+        stability: !args.no_stability,
+        ..SweepOptions::default()
+    };
+    let start = param.set(&base, args.from);
+    let branch = if args.arclength {
+        let bounds = ArclengthBounds {
+            from: args.from,
+            to: args.to,
+            steps: args.steps,
+            max_points: 50 * args.steps,
+        };
+        arclength(
+            &mut solver,
+            &start,
+            param,
+            bounds,
+            None,
+            &opts,
+            &mut |_, _| {},
+        )?
+    } else {
+        let values: Vec<f64> = (0..args.steps)
+            .map(|i| args.from + (args.to - args.from) * i as f64 / (args.steps - 1) as f64)
+            .collect();
+        natural(
+            &mut solver,
+            &start,
+            param,
+            &values,
+            None,
+            &opts,
+            &mut |_, _| {},
+        )?
+    };
+    if let Some(path) = &args.csv {
+        write_atomic(path, branch.to_csv().as_bytes())?;
+    }
+    if args.json {
+        say!("{}", serde_json::to_string(&branch)?);
+        return Ok(());
+    }
+    say!(
+        "{} continuation in {}: {} points, {} not converged{}",
+        branch.method,
+        param,
+        branch.points.len(),
+        branch.failed_count(),
+        if branch.partial { " (partial)" } else { "" }
+    );
+    for e in &branch.events {
+        let what = match e.kind {
+            EventKind::Jump => "jump",
+            EventKind::Fold => "fold",
+            EventKind::Branch => "branch point",
+        };
+        say!(
+            "  {what:<12} at {param} = {:.10}  (kappa0 {:.6}, tip_y {:.6})",
+            e.value,
+            e.kappa0,
+            e.tip_y
+        );
+    }
+    if branch.events.is_empty() {
+        say!("  no jumps, folds or branch points");
+    }
+    if let Some(path) = &args.csv {
+        say!("branch written to {}", path.display());
+    } else {
+        say_raw!("{}", branch.to_csv());
+    }
+    Ok(())
+}

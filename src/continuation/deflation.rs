@@ -1,0 +1,190 @@
+//! All equilibria at one parameter point: deflated Newton (Farrell, Birkisson & Funke,
+//! SIAM J. Sci. Comput. 2015) from a family of starting shapes. Each root found is divided
+//! out of the residual, so Newton from the same start is pushed to a different root.
+
+use super::stability_at;
+use crate::model::{Params, Resolution};
+use crate::solver::{Lu, Solution, SolveError, Solver, Stability, System};
+use serde::Serialize;
+
+/// One equilibrium with its linear stability.
+#[derive(Debug, Clone)]
+pub struct Equilibrium {
+    pub solution: Solution,
+    pub stability: Option<Stability>,
+}
+
+impl Equilibrium {
+    pub fn summary(&self) -> EquilibriumSummary {
+        EquilibriumSummary {
+            kappa0: self.solution.kappa0,
+            tip_y: self.solution.tip_y,
+            tip_x: self.solution.tip_x,
+            residual: self.solution.residual,
+            n: self.solution.n,
+            unstable: self.stability.map(|s| s.unstable),
+            leading: self.stability.map(|s| s.leading),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EquilibriumSummary {
+    pub kappa0: f64,
+    pub tip_y: f64,
+    pub tip_x: f64,
+    pub residual: f64,
+    #[serde(rename = "N")]
+    pub n: usize,
+    pub unstable: Option<usize>,
+    pub leading: Option<f64>,
+}
+
+const POWER: f64 = 2.0;
+const SHIFT: f64 = 1.0;
+const MAX_ITERATIONS: usize = 80;
+const ROOTS_PER_START: usize = 6;
+/// Two equilibria closer than this (CC-weighted L² norm of θ) are the same.
+const DISTINCT: f64 = 1e-6;
+
+/// Every distinct equilibrium found at `p`, sorted by κ0. The grid is the solver's fixed
+/// N, or under `auto` the N chosen for the continuation solution.
+pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, SolveError> {
+    p.validate()?;
+    let first = solver.reach(p).ok().map(|(s, _)| s);
+    let n = match (&first, solver.resolution) {
+        (Some(s), _) => s.n,
+        (None, Resolution::Fixed(n)) => n,
+        (None, Resolution::Auto) => 64,
+    };
+    let mut found: Vec<Solution> = Vec::new();
+    if let Some(s) = first {
+        found.push(s);
+    }
+    let nodes = solver.grid(n).nodes().to_vec();
+    for start in starting_shapes(&nodes) {
+        for _ in 0..ROOTS_PER_START {
+            let Some(theta) = deflated_newton(solver, p, start.clone(), &found) else {
+                break;
+            };
+            match solver.solve_from_theta(n, p, theta) {
+                Ok(sol) if found.iter().all(|f| distance(f, &sol.theta) > DISTINCT) => {
+                    found.push(sol)
+                }
+                _ => break,
+            }
+        }
+    }
+    found.sort_by(|a, b| a.kappa0.total_cmp(&b.kappa0));
+    Ok(found
+        .into_iter()
+        .map(|solution| {
+            let stability = stability_at(solver, &solution);
+            Equilibrium {
+                solution,
+                stability,
+            }
+        })
+        .collect())
+}
+
+/// Straight, sagging and curled shapes of several sizes, and the first few free modes.
+fn starting_shapes(s: &[f64]) -> Vec<Vec<f64>> {
+    let mut shapes = vec![vec![0.0; s.len()]];
+    for c in [-20.0, -8.0, -3.0, 3.0, 8.0, 20.0] {
+        shapes.push(
+            s.iter()
+                .map(|&t| c * (t * t / 2.0 - t * t * t / 6.0 - t / 2.0))
+                .collect(),
+        );
+    }
+    for k in 0..3 {
+        let kk = (2 * k + 1) as f64 * std::f64::consts::FRAC_PI_2;
+        for a in [-2.0, -1.0, 1.0, 2.0] {
+            shapes.push(s.iter().map(|&t| a * libm::sin(kk * t)).collect());
+        }
+    }
+    for a in [-5.0, 5.0] {
+        shapes.push(s.iter().map(|&t| a * t).collect());
+    }
+    shapes
+}
+
+fn distance(sol: &Solution, theta: &[f64]) -> f64 {
+    sol.weights
+        .iter()
+        .zip(&sol.theta)
+        .zip(theta)
+        .map(|((w, a), b)| w * (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Newton on M(θ)·R(θ) with M = Π (‖θ − r‖⁻ᵖ + σ). The step is the undeflated Newton step
+/// scaled by 1 / (1 − ∇log M · δ), which is exact for this M.
+fn deflated_newton(
+    solver: &mut Solver,
+    p: &Params,
+    mut theta: Vec<f64>,
+    roots: &[Solution],
+) -> Option<Vec<f64>> {
+    let n = theta.len() - 1;
+    let op = solver.operator(n, p);
+    let system = System::new(&op, p);
+    let w = op.grid.weights().to_vec();
+    let mut lu = Lu::from_owned(faer::Mat::identity(n + 1, n + 1));
+    for _ in 0..MAX_ITERATIONS {
+        let r = system.residual(&theta);
+        let rnorm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if !rnorm.is_finite() {
+            return None;
+        }
+        lu.refactor_with(|m| system.jacobian_into(&theta, m));
+        if lu.is_singular() {
+            return None;
+        }
+        let mut delta = r;
+        lu.solve_in_place(&mut delta);
+        delta.iter_mut().for_each(|d| *d = -*d);
+        // ∇log M · δ = Σ_i −p ‖e_i‖^(−p−2) ⟨e_i, δ⟩_W / (‖e_i‖^(−p) + σ)
+        let mut g_dot = 0.0;
+        for root in roots {
+            let e: Vec<f64> = theta.iter().zip(&root.theta).map(|(a, b)| a - b).collect();
+            let e2: f64 = w.iter().zip(&e).map(|(w, e)| w * e * e).sum();
+            if e2 == 0.0 {
+                return None;
+            }
+            let en = e2.sqrt();
+            let m = en.powf(-POWER) + SHIFT;
+            let ed: f64 = w
+                .iter()
+                .zip(&e)
+                .zip(&delta)
+                .map(|((w, e), d)| w * e * d)
+                .sum();
+            g_dot += -POWER * en.powf(-POWER - 2.0) * ed / m;
+        }
+        let tau = 1.0 / (1.0 - g_dot);
+        if !tau.is_finite() {
+            return None;
+        }
+        let mut step: Vec<f64> = delta.iter().map(|d| tau * d).collect();
+        let big = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if big > 2.0 {
+            step.iter_mut().for_each(|v| *v *= 2.0 / big);
+        }
+        for (t, d) in theta.iter_mut().zip(&step) {
+            *t += d;
+        }
+        if theta.iter().any(|t| t.abs() > 50.0) {
+            return None;
+        }
+        if big < 1e-10 && rnorm < 1e-6 {
+            return Some(theta);
+        }
+        if rnorm < 1e-9 {
+            return Some(theta);
+        }
+    }
+    None
+}

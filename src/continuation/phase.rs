@@ -1,0 +1,289 @@
+//! Phase diagrams: on a grid of two parameters, continue along the third and record
+//! where the morphology changes (jumps, branch points), with the shape on each side.
+//! Lines are independent and run in parallel (rayon); results keep the grid order.
+
+use super::branch::{Branch, EventKind};
+use super::natural::{SweepOptions, natural};
+use super::param::{Range, RangeError, SweepParam};
+use crate::model::{Params, Resolution, TipBc};
+use crate::solver::Solver;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Largest number of solves a diagram may ask for (lines × steps).
+pub const MAX_PHASE_POINTS: usize = 20_000_000;
+
+/// Which diagram: the paper's Fig. 2C (mixed) or Fig. 3 (nonlocal at fixed W_s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum PhaseKind {
+    /// Axes (G, W, A/W) with W_s = W, W_a = 0.
+    Mixed,
+    /// Axes (G, W_a, A/(W_s W_a)) at fixed W_s.
+    Nonlocal { ws: f64 },
+}
+
+/// The axis the continuation runs along.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Along {
+    G,
+    /// The scaled gain (A/W or A/(W_s W_a)).
+    Gain,
+}
+
+/// A full diagram request.
+#[derive(Debug, Clone)]
+pub struct PhaseSpec {
+    pub kind: PhaseKind,
+    pub g: Range,
+    /// W (mixed) or W_a (nonlocal).
+    pub w: Range,
+    /// A/W (mixed) or A/(W_s W_a) (nonlocal).
+    pub gain: Range,
+    pub along: Along,
+    pub bc: TipBc,
+    pub resolution: Resolution,
+}
+
+/// A change of morphology along one line.
+#[derive(Debug, Clone, Serialize)]
+pub struct Transition {
+    pub kind: EventKind,
+    /// Value of the continued axis between the two points.
+    pub at: f64,
+    pub kappa0_before: f64,
+    pub tip_y_before: f64,
+    pub kappa0_after: f64,
+    pub tip_y_after: f64,
+}
+
+/// The outcome of one line of the grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct LineResult {
+    /// Values of the two fixed axes (in the order G, W, gain minus the continued one).
+    pub fixed: [f64; 2],
+    pub points: usize,
+    pub failed: usize,
+    pub transitions: Vec<Transition>,
+    /// Set when the line could not start (no equilibrium at its first point).
+    pub error: Option<String>,
+}
+
+impl PhaseSpec {
+    /// Checks widths and size; errors name the axis.
+    pub fn validate(&self) -> Result<(), RangeError> {
+        let (field, range) = match self.kind {
+            PhaseKind::Mixed => ("W", self.w),
+            PhaseKind::Nonlocal { .. } => ("Wa", self.w),
+        };
+        for v in [range.from, range.to] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(RangeError::OutOfBounds {
+                    field: field.into(),
+                    value: v,
+                    lo: 0.0,
+                    hi: 1.0,
+                });
+            }
+        }
+        if let PhaseKind::Nonlocal { ws } = self.kind
+            && !(ws > 0.0 && ws <= 1.0)
+        {
+            return Err(RangeError::OutOfBounds {
+                field: "Ws".into(),
+                value: ws,
+                lo: 0.0,
+                hi: 1.0,
+            });
+        }
+        let along = self.along_range();
+        if along.count < 2 {
+            return Err(RangeError::Steps(along.count));
+        }
+        let total = self.g.count * self.w.count * self.gain.count;
+        if total > MAX_PHASE_POINTS {
+            return Err(RangeError::Count {
+                field: "grid (lines × steps)".into(),
+                count: total,
+                max: MAX_PHASE_POINTS,
+            });
+        }
+        Ok(())
+    }
+
+    fn along_range(&self) -> Range {
+        match self.along {
+            Along::G => self.g,
+            Along::Gain => self.gain,
+        }
+    }
+
+    /// Parameters at (G, W-axis, gain-axis).
+    pub fn params(&self, g: f64, w: f64, gain: f64) -> Params {
+        let p = match self.kind {
+            PhaseKind::Mixed => Params::kernel(g, gain * w, w, 0.0),
+            PhaseKind::Nonlocal { ws } => Params::kernel(g, gain * ws * w, ws, w),
+        };
+        p.with_bc(self.bc)
+    }
+
+    /// The lines: (fixed values, parameters at each step, continued SweepParam).
+    fn lines(&self) -> Vec<([f64; 2], Vec<Params>)> {
+        let mut out = Vec::new();
+        match self.along {
+            Along::G => {
+                for &w in &self.w.values() {
+                    for &k in &self.gain.values() {
+                        out.push((
+                            [w, k],
+                            self.g
+                                .values()
+                                .iter()
+                                .map(|&g| self.params(g, w, k))
+                                .collect(),
+                        ));
+                    }
+                }
+            }
+            Along::Gain => {
+                for &g in &self.g.values() {
+                    for &w in &self.w.values() {
+                        out.push((
+                            [g, w],
+                            self.gain
+                                .values()
+                                .iter()
+                                .map(|&k| self.params(g, w, k))
+                                .collect(),
+                        ));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    pub fn line_count(&self) -> usize {
+        match self.along {
+            Along::G => self.w.count * self.gain.count,
+            Along::Gain => self.g.count * self.w.count,
+        }
+    }
+
+    /// Runs every line (in parallel), calling `tick` after each; results in grid order.
+    pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<Vec<LineResult>, RangeError> {
+        self.validate()?;
+        let lines = self.lines();
+        let along = self.along;
+        let resolution = self.resolution;
+        Ok(lines
+            .par_iter()
+            .map_init(
+                || Solver::new(resolution),
+                |solver, (fixed, path)| {
+                    let r = run_line(solver, *fixed, path, along);
+                    tick();
+                    r
+                },
+            )
+            .collect())
+    }
+}
+
+fn run_line(solver: &mut Solver, fixed: [f64; 2], path: &[Params], along: Along) -> LineResult {
+    let (param, values): (SweepParam, Vec<f64>) = match along {
+        Along::G => (SweepParam::G, path.iter().map(|p| p.g).collect()),
+        Along::Gain => (SweepParam::A, path.iter().map(|p| p.a).collect()),
+    };
+    let opts = SweepOptions {
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let result = natural(
+        solver,
+        &path[0],
+        param,
+        &values,
+        None,
+        &opts,
+        &mut |_, _| {},
+    );
+    match result {
+        Ok(branch) => LineResult {
+            fixed,
+            points: branch.points.len(),
+            failed: branch.failed_count(),
+            transitions: transitions(&branch),
+            error: None,
+        },
+        Err(e) => LineResult {
+            fixed,
+            points: 0,
+            failed: values.len(),
+            transitions: Vec::new(),
+            error: Some(e.to_string()),
+        },
+    }
+}
+
+/// Each event with the converged points just before and at it.
+fn transitions(branch: &Branch) -> Vec<Transition> {
+    branch
+        .events
+        .iter()
+        .filter(|e| e.index > 0)
+        .map(|e| {
+            let before = branch.points[..e.index].iter().rev().find(|p| p.converged);
+            let after = &branch.points[e.index];
+            Transition {
+                kind: e.kind,
+                at: e.value,
+                kappa0_before: before.map_or(f64::NAN, |p| p.kappa0),
+                tip_y_before: before.map_or(f64::NAN, |p| p.tip_y),
+                kappa0_after: after.kappa0,
+                tip_y_after: after.tip_y,
+            }
+        })
+        .collect()
+}
+
+/// CSV of the transitions (one row each) and of the lines (one row each).
+pub fn phase_csv(spec: &PhaseSpec, lines: &[LineResult]) -> (String, String) {
+    let (a, b, c) = match (spec.kind, spec.along) {
+        (PhaseKind::Mixed, Along::G) => ("W", "AoverW", "G"),
+        (PhaseKind::Mixed, Along::Gain) => ("G", "W", "AoverW"),
+        (PhaseKind::Nonlocal { .. }, Along::G) => ("Wa", "AoverWsWa", "G"),
+        (PhaseKind::Nonlocal { .. }, Along::Gain) => ("G", "Wa", "AoverWsWa"),
+    };
+    let mut tr = format!("{a},{b},kind,{c},kappa0_before,tip_y_before,kappa0_after,tip_y_after\n");
+    let mut summary = format!("{a},{b},points,failed,transitions,error\n");
+    for l in lines {
+        for t in &l.transitions {
+            let kind = match t.kind {
+                EventKind::Jump => "jump",
+                EventKind::Fold => "fold",
+                EventKind::Branch => "branch",
+            };
+            tr.push_str(&format!(
+                "{},{},{kind},{:.10},{:.10},{:.10},{:.10},{:.10}\n",
+                l.fixed[0],
+                l.fixed[1],
+                t.at,
+                t.kappa0_before,
+                t.tip_y_before,
+                t.kappa0_after,
+                t.tip_y_after
+            ));
+        }
+        let err = l.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
+        summary.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            l.fixed[0],
+            l.fixed[1],
+            l.points,
+            l.failed,
+            l.transitions.len(),
+            err
+        ));
+    }
+    (tr, summary)
+}

@@ -1,0 +1,433 @@
+//! The continuation engine: natural and pseudo-arclength branches, folds, jumps and
+//! hysteresis, stability, deflation, phase grids, cancellation and bad input.
+
+use elastica::continuation::*;
+use elastica::{Params, Resolution, Solver, TipBc};
+
+fn grid(from: f64, to: f64, count: usize) -> Vec<f64> {
+    (0..count)
+        .map(|i| from + (to - from) * i as f64 / (count - 1) as f64)
+        .collect()
+}
+
+fn sweep(
+    solver: &mut Solver,
+    base: &Params,
+    param: SweepParam,
+    values: &[f64],
+    start: Option<elastica::Solution>,
+) -> Branch {
+    let opts = SweepOptions {
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    natural(solver, base, param, values, start, &opts, &mut |_, _| {}).unwrap()
+}
+
+const HYSTERESIS: Params = Params {
+    g: 20.0,
+    a: 0.0,
+    ws: 0.3,
+    wa: 0.0,
+    alpha: 0.0,
+    global: false,
+    bc: TipBc::Paper,
+};
+
+#[test]
+fn warm_started_points_equal_independent_solves() {
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(0.5, 1.5, 0.22, 0.0);
+    let values = grid(0.5, 12.0, 24);
+    let b = sweep(&mut solver, &base, SweepParam::G, &values, None);
+    assert!(b.events.is_empty() && b.failed_count() == 0 && !b.partial);
+    for (pt, &g) in b.points.iter().zip(&values) {
+        let cold = Solver::new(Resolution::Fixed(64))
+            .reach(&Params { g, ..base })
+            .unwrap()
+            .0;
+        assert!((pt.kappa0 - cold.kappa0).abs() < 1e-10, "G={g}");
+        assert!((pt.tip_y - cold.tip_y).abs() < 1e-10, "G={g}");
+        assert_eq!(pt.stability.unwrap().unstable, 0);
+    }
+}
+
+#[test]
+fn hysteresis_loop_jumps_at_different_gains_each_way() {
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let down = grid(0.0, -4.0, 401);
+    let b = sweep(&mut solver, &HYSTERESIS, SweepParam::A, &down, None);
+    let jumps: Vec<&Event> = b.events_of(EventKind::Jump).collect();
+    assert_eq!(jumps.len(), 1, "{:?}", b.events);
+    assert!(
+        jumps[0].value < -3.44 && jumps[0].value > -3.47,
+        "{:?}",
+        jumps[0]
+    );
+    let landed = &b.points[jumps[0].index];
+    assert!(landed.jump && landed.kappa0 > 0.0, "{landed:?}");
+    assert!(b.points[jumps[0].index - 1].kappa0 < 0.0);
+    assert!(
+        b.points
+            .iter()
+            .all(|p| p.converged && p.stability.unwrap().unstable == 0)
+    );
+    // sweep back from where it ended
+    let end = b.solutions.last().unwrap().clone().unwrap();
+    let up: Vec<f64> = down.iter().rev().copied().collect();
+    let back = sweep(&mut solver, &HYSTERESIS, SweepParam::A, &up, Some(end));
+    let first = back
+        .events_of(EventKind::Jump)
+        .next()
+        .expect("a jump on the way back");
+    assert!(
+        first.value > -2.39 && first.value < -2.36,
+        "{:?}",
+        back.events
+    );
+    // …and it ends on the branch it started from
+    let (start, stop) = (&b.points[0], back.points.last().unwrap());
+    assert!((start.kappa0 - stop.kappa0).abs() < 1e-8 && (start.tip_y - stop.tip_y).abs() < 1e-8);
+}
+
+#[test]
+fn arclength_goes_around_the_s_curve_and_locates_its_folds() {
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let run = |solver: &mut Solver, steps| {
+        let bounds = ArclengthBounds {
+            from: 0.0,
+            to: -4.0,
+            steps,
+            max_points: 5000,
+        };
+        arclength(
+            solver,
+            &HYSTERESIS,
+            SweepParam::A,
+            bounds,
+            None,
+            &SweepOptions::default(),
+            &mut |_, _| {},
+        )
+        .unwrap()
+    };
+    let coarse = run(&mut solver, 61);
+    let fine = run(&mut solver, 161);
+    for b in [&coarse, &fine] {
+        assert!(!b.partial);
+        assert_eq!(b.events_of(EventKind::Fold).count(), 2, "{:?}", b.events);
+        assert_eq!(b.points.last().unwrap().value, -4.0);
+    }
+    let folds = |b: &Branch| {
+        b.events_of(EventKind::Fold)
+            .map(|e| e.value)
+            .collect::<Vec<_>>()
+    };
+    let (fc, ff) = (folds(&coarse), folds(&fine));
+    for (a, b) in fc.iter().zip(&ff) {
+        assert!((a - b).abs() < 1e-8, "fold located at {a} and {b}");
+    }
+    assert!(
+        (ff[0] + 3.4527).abs() < 1e-3 && (ff[1] + 2.3741).abs() < 1e-3,
+        "{ff:?}"
+    );
+    // stability changes by exactly one eigenvalue across each fold
+    for e in fine.events_of(EventKind::Fold) {
+        let before = fine.points[e.index - 1].stability.unwrap().unstable;
+        let after = fine.points[e.index + 1].stability.unwrap().unstable;
+        assert_eq!((before as i64 - after as i64).abs(), 1, "{e:?}");
+        let at = fine.points[e.index].stability.unwrap();
+        assert!(
+            at.leading.abs() < 1e-4,
+            "leading eigenvalue at the fold: {}",
+            at.leading
+        );
+    }
+    // the middle (returning) part of the S is unstable, the two ends stable
+    let middle = &fine.points[(fine.events[0].index + fine.events[1].index) / 2];
+    assert!(middle.is_unstable());
+    assert!(!fine.points[0].is_unstable() && !fine.points.last().unwrap().is_unstable());
+    // natural continuation jumps within one step of the located folds
+    let down = grid(0.0, -4.0, 401);
+    let nat = sweep(&mut solver, &HYSTERESIS, SweepParam::A, &down, None);
+    let jump = nat.events_of(EventKind::Jump).next().unwrap();
+    assert!(
+        (jump.value - ff[0]).abs() <= 0.01,
+        "{} vs {}",
+        jump.value,
+        ff[0]
+    );
+    // both methods end on the same equilibrium at A = −4
+    let (a, b) = (nat.points.last().unwrap(), fine.points.last().unwrap());
+    assert!(
+        (a.kappa0 - b.kappa0).abs() < 1e-8,
+        "{} {}",
+        a.kappa0,
+        b.kappa0
+    );
+}
+
+#[test]
+fn arclength_points_lie_on_the_natural_branch() {
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+    let bounds = ArclengthBounds {
+        from: 0.0,
+        to: 1.6,
+        steps: 41,
+        max_points: 1000,
+    };
+    let b = arclength(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        bounds,
+        None,
+        &SweepOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert!(b.events.is_empty(), "{:?}", b.events);
+    assert_eq!(b.points.last().unwrap().value, 1.6);
+    for p in &b.points {
+        let check = Solver::new(Resolution::Fixed(64))
+            .reach(&Params { a: p.value, ..base })
+            .unwrap()
+            .0;
+        assert!((p.kappa0 - check.kappa0).abs() < 1e-9, "A={}", p.value);
+        assert!(p.residual < 1e-8);
+    }
+}
+
+#[test]
+fn positive_gains_give_smooth_branches() {
+    // the paper's mixed-regime paths (video 3: A at W = 0.22, video 2: W at A = 1.6)
+    let mut solver = Solver::new(Resolution::Auto);
+    let b = sweep(
+        &mut solver,
+        &Params::kernel(8.0, 0.0, 0.22, 0.0),
+        SweepParam::A,
+        &grid(0.0, 1.6, 33),
+        None,
+    );
+    assert!(
+        b.events.is_empty() && b.failed_count() == 0,
+        "{:?}",
+        b.events
+    );
+    let b = sweep(
+        &mut solver,
+        &Params::kernel(8.0, 1.6, 1.0, 0.0),
+        SweepParam::Ws,
+        &grid(1.0, 0.05, 40),
+        None,
+    );
+    assert!(
+        b.events.is_empty() && b.failed_count() == 0,
+        "{:?}",
+        b.events
+    );
+    // and a unique equilibrium
+    let mut s64 = Solver::new(Resolution::Fixed(64));
+    let found = equilibria(&mut s64, &Params::kernel(8.0, 1.5, 0.22, 0.0)).unwrap();
+    assert_eq!(
+        found.len(),
+        1,
+        "{:?}",
+        found.iter().map(|e| e.summary()).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn deflation_finds_the_three_equilibria() {
+    let mut solver = Solver::new(Resolution::Fixed(32));
+    let p = Params::kernel(8.0, -1.6, 0.45, 0.0).with_bc(TipBc::Moment);
+    let found = equilibria(&mut solver, &p).unwrap();
+    let stable = found
+        .iter()
+        .find(|e| (e.solution.kappa0 + 3.94).abs() < 0.01)
+        .expect("the stable sagging state");
+    let curled = found
+        .iter()
+        .find(|e| e.solution.kappa0.abs() < 0.1)
+        .expect("the curled-up state");
+    assert_eq!(stable.stability.unwrap().unstable, 0);
+    assert!(curled.stability.unwrap().unstable >= 1);
+    assert!(
+        curled.solution.tip_y > 0.3,
+        "tip curls up: {}",
+        curled.solution.tip_y
+    );
+    for e in [stable, curled] {
+        assert!(e.solution.residual <= 1e-10, "{}", e.solution.residual);
+        // the same equilibrium on a finer grid
+        let fine = Solver::new(Resolution::Fixed(64))
+            .solve(&p, Some(&e.solution))
+            .unwrap();
+        assert!((fine.kappa0 - e.solution.kappa0).abs() < 1e-8);
+    }
+    assert!(
+        found
+            .iter()
+            .any(|e| (e.solution.kappa0 + 5.2).abs() < 0.1 && e.stability.unwrap().unstable >= 1)
+    );
+    // all distinct
+    for (i, a) in found.iter().enumerate() {
+        for b in &found[i + 1..] {
+            assert!((a.solution.kappa0 - b.solution.kappa0).abs() > 1e-6);
+        }
+    }
+}
+
+#[test]
+fn global_regime_kappa0_grows_with_alpha() {
+    let mut solver = Solver::new(Resolution::Fixed(48));
+    let b = sweep(
+        &mut solver,
+        &Params::global(2.5, 0.0),
+        SweepParam::Alpha,
+        &grid(0.0, 10.0, 41),
+        None,
+    );
+    assert!(b.failed_count() == 0 && b.events.is_empty());
+    assert!(b.points.windows(2).all(|w| w[1].kappa0 > w[0].kappa0));
+}
+
+#[test]
+fn unreachable_points_are_recorded_not_faked() {
+    let mut solver = Solver::new(Resolution::Fixed(32));
+    let b = sweep(
+        &mut solver,
+        &Params::kernel(1.0, 0.0, 0.0, 0.0),
+        SweepParam::A,
+        &grid(-0.5, -1.5, 11),
+        None,
+    );
+    let singular = b
+        .points
+        .iter()
+        .find(|p| (p.value + 1.0).abs() < 1e-12)
+        .unwrap();
+    assert!(!singular.converged && singular.kappa0.is_nan());
+    assert!(b.points[0].converged);
+}
+
+#[test]
+fn cancellation_leaves_a_valid_partial_branch_and_points_stream() {
+    let mut solver = Solver::new(Resolution::Fixed(48));
+    let cancel = CancelToken::new();
+    let opts = SweepOptions {
+        cancel: Some(cancel.clone()),
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let mut seen = Vec::new();
+    let b = natural(
+        &mut solver,
+        &Params::kernel(0.1, 1.0, 0.2, 0.0),
+        SweepParam::G,
+        &grid(0.1, 8.0, 100),
+        None,
+        &opts,
+        &mut |p, _| {
+            seen.push(p.value);
+            if seen.len() == 10 {
+                cancel.cancel();
+            }
+        },
+    )
+    .unwrap();
+    assert!(b.partial);
+    assert_eq!(b.points.len(), 10);
+    assert_eq!(seen, b.points.iter().map(|p| p.value).collect::<Vec<_>>());
+    assert!(b.points.iter().all(|p| p.converged));
+}
+
+#[test]
+fn bad_sweeps_are_named_errors() {
+    let e = "Q".parse::<SweepParam>().unwrap_err().to_string();
+    assert!(e.contains("Q") && e.contains("G, A, Ws, Wa, alpha"), "{e}");
+    let mut solver = Solver::new(Resolution::Fixed(32));
+    let base = Params::kernel(1.0, 0.0, 0.2, 0.0);
+    let run = |solver: &mut Solver, param, values: &[f64]| {
+        natural(
+            solver,
+            &base,
+            param,
+            values,
+            None,
+            &SweepOptions::default(),
+            &mut |_, _| {},
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    assert!(run(&mut solver, SweepParam::G, &[1.0]).contains("steps"));
+    assert!(run(&mut solver, SweepParam::Alpha, &[0.0, 1.0]).contains("global"));
+    let e = run(&mut solver, SweepParam::Ws, &[0.5, 1.5]);
+    assert!(e.contains("Ws") && e.contains("1.5"), "{e}");
+    let e = run(&mut solver, SweepParam::G, &[0.0, f64::NAN]);
+    assert!(e.contains('G') && e.contains("NaN"), "{e}");
+    let big = PhaseSpec {
+        kind: PhaseKind::Mixed,
+        g: Range::parse("G", "0:1:1000").unwrap(),
+        w: Range::parse("W", "0.1:1:1000").unwrap(),
+        gain: Range::parse("AoverW", "0:1:1000").unwrap(),
+        along: Along::G,
+        bc: TipBc::Paper,
+        resolution: Resolution::Fixed(32),
+    };
+    assert!(big.validate().unwrap_err().to_string().contains("grid"));
+    let wide = PhaseSpec {
+        w: Range::parse("W", "0.1:2:5").unwrap(),
+        g: Range::parse("G", "0:1:5").unwrap(),
+        ..big
+    };
+    assert!(wide.validate().unwrap_err().to_string().contains('W'));
+}
+
+#[test]
+fn phase_grid_is_deterministic_and_finds_the_negative_gain_transitions() {
+    let spec = PhaseSpec {
+        kind: PhaseKind::Mixed,
+        g: Range::parse("G", "0.5:30:60").unwrap(),
+        w: Range::parse("W", "0.2").unwrap(),
+        gain: Range::parse("AoverW", "-13:0:5").unwrap(),
+        along: Along::G,
+        bc: TipBc::Paper,
+        resolution: Resolution::Fixed(48),
+    };
+    let a = spec.run(&|| {}).unwrap();
+    let b = spec.run(&|| {}).unwrap();
+    assert_eq!(phase_csv(&spec, &a), phase_csv(&spec, &b));
+    assert_eq!(a.len(), 5);
+    // A/W = 0 (no feedback) and −3.25 are smooth; the strongest negative gain is not
+    assert!(a[4].transitions.is_empty() && a[3].transitions.is_empty());
+    let strongest = &a[0];
+    assert!(
+        strongest
+            .transitions
+            .iter()
+            .any(|t| t.kind == EventKind::Jump && t.at > 15.0),
+        "{strongest:?}"
+    );
+    for t in &strongest.transitions {
+        assert!(
+            (t.kappa0_before - t.kappa0_after).abs() > 1e-3,
+            "a jump changes the shape: {t:?}"
+        );
+    }
+    // positive gains: none
+    let positive = PhaseSpec {
+        gain: Range::parse("AoverW", "0:5:6").unwrap(),
+        g: Range::parse("G", "0.1:8:30").unwrap(),
+        ..spec
+    };
+    assert!(
+        positive
+            .run(&|| {})
+            .unwrap()
+            .iter()
+            .all(|l| l.transitions.is_empty() && l.failed == 0)
+    );
+}
