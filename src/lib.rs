@@ -9,8 +9,11 @@ pub mod continuation;
 pub mod model;
 pub mod solver;
 pub mod spectral;
+pub mod view;
 
 pub use model::{Params, Regime, Resolution, TipBc};
 pub use solver::{Solution, SolveError, Solver};
+pub mod app;
 pub mod cli;
 pub mod output;
+pub mod render;

@@ -13,6 +13,7 @@ macro_rules! say_raw {
 mod bench;
 mod equilibria;
 mod phase;
+mod render;
 mod solve;
 mod sweep;
 
@@ -30,6 +31,15 @@ use clap::{Args, Parser, Subcommand};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// (window) Close after this many frames with a solution on screen (tests, demos).
+    #[arg(long, global = false)]
+    pub quit_after: Option<usize>,
+    /// (window) Save a screenshot of the window to this PNG before closing (needs --quit-after).
+    #[arg(long)]
+    pub screenshot: Option<std::path::PathBuf>,
+    /// (window) Start from the default settings instead of the saved ones.
+    #[arg(long)]
+    pub fresh: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -42,6 +52,8 @@ pub enum Command {
     Equilibria(equilibria::EquilibriaArgs),
     /// Transition points over a parameter grid (paper Fig. 2C / Fig. 3).
     Phase(phase::PhaseArgs),
+    /// PNG frame sequences from a scenario file, in place of the paper's videos.
+    Render(render::RenderArgs),
     /// Time the standard cases; one JSON line per case.
     Bench(bench::BenchArgs),
 }
@@ -127,11 +139,17 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Sweep(args)) => sweep::run(&args),
         Some(Command::Equilibria(args)) => equilibria::run(&args),
         Some(Command::Phase(args)) => phase::run(&args),
+        Some(Command::Render(args)) => render::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         None => {
-            anyhow::bail!(
-                "no subcommand given; try `elastica solve --G 8 --A 1.5 --Ws 0.22` or `elastica --help`"
-            )
+            if cli.screenshot.is_some() && cli.quit_after.is_none() {
+                anyhow::bail!("--screenshot needs --quit-after N (the frame at which to take it)");
+            }
+            let autopilot = cli.quit_after.map(|frames| crate::app::Autopilot {
+                frames,
+                screenshot: cli.screenshot.clone(),
+            });
+            crate::app::run_window(autopilot, cli.fresh)
         }
     }
 }

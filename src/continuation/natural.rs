@@ -86,6 +86,14 @@ pub fn natural(
             branch.solutions.push(None);
             continue;
         }
+        // A path that turns back (e.g. a hysteresis loop 0 → −4 → 0) must not extrapolate
+        // the secant across the turn.
+        if prev
+            .as_ref()
+            .is_some_and(|(pv, _)| (v - cur_v) * (cur_v - pv) < 0.0)
+        {
+            prev = None;
+        }
         match advance(solver, base, param, (cur_v, &cur), prev.as_ref(), v, opts) {
             Ok((sol, jumped, sub_prev)) => {
                 let det_flip = cur.det_sign * sol.det_sign < 0.0;

@@ -1,0 +1,229 @@
+//! The explorer's settings: what the sliders hold, persisted between runs and loadable
+//! from preset files. Plain data; converts to model `Params`.
+
+use crate::continuation::SweepParam;
+use crate::model::{Params, Regime, Resolution, TipBc};
+use crate::view::ColorBy;
+use serde::{Deserialize, Serialize};
+
+/// Slider ranges (editable ends) for one parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SliderRange {
+    pub min: f64,
+    pub max: f64,
+}
+
+/// Everything the window lets the user set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    pub regime: Regime,
+    #[serde(rename = "G")]
+    pub g: f64,
+    #[serde(rename = "A")]
+    pub a: f64,
+    #[serde(rename = "Ws")]
+    pub ws: f64,
+    #[serde(rename = "Wa")]
+    pub wa: f64,
+    pub alpha: f64,
+    pub bc: TipBc,
+    pub auto_n: bool,
+    #[serde(rename = "N")]
+    pub n: usize,
+    /// The parameter the branch plots run over.
+    pub x_axis: String,
+    pub ranges: [SliderRange; 5],
+    pub color_by: ColorBy,
+    pub dark: bool,
+    pub play_speed: f64,
+    pub branch_steps: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            regime: Regime::Mixed,
+            g: 8.0,
+            a: 1.5,
+            ws: 0.22,
+            wa: 0.0,
+            alpha: 0.0,
+            bc: TipBc::Paper,
+            auto_n: false,
+            n: 64,
+            x_axis: "G".into(),
+            ranges: [
+                SliderRange {
+                    min: -10.0,
+                    max: 50.0,
+                },
+                SliderRange {
+                    min: -5.0,
+                    max: 60.0,
+                },
+                SliderRange { min: 0.0, max: 1.0 },
+                SliderRange { min: 0.0, max: 1.0 },
+                SliderRange {
+                    min: -10.0,
+                    max: 10.0,
+                },
+            ],
+            color_by: ColorBy::Curvature,
+            dark: false,
+            play_speed: 0.2,
+            branch_steps: 121,
+        }
+    }
+}
+
+impl Settings {
+    /// Index of a parameter in `ranges`.
+    pub fn range_index(p: SweepParam) -> usize {
+        match p {
+            SweepParam::G => 0,
+            SweepParam::A => 1,
+            SweepParam::Ws => 2,
+            SweepParam::Wa => 3,
+            SweepParam::Alpha => 4,
+        }
+    }
+
+    pub fn range(&self, p: SweepParam) -> SliderRange {
+        self.ranges[Self::range_index(p)]
+    }
+
+    pub fn x_param(&self) -> SweepParam {
+        self.x_axis.parse().unwrap_or(SweepParam::G)
+    }
+
+    pub fn get(&self, p: SweepParam) -> f64 {
+        p.get(&self.params())
+    }
+
+    pub fn set(&mut self, p: SweepParam, v: f64) {
+        match p {
+            SweepParam::G => self.g = v,
+            SweepParam::A => self.a = v,
+            SweepParam::Ws => self.ws = v,
+            SweepParam::Wa => self.wa = v,
+            SweepParam::Alpha => self.alpha = v,
+        }
+    }
+
+    /// Makes the widths agree with the chosen regime (local: both 0; mixed: only W_s;
+    /// nonlocal: both positive).
+    pub fn enforce_regime(&mut self) {
+        match self.regime {
+            Regime::Local => {
+                self.ws = 0.0;
+                self.wa = 0.0;
+            }
+            Regime::Mixed => {
+                if self.ws <= 0.0 {
+                    self.ws = 0.2;
+                }
+                self.wa = 0.0;
+            }
+            Regime::Nonlocal => {
+                if self.ws <= 0.0 {
+                    self.ws = 0.1;
+                }
+                if self.wa <= 0.0 {
+                    self.wa = 0.3;
+                }
+            }
+            Regime::Global => {}
+        }
+        let allowed = self.allowed_axes();
+        if !allowed.contains(&self.x_param()) {
+            self.x_axis = "G".into();
+        }
+    }
+
+    /// Parameters a slider (and the branch plot) can vary in this regime.
+    pub fn allowed_axes(&self) -> Vec<SweepParam> {
+        match self.regime {
+            Regime::Local => vec![SweepParam::G, SweepParam::A],
+            Regime::Mixed => vec![SweepParam::G, SweepParam::A, SweepParam::Ws],
+            Regime::Nonlocal => vec![SweepParam::G, SweepParam::A, SweepParam::Ws, SweepParam::Wa],
+            Regime::Global => vec![SweepParam::G, SweepParam::Alpha],
+        }
+    }
+
+    pub fn params(&self) -> Params {
+        Params {
+            g: self.g,
+            a: self.a,
+            ws: if self.regime == Regime::Local {
+                0.0
+            } else {
+                self.ws
+            },
+            wa: if matches!(self.regime, Regime::Local | Regime::Mixed) {
+                0.0
+            } else {
+                self.wa
+            },
+            alpha: self.alpha,
+            global: self.regime == Regime::Global,
+            bc: self.bc,
+        }
+    }
+
+    pub fn resolution(&self) -> Resolution {
+        if self.auto_n {
+            Resolution::Auto
+        } else {
+            Resolution::Fixed(self.n.clamp(crate::model::MIN_N, crate::model::MAX_N))
+        }
+    }
+}
+
+/// A named starting point from `assets/presets/*.toml`.
+#[derive(Debug, Clone, Deserialize)]
+pub struct Preset {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub settings: Settings,
+}
+
+/// The presets shipped with the program (the files are compiled in, so the binary works
+/// from any folder).
+pub fn builtin_presets() -> Vec<Preset> {
+    let files = [
+        include_str!("../../assets/presets/passive-sag.toml"),
+        include_str!("../../assets/presets/straightened.toml"),
+        include_str!("../../assets/presets/curled-up.toml"),
+        include_str!("../../assets/presets/snap-and-hysteresis.toml"),
+        include_str!("../../assets/presets/fig2a.toml"),
+        include_str!("../../assets/presets/fig2b.toml"),
+        include_str!("../../assets/presets/si-video-1.toml"),
+        include_str!("../../assets/presets/si-video-2.toml"),
+        include_str!("../../assets/presets/si-video-3.toml"),
+    ];
+    files
+        .iter()
+        .filter_map(|t| toml::from_str(t).ok())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_parses_and_is_valid() {
+        let presets = builtin_presets();
+        assert_eq!(presets.len(), 9);
+        for p in presets {
+            let mut s = p.settings.clone();
+            s.enforce_regime();
+            assert_eq!(s.params().regime(), p.settings.regime, "{}", p.name);
+            s.params()
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", p.name));
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! The explorer's solver thread. The window sends requests over one crossbeam channel
+//! and reads answers from another; the worker always serves the newest request of each
+//! kind (latest wins, so a drag never builds a queue), warm-starts from the nearest
+//! converged solution, streams branch points as they are found, and calls a waker (the
+//! window's request_repaint) after each answer. It never sees egui.
+
+use crate::continuation::{
+    BranchPoint, CancelToken, SweepOptions, SweepParam, natural, stability_at,
+};
+use crate::model::{Params, Resolution};
+use crate::solver::{Solution, Solver};
+use crate::view::ShapeView;
+use crossbeam_channel::{Receiver, Sender, TryRecvError};
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+/// What the window asks for.
+#[derive(Debug, Clone)]
+pub enum Request {
+    /// The equilibrium at one point.
+    Solve {
+        id: u64,
+        params: Params,
+        resolution: Resolution,
+    },
+    /// The branch over one parameter's range at the other parameters' values.
+    Branch {
+        id: u64,
+        base: Params,
+        param: SweepParam,
+        from: f64,
+        to: f64,
+        steps: usize,
+        resolution: Resolution,
+    },
+    Shutdown,
+}
+
+/// What the worker answers.
+#[derive(Debug, Clone)]
+pub enum Reply {
+    Solved {
+        id: u64,
+        shape: Box<ShapeView>,
+        micros: f64,
+    },
+    Failed {
+        id: u64,
+        params: Params,
+        message: String,
+    },
+    /// A branch computation (re)starts: forget earlier points of this id.
+    BranchStarted {
+        id: u64,
+        param: SweepParam,
+    },
+    BranchPoint {
+        id: u64,
+        point: BranchPoint,
+    },
+    BranchDone {
+        id: u64,
+        partial: bool,
+    },
+}
+
+/// Largest grid on which a live solve is also classified (eigenvalues cost O(N³)).
+const LIVE_STABILITY_MAX_N: usize = 200;
+const SHAPE_SAMPLES: usize = 300;
+
+/// Handle to the worker thread.
+pub struct Worker {
+    tx: Sender<Request>,
+    rx: Receiver<Reply>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Worker {
+    /// Starts the thread; `waker` is called after every reply.
+    pub fn spawn(waker: impl Fn() + Send + 'static) -> Self {
+        let (tx, requests) = crossbeam_channel::unbounded();
+        let (replies, rx) = crossbeam_channel::unbounded();
+        let handle = std::thread::Builder::new()
+            .name("elastica-solver".into())
+            .spawn(move || State::new(requests, replies, Box::new(waker)).run())
+            .expect("spawning the solver thread");
+        Self {
+            tx,
+            rx,
+            handle: Some(handle),
+        }
+    }
+
+    pub fn send(&self, r: Request) {
+        let _ = self.tx.send(r);
+    }
+
+    /// The next reply, if one is waiting (never blocks).
+    pub fn try_recv(&self) -> Option<Reply> {
+        self.rx.try_recv().ok()
+    }
+
+    /// Waits up to `timeout` for a reply (for tests and headless use).
+    pub fn recv_timeout(&self, timeout: std::time::Duration) -> Option<Reply> {
+        self.rx.recv_timeout(timeout).ok()
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        let _ = self.tx.send(Request::Shutdown);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+struct State {
+    requests: Receiver<Request>,
+    replies: Sender<Reply>,
+    waker: Box<dyn Fn() + Send>,
+    solver: Solver,
+    last: Option<Solution>,
+    /// Converged solutions of the current branch, by parameter value.
+    branch: Vec<(f64, Solution)>,
+    branch_param: Option<(SweepParam, Params)>,
+    pending_solve: Option<Request>,
+    pending_branch: Option<Request>,
+    shutdown: bool,
+}
+
+impl State {
+    fn new(
+        requests: Receiver<Request>,
+        replies: Sender<Reply>,
+        waker: Box<dyn Fn() + Send>,
+    ) -> Self {
+        Self {
+            requests,
+            replies,
+            waker,
+            solver: Solver::new(Resolution::Fixed(64)),
+            last: None,
+            branch: Vec::new(),
+            branch_param: None,
+            pending_solve: None,
+            pending_branch: None,
+            shutdown: false,
+        }
+    }
+
+    fn absorb(&mut self, r: Request) {
+        match r {
+            Request::Solve { .. } => self.pending_solve = Some(r),
+            Request::Branch { .. } => self.pending_branch = Some(r),
+            Request::Shutdown => self.shutdown = true,
+        }
+    }
+
+    /// Takes everything waiting; returns false when the window is gone.
+    fn drain(&mut self) -> bool {
+        loop {
+            match self.requests.try_recv() {
+                Ok(r) => self.absorb(r),
+                Err(TryRecvError::Empty) => return true,
+                Err(TryRecvError::Disconnected) => return false,
+            }
+        }
+    }
+
+    fn reply(&self, r: Reply) {
+        let _ = self.replies.send(r);
+        (self.waker)();
+    }
+
+    fn run(mut self) {
+        loop {
+            if self.pending_solve.is_none() && self.pending_branch.is_none() {
+                match self.requests.recv() {
+                    Ok(r) => self.absorb(r),
+                    Err(_) => return,
+                }
+            }
+            if !self.drain() || self.shutdown {
+                return;
+            }
+            if let Some(Request::Solve {
+                id,
+                params,
+                resolution,
+            }) = self.pending_solve.take()
+            {
+                self.serve_solve(id, params, resolution);
+                continue;
+            }
+            if let Some(Request::Branch {
+                id,
+                base,
+                param,
+                from,
+                to,
+                steps,
+                resolution,
+            }) = self.pending_branch.take()
+            {
+                self.serve_branch(id, base, param, (from, to, steps), resolution);
+            }
+        }
+    }
+
+    /// Warm start from the nearest branch solution (same other parameters) or the last one.
+    fn guess_for(&self, p: &Params) -> Option<&Solution> {
+        let on_branch = self.branch_param.and_then(|(param, base)| {
+            (param.set(&base, param.get(p)) == *p).then(|| {
+                let v = param.get(p);
+                self.branch
+                    .iter()
+                    .min_by(|a, b| (a.0 - v).abs().total_cmp(&(b.0 - v).abs()))
+                    .map(|(_, s)| s)
+            })?
+        });
+        on_branch.or(self.last.as_ref())
+    }
+
+    fn serve_solve(&mut self, id: u64, params: Params, resolution: Resolution) {
+        let started = Instant::now();
+        self.solver.resolution = resolution;
+        let guess = self.guess_for(&params).cloned();
+        let result = match guess.map(|g| self.solver.solve(&params, Some(&g))) {
+            Some(Ok(sol)) => Ok(sol),
+            _ => self.solver.reach(&params).map(|(s, _)| s),
+        };
+        match result {
+            Ok(sol) => {
+                let stability = (sol.n <= LIVE_STABILITY_MAX_N)
+                    .then(|| stability_at(&mut self.solver, &sol))
+                    .flatten();
+                let shape = ShapeView::from_solution(
+                    &sol,
+                    SHAPE_SAMPLES,
+                    stability.map(|s| s.unstable == 0),
+                );
+                self.last = Some(sol);
+                let micros = started.elapsed().as_secs_f64() * 1e6;
+                self.reply(Reply::Solved {
+                    id,
+                    shape: Box::new(shape),
+                    micros,
+                });
+            }
+            Err(e) => self.reply(Reply::Failed {
+                id,
+                params,
+                message: e.to_string(),
+            }),
+        }
+    }
+
+    fn serve_branch(
+        &mut self,
+        id: u64,
+        base: Params,
+        param: SweepParam,
+        (from, to, steps): (f64, f64, usize),
+        resolution: Resolution,
+    ) {
+        let cancel = CancelToken::new();
+        let opts = SweepOptions {
+            cancel: Some(cancel.clone()),
+            keep_solutions: false,
+            ..SweepOptions::default()
+        };
+        let values: Vec<f64> = (0..steps.max(2))
+            .map(|i| from + (to - from) * i as f64 / (steps.max(2) - 1) as f64)
+            .collect();
+        let mut solver = Solver::new(resolution);
+        self.branch.clear();
+        self.branch_param = Some((param, base));
+        self.reply(Reply::BranchStarted { id, param });
+        let start = param.set(&base, from);
+        let result = natural(
+            &mut solver,
+            &start,
+            param,
+            &values,
+            None,
+            &opts,
+            &mut |pt, sol| {
+                self.reply(Reply::BranchPoint {
+                    id,
+                    point: pt.clone(),
+                });
+                if let Some(s) = sol {
+                    self.branch.push((pt.value, s.clone()));
+                }
+                // Live solves are answered between branch steps; a newer branch (or the window
+                // closing) cancels this one.
+                if !self.drain() {
+                    self.shutdown = true;
+                }
+                if self.pending_branch.is_some() || self.shutdown {
+                    cancel.cancel();
+                }
+                if let Some(Request::Solve {
+                    id,
+                    params,
+                    resolution,
+                }) = self.pending_solve.take()
+                {
+                    self.serve_solve(id, params, resolution);
+                }
+            },
+        );
+        let partial = result.as_ref().map(|b| b.partial).unwrap_or(true);
+        if let Err(e) = result {
+            self.reply(Reply::Failed {
+                id,
+                params: base,
+                message: e.to_string(),
+            });
+        }
+        self.reply(Reply::BranchDone { id, partial });
+    }
+}

@@ -1,0 +1,73 @@
+//! `elastica render`: PNG frames (and data.csv, optionally a GIF) from a scenario file.
+
+use crate::render::{RenderSettings, Scenario, render};
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scenario file (see assets/scenarios/).
+    pub scenario: PathBuf,
+    /// Output folder for frame_00000.png … and data.csv (must be empty unless --force).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub width: Option<u32>,
+    #[arg(long)]
+    pub height: Option<u32>,
+    #[arg(long)]
+    pub fps: Option<u32>,
+    /// Also write an animated GIF here.
+    #[arg(long)]
+    pub gif: Option<PathBuf>,
+    /// Overwrite frames in a non-empty folder.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(args: &RenderArgs) -> Result<()> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let settings = RenderSettings {
+        out: args.out.clone(),
+        width: args.width.unwrap_or(scenario.width),
+        height: args.height.unwrap_or(scenario.height),
+        fps: args.fps.unwrap_or(scenario.fps),
+        gif: args.gif.clone(),
+        force: args.force,
+        progress: true,
+    };
+    if !(1..=240).contains(&settings.fps) {
+        anyhow::bail!("--fps must be between 1 and 240, got {}", settings.fps);
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // A second handler cannot be installed in the same process; then Ctrl-C just kills,
+    // which still leaves only complete frames (each is renamed into place).
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let report = render(&scenario, &settings, Some(stop))?;
+    say!(
+        "{} frames written to {} in {:.1} s ({:.1} frames/s, {}){}",
+        report.frames,
+        settings.out.display(),
+        report.seconds,
+        report.frames as f64 / report.seconds.max(1e-9),
+        report.adapter,
+        if report.interrupted {
+            " — interrupted"
+        } else {
+            ""
+        }
+    );
+    if let Some(gif) = &settings.gif {
+        say!("GIF: {}", gif.display());
+    }
+    say!(
+        "MP4: ffmpeg -framerate {} -i {}/frame_%05d.png -c:v libx264 -pix_fmt yuv420p out.mp4",
+        settings.fps,
+        settings.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,10 @@
+//! Headless rendering: scenario files, an offscreen egui/wgpu target, and the frame
+//! sequences that stand in for the paper's SI videos.
+
+mod frames;
+mod offscreen;
+mod scenario;
+
+pub use frames::{RenderReport, RenderSettings, data_csv, encode_png, prepare_dir, render};
+pub use offscreen::{Offscreen, RenderError};
+pub use scenario::{MAX_FRAMES, Scenario, ScenarioError};

@@ -1,0 +1,14 @@
+//! Drawing code shared by the explorer window and the headless renderer: the rod, the
+//! branch plots and the profiles, all from plain data (no solver, no matrices).
+
+mod colors;
+mod frame;
+mod plots;
+mod rod;
+mod shape;
+
+pub use colors::{Palette, diverging};
+pub use frame::{VideoFrame, video_frame};
+pub use plots::{BranchPlot, Observable, branch_plot, profiles_plot};
+pub use rod::{ColorBy, RodStyle, draw_rod};
+pub use shape::ShapeView;

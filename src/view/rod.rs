@@ -1,0 +1,255 @@
+//! The rod in equal aspect, in units of L: the clamp wall at the origin, a gravity arrow,
+//! the centreline coloured by curvature or actuation moment (with a colour bar), the
+//! kernel footprints along it, and the previous shape as a faint ghost.
+
+use super::colors::{Palette, diverging};
+use super::shape::ShapeView;
+use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2, vec2};
+use serde::{Deserialize, Serialize};
+
+/// What colours the rod.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorBy {
+    #[default]
+    Curvature,
+    Moment,
+}
+
+/// How to draw the rod.
+#[derive(Debug, Clone, Copy)]
+pub struct RodStyle {
+    pub color_by: ColorBy,
+    /// Draw the shape grey (its solve did not converge).
+    pub greyed: bool,
+    pub show_footprint: bool,
+    pub palette: Palette,
+    /// Rod thickness in points.
+    pub thickness: f32,
+}
+
+impl Default for RodStyle {
+    fn default() -> Self {
+        Self {
+            color_by: ColorBy::Curvature,
+            greyed: false,
+            show_footprint: true,
+            palette: Palette::default(),
+            thickness: 6.0,
+        }
+    }
+}
+
+/// World window shown: the rod (length 1) stays inside whatever it does.
+const WORLD: Rect = Rect {
+    min: pos2(-1.1, -1.1),
+    max: pos2(1.15, 1.1),
+};
+
+/// Paints into a `size` area of `ui` (the available space when `size` is None).
+pub fn draw_rod(
+    ui: &mut Ui,
+    size: Option<Vec2>,
+    shape: Option<&ShapeView>,
+    ghost: Option<&ShapeView>,
+    style: &RodStyle,
+) {
+    let size = size.unwrap_or_else(|| ui.available_size());
+    let (response, painter) = ui.allocate_painter(size, Sense::hover());
+    let rect = response.rect;
+    let bar_width = 56.0;
+    let plot_rect = Rect::from_min_max(rect.min, pos2(rect.max.x - bar_width, rect.max.y));
+    let scale = (plot_rect.width() / WORLD.width()).min(plot_rect.height() / WORLD.height());
+    let centre = plot_rect.center();
+    let world_centre = WORLD.center();
+    let to_screen = |x: f64, y: f64| -> Pos2 {
+        pos2(
+            centre.x + (x as f32 - world_centre.x) * scale,
+            centre.y - (y as f32 - world_centre.y) * scale,
+        )
+    };
+    let visuals = ui.visuals().clone();
+    let ink = visuals.text_color();
+    let faint = visuals.weak_text_color();
+    // horizontal reference line y = 0
+    painter.add(Shape::dashed_line(
+        &[to_screen(0.0, 0.0), to_screen(1.1, 0.0)],
+        Stroke::new(1.0, faint),
+        6.0,
+        4.0,
+    ));
+    // clamp wall with hatching
+    let (top, bottom) = (to_screen(0.0, 0.18), to_screen(0.0, -0.18));
+    painter.line_segment([top, bottom], Stroke::new(3.0, ink));
+    let hatch = 0.045 * scale;
+    let mut y = top.y;
+    while y < bottom.y {
+        painter.line_segment(
+            [pos2(top.x, y), pos2(top.x - hatch, y + hatch)],
+            Stroke::new(1.0, ink),
+        );
+        y += hatch * 0.8;
+    }
+    // gravity arrow
+    let a0 = to_screen(-0.85, 0.9);
+    let a1 = to_screen(-0.85, 0.55);
+    painter.arrow(a0, a1 - a0, Stroke::new(2.0, ink));
+    painter.text(
+        a0 + vec2(10.0, 8.0),
+        Align2::LEFT_TOP,
+        "g",
+        FontId::proportional(16.0),
+        ink,
+    );
+    if let Some(g) = ghost {
+        let pts: Vec<Pos2> =
+            g.x.iter()
+                .zip(&g.y)
+                .map(|(&x, &y)| to_screen(x, y))
+                .collect();
+        painter.add(Shape::line(
+            pts,
+            Stroke::new(style.thickness * 0.6, faint.gamma_multiply(0.5)),
+        ));
+    }
+    let Some(shape) = shape else {
+        painter.text(
+            plot_rect.center(),
+            Align2::CENTER_CENTER,
+            "no equilibrium yet",
+            FontId::proportional(16.0),
+            faint,
+        );
+        return;
+    };
+    let field = match style.color_by {
+        ColorBy::Curvature => &shape.kappa,
+        ColorBy::Moment => &shape.moment,
+    };
+    let range = field.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
+    if style.show_footprint {
+        footprint(&painter, shape, &to_screen, scale, style);
+    }
+    let pts: Vec<Pos2> = shape
+        .x
+        .iter()
+        .zip(&shape.y)
+        .map(|(&x, &y)| to_screen(x, y))
+        .collect();
+    for (i, w) in pts.windows(2).enumerate() {
+        let c = if style.greyed {
+            faint
+        } else {
+            diverging(0.5 * (field[i] + field[i + 1]) / range)
+        };
+        painter.line_segment([w[0], w[1]], Stroke::new(style.thickness, c));
+    }
+    // round caps so the segments join smoothly, and the tip
+    for (i, p) in pts.iter().enumerate().skip(1) {
+        let c = if style.greyed {
+            faint
+        } else {
+            diverging(field[i] / range)
+        };
+        painter.circle_filled(*p, style.thickness * 0.5, c);
+    }
+    if let Some(tip) = pts.last() {
+        painter.circle_stroke(*tip, style.thickness * 0.9, Stroke::new(1.5, ink));
+    }
+    colour_bar(
+        &painter,
+        Rect::from_min_max(
+            pos2(rect.max.x - bar_width + 8.0, rect.min.y + 30.0),
+            pos2(rect.max.x - bar_width + 22.0, rect.max.y - 30.0),
+        ),
+        range,
+        style,
+        ink,
+    );
+}
+
+/// The arcs s ∈ [½ − W/2, ½ + W/2] over which one sensor (green) and one actuator
+/// (orange) average, drawn as translucent bands along the rod.
+fn footprint(
+    painter: &egui::Painter,
+    shape: &ShapeView,
+    to_screen: &dyn Fn(f64, f64) -> Pos2,
+    scale: f32,
+    style: &RodStyle,
+) {
+    let p = &shape.params;
+    if p.global {
+        return;
+    }
+    for (w, color, width) in [
+        (p.ws, style.palette.sensing, 4.0),
+        (p.wa, style.palette.actuation, 2.6),
+    ] {
+        if w <= 0.0 {
+            continue;
+        }
+        let (lo, hi) = ((0.5 - w / 2.0).max(0.0), (0.5 + w / 2.0).min(1.0));
+        let pts: Vec<Pos2> = shape
+            .s
+            .iter()
+            .zip(shape.x.iter().zip(&shape.y))
+            .filter(|(s, _)| **s >= lo && **s <= hi)
+            .map(|(_, (&x, &y))| to_screen(x, y))
+            .collect();
+        if pts.len() >= 2 {
+            painter.add(Shape::line(
+                pts,
+                Stroke::new(style.thickness * width, color),
+            ));
+        }
+    }
+    let _ = scale;
+}
+
+fn colour_bar(painter: &egui::Painter, bar: Rect, range: f64, style: &RodStyle, ink: Color32) {
+    let steps = 48;
+    for k in 0..steps {
+        let t0 = k as f32 / steps as f32;
+        let t1 = (k + 1) as f32 / steps as f32;
+        let r = Rect::from_min_max(
+            pos2(bar.min.x, bar.min.y + t0 * bar.height()),
+            pos2(bar.max.x, bar.min.y + t1 * bar.height()),
+        );
+        let value = 1.0 - 2.0 * (t0 + t1) as f64 / 2.0;
+        painter.rect_filled(r, 0.0, diverging(value));
+    }
+    painter.rect_stroke(bar, 0.0, Stroke::new(1.0, ink), egui::StrokeKind::Outside);
+    let font = FontId::proportional(12.0);
+    let name = match style.color_by {
+        ColorBy::Curvature => "κ",
+        ColorBy::Moment => "m_a",
+    };
+    painter.text(
+        pos2(bar.center().x, bar.min.y - 6.0),
+        Align2::CENTER_BOTTOM,
+        name,
+        FontId::proportional(14.0),
+        ink,
+    );
+    painter.text(
+        pos2(bar.max.x + 3.0, bar.min.y),
+        Align2::LEFT_CENTER,
+        format!("{range:+.2}"),
+        font.clone(),
+        ink,
+    );
+    painter.text(
+        pos2(bar.max.x + 3.0, bar.center().y),
+        Align2::LEFT_CENTER,
+        "0",
+        font.clone(),
+        ink,
+    );
+    painter.text(
+        pos2(bar.max.x + 3.0, bar.max.y),
+        Align2::LEFT_CENTER,
+        format!("{:+.2}", -range),
+        font,
+        ink,
+    );
+}

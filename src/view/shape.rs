@@ -1,0 +1,67 @@
+//! The part of an equilibrium the views need: the centreline sampled at equal arclength
+//! and the scalars, copied out of a solver `Solution`.
+
+use crate::model::Params;
+use crate::solver::Solution;
+use serde::Serialize;
+
+/// A sampled equilibrium shape (plain vectors; cheap to send between threads).
+#[derive(Debug, Clone, Serialize)]
+pub struct ShapeView {
+    pub params: Params,
+    pub s: Vec<f64>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub theta: Vec<f64>,
+    pub kappa: Vec<f64>,
+    pub sensing: Vec<f64>,
+    pub moment: Vec<f64>,
+    pub kappa0: f64,
+    pub tip_y: f64,
+    pub tip_x: f64,
+    pub n: usize,
+    pub iterations: usize,
+    pub residual: f64,
+    /// None when not classified.
+    pub stable: Option<bool>,
+}
+
+impl ShapeView {
+    /// Samples `count` points from clamp to tip.
+    pub fn from_solution(sol: &Solution, count: usize, stable: Option<bool>) -> Self {
+        let m = count.max(2);
+        let mut v = Self {
+            params: sol.params,
+            s: Vec::with_capacity(m),
+            x: Vec::with_capacity(m),
+            y: Vec::with_capacity(m),
+            theta: Vec::with_capacity(m),
+            kappa: Vec::with_capacity(m),
+            sensing: Vec::with_capacity(m),
+            moment: Vec::with_capacity(m),
+            kappa0: sol.kappa0,
+            tip_y: sol.tip_y,
+            tip_x: sol.tip_x,
+            n: sol.n,
+            iterations: sol.iterations,
+            residual: sol.residual,
+            stable,
+        };
+        for i in 0..m {
+            let t = i as f64 / (m - 1) as f64;
+            let p = sol.eval(t);
+            v.s.push(t);
+            v.x.push(p.x);
+            v.y.push(p.y);
+            v.theta.push(p.theta);
+            v.kappa.push(p.kappa);
+            v.moment.push(p.moment);
+            v.sensing.push(crate::spectral::lobatto_interpolate(
+                &sol.s,
+                &sol.sensing,
+                t,
+            ));
+        }
+        v
+    }
+}

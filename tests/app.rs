@@ -1,0 +1,253 @@
+//! The explorer: its UI driven through egui_kittest with the real solver thread behind it,
+//! a wgpu snapshot of the main view on lavapipe, and the real binary under Xvfb.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use elastica::app::{Explorer, Settings};
+use elastica::model::Regime;
+use elastica::{Params, Resolution, Solver};
+use std::time::Duration;
+
+fn harness(settings: Settings) -> Harness<'static, Explorer> {
+    Harness::builder()
+        .with_size(egui::vec2(1400.0, 880.0))
+        .build_ui_state(
+            |ui, app: &mut Explorer| app.draw(ui),
+            Explorer::new(settings, || {}),
+        )
+}
+
+/// Lets the UI send its requests, waits for the worker, and draws the answer.
+fn settle(h: &mut Harness<'static, Explorer>) {
+    h.run_steps(2);
+    assert!(
+        h.state_mut().settle(Duration::from_secs(60)),
+        "worker did not answer"
+    );
+    h.run_steps(2);
+}
+
+fn reference(p: Params) -> elastica::Solution {
+    Solver::new(Resolution::Fixed(64)).reach(&p).unwrap().0
+}
+
+#[test]
+fn the_g_slider_drives_the_solver_and_the_display() {
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    // type a new G into the slider's number field
+    h.state_mut().settings.g = 12.5;
+    settle(&mut h);
+    let app = h.state();
+    let shape = app.shape.as_ref().expect("a solution");
+    let expected = reference(Params::kernel(12.5, 1.5, 0.22, 0.0));
+    assert_eq!(shape.params.g, 12.5);
+    assert!(
+        (shape.kappa0 - expected.kappa0).abs() < 1e-9,
+        "{} vs {}",
+        shape.kappa0,
+        expected.kappa0
+    );
+    assert!(
+        app.branch_done && app.branch.len() == 121,
+        "{}",
+        app.branch.len()
+    );
+    // the status bar reports convergence
+    assert!(h.query_by_label_contains("converged · residual").is_some());
+}
+
+#[test]
+fn switching_regime_and_loading_a_preset_change_the_state() {
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    h.state_mut().settings.regime = Regime::Local;
+    h.state_mut().settings.enforce_regime();
+    settle(&mut h);
+    let shape = h.state().shape.clone().unwrap();
+    assert_eq!(shape.params.regime(), Regime::Local);
+    let g_eff = reference(Params::kernel(8.0 / 2.5, 0.0, 0.0, 0.0));
+    assert!((shape.kappa0 - g_eff.kappa0).abs() < 1e-9);
+    assert!(h.state_mut().load_preset("Snap and hysteresis"));
+    settle(&mut h);
+    let app = h.state();
+    assert_eq!(
+        (
+            app.settings.g,
+            app.settings.ws,
+            app.settings.x_axis.as_str()
+        ),
+        (20.0, 0.3, "A")
+    );
+    assert_eq!(app.branch_param, elastica::continuation::SweepParam::A);
+    // its branch over A ∈ [−4, 0] contains the snap
+    assert!(
+        app.branch.iter().any(|p| p.jump),
+        "no jump on the hysteresis branch"
+    );
+}
+
+#[test]
+fn a_point_without_equilibrium_keeps_the_last_shape_and_says_so() {
+    let mut h = harness(Settings {
+        regime: Regime::Local,
+        a: 0.5,
+        ..Settings::default()
+    });
+    settle(&mut h);
+    let good = h.state().shape.clone().unwrap();
+    h.state_mut().settings.a = -1.0; // singular local gain
+    settle(&mut h);
+    let app = h.state();
+    assert!(
+        app.failure.as_deref().is_some_and(|m| m.contains("A = -1")),
+        "{:?}",
+        app.failure
+    );
+    assert_eq!(
+        app.shape.as_ref().unwrap().params,
+        good.params,
+        "last good shape kept"
+    );
+    assert!(h.query_by_label_contains("NOT CONVERGED").is_some());
+    assert!(h.query_by_label_contains("last good shape shown").is_some());
+}
+
+#[test]
+fn main_view_snapshot_through_wgpu() {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1000.0, 640.0))
+        .wgpu()
+        .build_ui_state(
+            |ui, app: &mut Explorer| app.draw(ui),
+            Explorer::new(Settings::default(), || {}),
+        );
+    settle(&mut h);
+    let image = h.render().expect("wgpu render (needs mesa-vulkan-drivers)");
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/snapshots/main_view.png"
+    ));
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        image.save(path).unwrap();
+    }
+    let want = image::open(path)
+        .expect("stored snapshot (regenerate with UPDATE_SNAPSHOTS=1)")
+        .to_rgba8();
+    assert_eq!(want.dimensions(), image.dimensions());
+    // Tolerance: text and lines may shift by a pixel; the fps readout changes.
+    let differing = want
+        .pixels()
+        .zip(image.pixels())
+        .filter(|(a, b)| {
+            a.0.iter()
+                .zip(b.0.iter())
+                .any(|(x, y)| (*x as i32 - *y as i32).abs() > 48)
+        })
+        .count();
+    let fraction = differing as f64 / (want.width() * want.height()) as f64;
+    assert!(fraction < 0.01, "{:.3}% of pixels differ", 100.0 * fraction);
+    // and it is not blank: the rod's blue is there
+    let blue = image
+        .pixels()
+        .filter(|p| p.0[2] > 130 && p.0[0] < 110 && p.0[1] < 150)
+        .count();
+    assert!(blue > 200, "{blue}");
+}
+
+#[test]
+fn the_binary_opens_a_window_draws_and_exits() {
+    if std::process::Command::new("xvfb-run")
+        .arg("--help")
+        .output()
+        .is_err()
+    {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must install xvfb (see .ci/run)"
+        );
+        eprintln!("xvfb-run not installed: skipping the real-window test");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("elastica-window-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shot = dir.join("window.png");
+    let status = std::process::Command::new("timeout")
+        .args([
+            "120",
+            "xvfb-run",
+            "-a",
+            "-s",
+            "-screen 0 1500x950x24",
+            env!("CARGO_BIN_EXE_elastica"),
+            "--fresh",
+            "--quit-after",
+            "5",
+            "--screenshot",
+        ])
+        .arg(&shot)
+        .env("HOME", &dir)
+        .status()
+        .unwrap();
+    assert!(status.success(), "{status}");
+    let img = image::open(&shot).unwrap().to_rgba8();
+    assert!(img.width() >= 800 && img.height() >= 500);
+    let blue = img
+        .pixels()
+        .filter(|p| p.0[2] > 130 && p.0[0] < 110 && p.0[1] < 150)
+        .count();
+    assert!(blue > 200, "the rod is drawn: {blue} blue pixels");
+    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 50, "not blank");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn worker_serves_the_latest_request_and_streams_branches() {
+    use elastica::app::{Reply, Request, Worker};
+    use elastica::continuation::SweepParam;
+    let w = Worker::spawn(|| {});
+    // a burst: only the last solve need be answered
+    for i in 0..50 {
+        w.send(Request::Solve {
+            id: i,
+            params: Params::kernel(1.0 + i as f64 * 0.1, 1.0, 0.2, 0.0),
+            resolution: Resolution::Fixed(48),
+        });
+    }
+    let mut answered = Vec::new();
+    while let Some(r) = w.recv_timeout(Duration::from_secs(5)) {
+        if let Reply::Solved { id, shape, .. } = r {
+            answered.push((id, shape.params.g));
+            if id == 49 {
+                break;
+            }
+        }
+    }
+    assert_eq!(answered.last().map(|a| a.0), Some(49));
+    assert!(answered.len() < 50, "coalesced: {} answers", answered.len());
+    w.send(Request::Branch {
+        id: 100,
+        base: Params::kernel(0.1, 1.0, 0.2, 0.0),
+        param: SweepParam::G,
+        from: 0.1,
+        to: 8.0,
+        steps: 40,
+        resolution: Resolution::Fixed(48),
+    });
+    let mut points = 0;
+    loop {
+        match w
+            .recv_timeout(Duration::from_secs(30))
+            .expect("branch answers")
+        {
+            Reply::BranchPoint { id: 100, .. } => points += 1,
+            Reply::BranchDone { id: 100, partial } => {
+                assert!(!partial);
+                break;
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(points, 40);
+}

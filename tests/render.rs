@@ -1,0 +1,226 @@
+//! The headless renderer on Mesa's software Vulkan: frames of si-video-3 checked pixel by
+//! pixel against the solver, determinism, atomic output and scenario errors.
+
+use elastica::render::{RenderSettings, Scenario, render};
+use elastica::{Params, Resolution, Solver};
+use image::RgbaImage;
+use std::path::{Path, PathBuf};
+
+fn scenario() -> Scenario {
+    Scenario::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/si-video-3.toml"
+    )))
+    .unwrap()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("elastica-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn settings(out: &Path) -> RenderSettings {
+    RenderSettings {
+        out: out.to_path_buf(),
+        width: 640,
+        height: 360,
+        fps: 10,
+        gif: None,
+        force: false,
+        progress: false,
+    }
+}
+
+fn load(dir: &Path, i: usize) -> RgbaImage {
+    image::open(dir.join(format!("frame_{i:05}.png")))
+        .unwrap()
+        .to_rgba8()
+}
+
+/// Pixels of the curvature colour map's saturated blue end (a sagging rod) in the right half.
+fn rod_colour_pixels(img: &RgbaImage) -> usize {
+    img.enumerate_pixels()
+        .filter(|(x, _, p)| *x > img.width() / 2 && p.0[2] > 130 && p.0[0] < 110 && p.0[1] < 150)
+        .count()
+}
+
+/// Lowest drawn pixel row of the rod panel (between the plots and the colour bar): the
+/// rod is the lowest thing drawn there.
+fn lowest_drawn(img: &RgbaImage) -> f64 {
+    let bg = img.get_pixel(img.width() - 2, img.height() - 2).0;
+    let (lo, hi) = ((img.width() as f64 * 0.48) as u32 + 24, img.width() - 72);
+    img.enumerate_pixels()
+        .filter(|(x, _, p)| {
+            *x > lo
+                && *x < hi
+                && p.0
+                    .iter()
+                    .zip(&bg)
+                    .any(|(a, b)| (*a as i32 - *b as i32).abs() > 24)
+        })
+        .map(|(_, y, _)| y)
+        .max()
+        .unwrap() as f64
+}
+
+/// Centroid of the green current-state marker in the left half.
+fn marker(img: &RgbaImage) -> Option<(f64, f64)> {
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for (x, y, p) in img.enumerate_pixels() {
+        let [r, g, b, _] = p.0;
+        if x < img.width() / 2
+            && (r as i32 - 44).abs() < 25
+            && (g as i32 - 160).abs() < 25
+            && (b as i32 - 44).abs() < 25
+        {
+            sx += x as f64;
+            sy += y as f64;
+            n += 1.0;
+        }
+    }
+    (n > 5.0).then(|| (sx / n, sy / n))
+}
+
+#[test]
+fn si_video_3_frames_show_what_the_solver_says() {
+    let sc = scenario();
+    let dir = temp("v3");
+    let report = render(&sc, &settings(&dir), None).expect("render (needs mesa-vulkan-drivers)");
+    assert_eq!(report.frames, 33);
+    assert!(!report.interrupted);
+    // data.csv equals independent solves
+    let csv = std::fs::read_to_string(dir.join("data.csv")).unwrap();
+    let rows: Vec<Vec<String>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 33);
+    for row in rows.iter().step_by(8) {
+        let a: f64 = row[1].parse().unwrap();
+        let k0: f64 = row[2].parse().unwrap();
+        let y1: f64 = row[3].parse().unwrap();
+        let sol = Solver::new(Resolution::Fixed(64))
+            .reach(&Params::kernel(8.0, a, 0.22, 0.0))
+            .unwrap()
+            .0;
+        assert!(
+            (k0 - sol.kappa0).abs() < 1e-8 && (y1 - sol.tip_y).abs() < 1e-8,
+            "A = {a}"
+        );
+        assert_eq!(
+            (row[5].as_str(), row[6].as_str()),
+            ("true", "false"),
+            "converged, no jumps on this path"
+        );
+    }
+    let (first, last) = (load(&dir, 0), load(&dir, 32));
+    assert_eq!(first.dimensions(), (640, 360));
+    // the rod is drawn, and its lowest pixel rises as ỹ(1) does
+    let (cf, cl) = (rod_colour_pixels(&first), rod_colour_pixels(&last));
+    assert!(cf > 100 && cl > 100, "{cf} {cl}");
+    let y0: f64 = rows[0][3].parse().unwrap();
+    let y32: f64 = rows[32][3].parse().unwrap();
+    assert!(y32 > y0 + 0.05, "the feedback lifts the tip: {y0} → {y32}");
+    // rod panel: width ≈ 640·0.52 minus margins and the colour bar; scale px per unit L
+    let rise = lowest_drawn(&first) - lowest_drawn(&last);
+    assert!(rise > 0.0, "lowest rod pixel should move up: {rise}");
+    let panel_w = 640.0 - (640.0 * 0.48f64).floor() - 16.0 - 56.0;
+    let panel_h = 360.0 - 16.0;
+    let scale = (panel_w / 2.25).min(panel_h / 2.2);
+    let expected = (y32 - y0) * scale;
+    assert!(
+        (rise - expected).abs() < 0.25 * expected + 4.0,
+        "rise {rise:.1} px, expected {expected:.1} px"
+    );
+    // the current-state marker moves right along the A axis
+    let (mf, ml) = (
+        marker(&first).expect("marker in frame 0"),
+        marker(&last).expect("marker in frame 32"),
+    );
+    assert!(ml.0 > mf.0 + 50.0, "{mf:?} → {ml:?}");
+    // the plot panels are not blank
+    let bg = first.get_pixel(2, 2).0;
+    let busy = first
+        .enumerate_pixels()
+        .filter(|(x, _, p)| *x < 300 && p.0 != bg)
+        .count();
+    assert!(busy > 3000, "{busy}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn rendering_is_deterministic_and_refuses_a_busy_folder() {
+    let mut sc = scenario();
+    sc.values.truncate(3);
+    let (a, b) = (temp("det-a"), temp("det-b"));
+    render(&sc, &settings(&a), None).unwrap();
+    render(&sc, &settings(&b), None).unwrap();
+    for i in 0..3 {
+        let name = format!("frame_{i:05}.png");
+        assert_eq!(
+            std::fs::read(a.join(&name)).unwrap(),
+            std::fs::read(b.join(&name)).unwrap(),
+            "{name}"
+        );
+    }
+    // only complete files: no temporaries left behind
+    assert!(
+        std::fs::read_dir(&a).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with('.'))
+    );
+    let e = render(&sc, &settings(&a), None).unwrap_err().to_string();
+    assert!(e.contains("not empty") && e.contains("--force"), "{e}");
+    let forced = RenderSettings {
+        force: true,
+        ..settings(&a)
+    };
+    assert_eq!(render(&sc, &forced, None).unwrap().frames, 3);
+    let file = a.join("frame_00000.png");
+    let e = render(&sc, &settings(&file.join("sub")), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot create output folder"), "{e}");
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
+
+#[test]
+fn shipped_scenarios_parse_and_malformed_ones_name_key_and_line() {
+    for name in ["si-video-1", "si-video-2", "si-video-3", "hysteresis"] {
+        let path = format!(
+            "{}/assets/scenarios/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let s = Scenario::load(Path::new(&path)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(s.values.len() >= 33, "{name}");
+    }
+    let text = std::fs::read_to_string(format!(
+        "{}/assets/scenarios/si-video-3.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let line = text.lines().position(|l| l.starts_with("Ws")).unwrap() + 1;
+    let e = Scenario::parse("bad.toml", &text.replace("Ws = 0.22", "Ws = -3"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("line {line}")) && e.contains("Ws") && e.contains("-3"),
+        "{e}"
+    );
+    let e = Scenario::parse(
+        "bad.toml",
+        &text.replace("frames = 33", "frames = 33\nspeed = 2"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("speed") && e.contains("bad.toml: line"), "{e}");
+    let e = Scenario::parse("bad.toml", &text.replace("G = 8.0", "G = \"eight\""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.toml: line"), "{e}");
+}
