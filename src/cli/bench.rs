@@ -125,6 +125,69 @@ fn wanted(args: &BenchArgs, name: &str) -> bool {
     args.only.as_ref().is_none_or(|o| name.contains(o.as_str()))
 }
 
+/// Request→answer latency of the explorer's worker for a drag of 120 slider positions
+/// (nonlocal regime, N = 128), one request per 60 Hz frame.
+fn ui_roundtrip() -> Result<()> {
+    use crate::app::{Reply, Request, Worker};
+    let worker = Worker::spawn(|| {});
+    let mut latencies = Vec::with_capacity(120);
+    for i in 0..120 {
+        let g = 2.0 + 6.0 * i as f64 / 119.0;
+        let params = Params::kernel(g, 2.0, 0.1, 0.3);
+        let sent = Instant::now();
+        worker.send(Request::Solve {
+            id: i,
+            params,
+            resolution: Resolution::Fixed(128),
+        });
+        loop {
+            match worker.recv_timeout(std::time::Duration::from_secs(10)) {
+                Some(Reply::Solved { id, .. }) if id == i => break,
+                Some(Reply::Failed { message, .. }) => anyhow::bail!("ui_roundtrip: {message}"),
+                Some(_) => {}
+                None => anyhow::bail!("ui_roundtrip: no answer within 10 s"),
+            }
+        }
+        latencies.push(sent.elapsed().as_secs_f64() * 1e6);
+    }
+    let max = latencies.iter().cloned().fold(0.0, f64::max);
+    let within = latencies.iter().filter(|&&l| l <= 16_667.0).count();
+    let line = serde_json::json!({
+        "case": "ui_roundtrip", "N": 128, "solves": 120,
+        "us_per_solve": median(latencies), "max_us": max, "within_one_60hz_frame": within,
+    });
+    say!("{line}");
+    Ok(())
+}
+
+/// Frames per second of `elastica render` for si-video-3 at 1280×720, solver included.
+fn render_frames() -> Result<()> {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/si-video-3.toml");
+    let scenario = crate::render::Scenario::load(&path)?;
+    let dir = std::env::temp_dir().join(format!("elastica-bench-frames-{}", std::process::id()));
+    let settings = crate::render::RenderSettings {
+        out: dir.clone(),
+        width: 1280,
+        height: 720,
+        fps: 20,
+        gif: None,
+        force: true,
+        progress: false,
+    };
+    crate::render::render(&scenario, &settings, None)?; // warm-up: device, shaders, fonts
+    let mut fps = Vec::new();
+    for _ in 0..3 {
+        let r = crate::render::render(&scenario, &settings, None)?;
+        fps.push(r.frames as f64 / r.seconds);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let f = median(fps);
+    let line = serde_json::json!({ "case": "render_frames", "N": 64, "solves": scenario.values.len(), "us_per_solve": 1e6 / f, "fps": f, "size": "1280x720" });
+    say!("{line}");
+    Ok(())
+}
+
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
     if wanted(args, "mixed_A_sweep_arclength") {
@@ -154,6 +217,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             )?;
             Ok(b.points.len())
         })?;
+    }
+    if wanted(args, "ui_roundtrip") {
+        ui_roundtrip()?;
+    }
+    if wanted(args, "render_frames") {
+        render_frames()?;
     }
     if wanted(args, "phase_small") {
         // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.

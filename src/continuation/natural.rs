@@ -197,7 +197,10 @@ fn advance(
                 // A solution far from the prediction may sit on another branch: treat it as a
                 // failed step, so the step shrinks until the prediction is trusted or the
                 // branch is shown to end.
-                if left_branch(&here, &guess, &sol) {
+                let suspicious = left_branch(&here, &guess, &sol)
+                    || (fast(&here, before.as_ref(), cur_v, t, &sol)
+                        && !returns_to(solver, base, param, cur_v, &here, &sol));
+                if suspicious {
                     Err(SolveError::NotConverged {
                         n: sol.n,
                         iterations: sol.iterations,
@@ -230,11 +233,49 @@ fn advance(
     let p = param.set(base, target);
     match relax(solver, &p, &here) {
         Some(sol) => {
-            let guess = predict(solver, base, param, (cur_v, &here), before.as_ref(), target);
-            let jumped = left_branch(&here, &guess, &sol);
+            let jumped = !returns_to(solver, base, param, cur_v, &here, &sol);
             Ok((sol, jumped, (cur_v, here)))
         }
         None => Err(last_err),
+    }
+}
+
+/// The step from `here` (at `cur_v`) to `sol` (at `t`) changed the shape by more than 2 %,
+/// or more than 1.2 times faster than the step before it (or is the first step): worth
+/// checking that it did not jump over a fold.
+fn fast(
+    here: &Solution,
+    before: Option<&(f64, Solution)>,
+    cur_v: f64,
+    t: f64,
+    sol: &Solution,
+) -> bool {
+    let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
+    if weighted_norm(here, &sol.theta, &here.theta) > 0.02 * (1.0 + size) {
+        return true;
+    }
+    let Some((bv, b)) = before.filter(|(bv, b)| b.n == here.n && *bv != cur_v) else {
+        return true;
+    };
+    let rate = |a: &[f64], c: &[f64], h: f64| weighted_norm(here, a, c) / h.abs();
+    rate(&sol.theta, &here.theta, t - cur_v) > 1.2 * rate(&here.theta, &b.theta, cur_v - bv)
+}
+
+/// Solving back at `cur_v` from `sol` returns to `here`: the two are on one branch. Near a
+/// fold a natural step can land on the far side of an S, where the secant's direction and
+/// size look plausible; stepping back then finds the other branch, not `here`.
+fn returns_to(
+    solver: &mut Solver,
+    base: &Params,
+    param: SweepParam,
+    cur_v: f64,
+    here: &Solution,
+    sol: &Solution,
+) -> bool {
+    let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
+    match solver.solve_from_theta(here.n, &param.set(base, cur_v), sol.theta.clone()) {
+        Ok(back) => weighted_norm(here, &back.theta, &here.theta) <= 1e-6 * (1.0 + size),
+        Err(_) => false,
     }
 }
 

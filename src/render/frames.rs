@@ -108,7 +108,7 @@ pub fn render(
     });
     let mut points: Vec<BranchPoint> = Vec::with_capacity(scenario.values.len());
     let mut last_shape: Option<ShapeView> = None;
-    let mut ghost: Option<ShapeView> = None;
+    let mut ghost: Option<(ShapeView, usize)> = None;
     let mut gif_frames: Vec<RgbaImage> = Vec::new();
     let reference = scenario.linear_reference.then(|| scenario.linear_tip());
     let x_range = scenario
@@ -127,8 +127,15 @@ pub fn render(
             interrupted = true;
             break;
         }
+        // the shape before a jump stays as a ghost for half a second of video
         if pt.jump {
-            ghost = last_shape.clone();
+            ghost = last_shape.clone().map(|g| (g, index));
+        }
+        if ghost
+            .as_ref()
+            .is_some_and(|(_, at)| index > at + (settings.fps as usize / 2).max(3))
+        {
+            ghost = None;
         }
         let greyed = shape.is_none();
         if let Some(s) = shape {
@@ -141,7 +148,7 @@ pub fn render(
             points: &points,
             current: points.last(),
             shape: last_shape.as_ref(),
-            ghost: ghost.as_ref(),
+            ghost: ghost.as_ref().map(|(g, _)| g),
             tip_reference: reference.clone(),
             x_range,
             rod: RodStyle { greyed, ..style },

@@ -138,7 +138,10 @@ impl Offscreen {
                 ..Default::default()
             };
             let out = self.ctx.run_ui(input, |ui| {
-                egui::CentralPanel::default_margins().show(ui, |ui| draw(ui));
+                // The clear colour is the panel colour: no full-screen fill to rasterise.
+                egui::CentralPanel::no_frame().show(ui, |ui| {
+                    egui::Frame::NONE.inner_margin(8.0).show(ui, |ui| draw(ui));
+                });
             });
             textures.append(out.textures_delta.clone());
             output = Some(out);

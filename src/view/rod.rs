@@ -136,23 +136,18 @@ pub fn draw_rod(
         .zip(&shape.y)
         .map(|(&x, &y)| to_screen(x, y))
         .collect();
-    for (i, w) in pts.windows(2).enumerate() {
-        let c = if style.greyed {
-            faint
-        } else {
-            diverging(0.5 * (field[i] + field[i + 1]) / range)
-        };
-        painter.line_segment([w[0], w[1]], Stroke::new(style.thickness, c));
-    }
-    // round caps so the segments join smoothly, and the tip
-    for (i, p) in pts.iter().enumerate().skip(1) {
-        let c = if style.greyed {
-            faint
-        } else {
-            diverging(field[i] / range)
-        };
-        painter.circle_filled(*p, style.thickness * 0.5, c);
-    }
+    let colors: Vec<Color32> = field
+        .iter()
+        .map(|v| {
+            if style.greyed {
+                faint
+            } else {
+                diverging(v / range)
+            }
+        })
+        .collect();
+    painter.add(Shape::mesh(ribbon(&pts, &colors, style.thickness)));
+    painter.circle_filled(pts[0], style.thickness * 0.5, colors[0]);
     if let Some(tip) = pts.last() {
         painter.circle_stroke(*tip, style.thickness * 0.9, Stroke::new(1.5, ink));
     }
@@ -204,6 +199,37 @@ fn footprint(
         }
     }
     let _ = scale;
+}
+
+/// A ribbon of width `width` along `pts` with per-point colours and a one-pixel feathered
+/// edge: one mesh instead of hundreds of stroked segments (much cheaper to rasterise on a
+/// software renderer, and the colour varies smoothly).
+fn ribbon(pts: &[Pos2], colors: &[Color32], width: f32) -> egui::Mesh {
+    let mut mesh = egui::Mesh::default();
+    let n = pts.len();
+    if n < 2 {
+        return mesh;
+    }
+    let (inner, outer) = (0.5 * width - 0.5, 0.5 * width + 0.5);
+    let clear = Color32::from_rgba_premultiplied(0, 0, 0, 0);
+    for i in 0..n {
+        let a = pts[i.saturating_sub(1)];
+        let b = pts[(i + 1).min(n - 1)];
+        let t = (b - a).normalized();
+        let normal = vec2(-t.y, t.x);
+        let c = colors[i];
+        for (offset, color) in [(-outer, clear), (-inner, c), (inner, c), (outer, clear)] {
+            mesh.colored_vertex(pts[i] + normal * offset, color);
+        }
+    }
+    for i in 0..(n as u32 - 1) {
+        let (p, q) = (4 * i, 4 * (i + 1));
+        for k in 0..3 {
+            mesh.add_triangle(p + k, p + k + 1, q + k);
+            mesh.add_triangle(p + k + 1, q + k + 1, q + k);
+        }
+    }
+    mesh
 }
 
 fn colour_bar(painter: &egui::Painter, bar: Rect, range: f64, style: &RodStyle, ink: Color32) {
