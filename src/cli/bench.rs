@@ -190,6 +190,26 @@ fn render_frames() -> Result<()> {
 
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
+    // The solver cases first, in a quiet process: rayon's pool (phase_small) and the
+    // software renderer's threads (render_frames) measurably slow later cases.
+    for case in cases() {
+        for n in [64, 128] {
+            let name = if n == 64 {
+                case.name.to_string()
+            } else {
+                format!("{}_N{n}", case.name)
+            };
+            if !wanted(args, &name) {
+                continue;
+            }
+            let mut solver = Solver::new(Resolution::Fixed(n));
+            let start = solver
+                .reach(&(case.at)(0.0))
+                .with_context(|| format!("{name}: start"))?
+                .0;
+            timed(&name, n, repeats, || sweep(&mut solver, &case, &start))?;
+        }
+    }
     if wanted(args, "mixed_A_sweep_arclength") {
         // The mixed_A_sweep path (G = 8, W_s = 0.22, A: 0 → 1.6) by pseudo-arclength.
         let mut solver = Solver::new(Resolution::Fixed(64));
@@ -251,24 +271,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             let lines = spec.run(&|| {})?;
             Ok(lines.iter().map(|l| l.points).sum())
         })?;
-    }
-    for case in cases() {
-        for n in [64, 128] {
-            let name = if n == 64 {
-                case.name.to_string()
-            } else {
-                format!("{}_N{n}", case.name)
-            };
-            if !wanted(args, &name) {
-                continue;
-            }
-            let mut solver = Solver::new(Resolution::Fixed(n));
-            let start = solver
-                .reach(&(case.at)(0.0))
-                .with_context(|| format!("{name}: start"))?
-                .0;
-            timed(&name, n, repeats, || sweep(&mut solver, &case, &start))?;
-        }
     }
     Ok(())
 }
