@@ -35,8 +35,9 @@ fn reference(p: Params) -> elastica::Solution {
 fn the_g_slider_drives_the_solver_and_the_display() {
     let mut h = harness(Settings::default());
     settle(&mut h);
-    // type a new G into the slider's number field
-    h.state_mut().settings.g = 12.5;
+    // move the G slider the way assistive technology does
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "G")
+        .set_value_accesskit(12.5);
     settle(&mut h);
     let app = h.state();
     let shape = app.shape.as_ref().expect("a solution");

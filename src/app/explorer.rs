@@ -434,10 +434,11 @@ impl Explorer {
                 } else {
                     RichText::new(label)
                 };
-                ui.label(text).on_hover_text(hint);
+                let name = ui.label(text).on_hover_text(hint);
                 let slider = egui::Slider::new(&mut v, range.min..=range.max)
                     .clamping(egui::SliderClamping::Never);
-                ui.add(slider).on_hover_text(hint);
+                // labelled for assistive technology (and for the UI tests)
+                ui.add(slider).labelled_by(name.id).on_hover_text(hint);
             });
             ui.horizontal(|ui| {
                 ui.label("   range");

@@ -128,7 +128,7 @@ pub fn draw_rod(
     };
     let range = field.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
     if style.show_footprint {
-        footprint(&painter, shape, &to_screen, scale, style);
+        footprint(&painter, shape, &to_screen, style);
     }
     let pts: Vec<Pos2> = shape
         .x
@@ -169,7 +169,6 @@ fn footprint(
     painter: &egui::Painter,
     shape: &ShapeView,
     to_screen: &dyn Fn(f64, f64) -> Pos2,
-    scale: f32,
     style: &RodStyle,
 ) {
     let p = &shape.params;
@@ -198,7 +197,6 @@ fn footprint(
             ));
         }
     }
-    let _ = scale;
 }
 
 /// A ribbon of width `width` along `pts` with per-point colours and a one-pixel feathered
