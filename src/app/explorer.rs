@@ -595,34 +595,11 @@ impl Explorer {
             .shape
             .as_ref()
             .ok_or_else(|| anyhow::anyhow!("no solution yet"))?;
-        let mut csv = String::from("s,x,y,theta,kappa,S,m_a\n");
-        for i in 0..shape.s.len() {
-            csv.push_str(&format!(
-                "{},{},{},{},{},{},{}\n",
-                shape.s[i],
-                shape.x[i],
-                shape.y[i],
-                shape.theta[i],
-                shape.kappa[i],
-                shape.sensing[i],
-                shape.moment[i]
-            ));
-        }
-        write_atomic(std::path::Path::new("elastica-shape.csv"), csv.as_bytes())?;
-        let mut b = format!(
-            "{},kappa0,tip_y,tip_x,converged,jump,fold,unstable\n",
-            self.branch_param
-        );
-        for p in &self.branch {
-            let u = p
-                .stability
-                .map(|s| s.unstable.to_string())
-                .unwrap_or_default();
-            b.push_str(&format!(
-                "{},{},{},{},{},{},{},{u}\n",
-                p.value, p.kappa0, p.tip_y, p.tip_x, p.converged, p.jump, p.fold
-            ));
-        }
+        write_atomic(
+            std::path::Path::new("elastica-shape.csv"),
+            shape.to_csv().as_bytes(),
+        )?;
+        let b = crate::continuation::points_csv(self.branch_param, &self.branch);
         write_atomic(std::path::Path::new("elastica-branch.csv"), b.as_bytes())?;
         let json = serde_json::json!({ "settings": self.settings, "solution": shape, "branch": self.branch });
         write_atomic(

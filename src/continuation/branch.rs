@@ -127,30 +127,35 @@ impl Branch {
 
     /// CSV: one row per point.
     pub fn to_csv(&self) -> String {
-        let mut out = format!(
-            "{},kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N\n",
-            self.param
-        );
-        for p in &self.points {
-            let unstable = p
-                .stability
-                .map(|s| s.unstable.to_string())
-                .unwrap_or_default();
-            out.push_str(&format!(
-                "{:.15e},{:.15e},{:.15e},{:.15e},{},{},{},{},{},{:.3e},{}\n",
-                p.value,
-                p.kappa0,
-                p.tip_y,
-                p.tip_x,
-                p.converged,
-                p.jump,
-                p.fold,
-                unstable,
-                p.iterations,
-                p.residual,
-                p.n
-            ));
-        }
-        out
+        points_csv(self.param, &self.points)
     }
+}
+
+/// CSV of branch points (one row each), with `param` naming the first column.
+pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
+    let mut out = format!(
+        "{},kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N\n",
+        param
+    );
+    for p in points {
+        let unstable = p
+            .stability
+            .map(|s| s.unstable.to_string())
+            .unwrap_or_default();
+        out.push_str(&format!(
+            "{:.15e},{:.15e},{:.15e},{:.15e},{},{},{},{},{},{:.3e},{}\n",
+            p.value,
+            p.kappa0,
+            p.tip_y,
+            p.tip_x,
+            p.converged,
+            p.jump,
+            p.fold,
+            unstable,
+            p.iterations,
+            p.residual,
+            p.n
+        ));
+    }
+    out
 }

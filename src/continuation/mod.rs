@@ -12,7 +12,7 @@ mod phase;
 mod relax;
 
 pub use arclength::{ArclengthBounds, arclength};
-pub use branch::{Branch, BranchPoint, Event, EventKind};
+pub use branch::{Branch, BranchPoint, Event, EventKind, points_csv};
 pub use cancel::CancelToken;
 pub use deflation::{Equilibrium, EquilibriumSummary, equilibria};
 pub use linearize::{Linearization, linearize};
