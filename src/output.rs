@@ -2,6 +2,18 @@
 //! a reader never sees a half-written file.
 
 use anyhow::{Context, Result};
+
+/// CSV of centreline profiles sampled at the same points: s, x, y, θ, κ, S, m_a (full
+/// precision, round-trips through parsing).
+pub fn profiles_csv(columns: [&[f64]; 7]) -> String {
+    let mut out = String::from("s,x,y,theta,kappa,S,m_a\n");
+    for i in 0..columns[0].len() {
+        let row: Vec<String> = columns.iter().map(|c| format!("{:e}", c[i])).collect();
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
 use std::path::Path;
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder + rename).

@@ -184,13 +184,7 @@ impl State {
             if !self.drain() || self.shutdown {
                 return;
             }
-            if let Some(Request::Solve {
-                id,
-                params,
-                resolution,
-            }) = self.pending_solve.take()
-            {
-                self.serve_solve(id, params, resolution);
+            if self.serve_pending_solve() {
                 continue;
             }
             if let Some(Request::Branch {
@@ -220,6 +214,21 @@ impl State {
             })?
         });
         on_branch.or(self.last.as_ref())
+    }
+
+    /// Answers the newest waiting solve, if any; true when there was one.
+    fn serve_pending_solve(&mut self) -> bool {
+        match self.pending_solve.take() {
+            Some(Request::Solve {
+                id,
+                params,
+                resolution,
+            }) => {
+                self.serve_solve(id, params, resolution);
+                true
+            }
+            _ => false,
+        }
     }
 
     fn serve_solve(&mut self, id: u64, params: Params, resolution: Resolution) {
@@ -301,14 +310,7 @@ impl State {
                 if self.pending_branch.is_some() || self.shutdown {
                     cancel.cancel();
                 }
-                if let Some(Request::Solve {
-                    id,
-                    params,
-                    resolution,
-                }) = self.pending_solve.take()
-                {
-                    self.serve_solve(id, params, resolution);
-                }
+                self.serve_pending_solve();
             },
         );
         let partial = result.as_ref().map(|b| b.partial).unwrap_or(true);

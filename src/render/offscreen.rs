@@ -117,10 +117,6 @@ impl Offscreen {
         })
     }
 
-    pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
-    }
-
     /// Runs `draw` in a central panel filling the frame and returns the pixels.
     pub fn render(
         &mut self,

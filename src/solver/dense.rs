@@ -55,12 +55,6 @@ impl Lu {
         this
     }
 
-    /// Factors `a` into the existing storage (same size), allocating nothing.
-    pub fn refactor(&mut self, a: MatRef<'_, f64>) {
-        self.lu.copy_from(a);
-        self.factor();
-    }
-
     /// Lets `fill` write the matrix into the existing storage, then factors it.
     pub fn refactor_with(&mut self, fill: impl FnOnce(&mut Mat<f64>)) {
         fill(&mut self.lu);

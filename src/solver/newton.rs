@@ -4,7 +4,7 @@
 use super::dense::Lu;
 use super::operator::Operator;
 use crate::model::{Params, Regime, TipBc};
-use faer::{Mat, MatRef};
+use faer::Mat;
 use std::sync::Arc;
 
 /// Stopping rules for Newton's method.
@@ -71,16 +71,6 @@ impl<'a> System<'a> {
             tip_value,
             load,
         }
-    }
-
-    /// The operator this system is built on.
-    pub fn operator(&self) -> &Operator {
-        self.op
-    }
-
-    /// The linear operator L for this point (before boundary rows).
-    pub fn linear(&self) -> MatRef<'_, f64> {
-        self.lin.as_ref().as_ref()
     }
 
     /// R(θ) with the boundary rows in place of the end rows.

@@ -187,19 +187,14 @@ impl Solution {
 
     /// CSV of the nodal profiles: s, x, y, θ, κ, S, m_a.
     pub fn shape_csv(&self) -> String {
-        let mut out = String::from("s,x,y,theta,kappa,S,m_a\n");
-        for i in 0..self.s.len() {
-            out.push_str(&format!(
-                "{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e},{:.17e}\n",
-                self.s[i],
-                self.x[i],
-                self.y[i],
-                self.theta[i],
-                self.kappa[i],
-                self.sensing[i],
-                self.moment[i]
-            ));
-        }
-        out
+        crate::output::profiles_csv([
+            &self.s,
+            &self.x,
+            &self.y,
+            &self.theta,
+            &self.kappa,
+            &self.sensing,
+            &self.moment,
+        ])
     }
 }

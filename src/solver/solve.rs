@@ -7,7 +7,7 @@ use super::newton::{NewtonOptions, NewtonRun, System};
 use super::operator::Operator;
 use super::solution::Solution;
 use crate::model::{MAX_N, MIN_N, Params, Resolution};
-use crate::spectral::Grid;
+use crate::spectral::{Grid, lobatto_interpolate};
 use faer::Mat;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -95,7 +95,7 @@ impl Solver {
                 .grid(n)
                 .nodes()
                 .iter()
-                .map(|&t| g.eval(t).theta)
+                .map(|&t| lobatto_interpolate(&g.s, &g.theta, t))
                 .collect(),
             None => vec![0.0; n + 1],
         };

@@ -109,14 +109,6 @@ impl Grid {
     pub fn interpolate(&self, f: &[f64], t: f64) -> f64 {
         lobatto_interpolate(&self.s, f, t)
     }
-
-    /// Interpolates nodal values `f` given on this grid onto the nodes of `other`.
-    pub fn interpolate_onto(&self, f: &[f64], other: &Grid) -> Vec<f64> {
-        if other.n == self.n {
-            return f.to_vec();
-        }
-        other.s.iter().map(|&t| self.interpolate(f, t)).collect()
-    }
 }
 
 /// Barycentric interpolation through values on Chebyshev–Lobatto nodes (any N), whose

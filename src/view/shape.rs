@@ -69,19 +69,14 @@ impl ShapeView {
 impl ShapeView {
     /// CSV of the sampled profiles: s, x, y, θ, κ, S, m_a.
     pub fn to_csv(&self) -> String {
-        let mut out = String::from("s,x,y,theta,kappa,S,m_a\n");
-        for i in 0..self.s.len() {
-            out.push_str(&format!(
-                "{},{},{},{},{},{},{}\n",
-                self.s[i],
-                self.x[i],
-                self.y[i],
-                self.theta[i],
-                self.kappa[i],
-                self.sensing[i],
-                self.moment[i]
-            ));
-        }
-        out
+        crate::output::profiles_csv([
+            &self.s,
+            &self.x,
+            &self.y,
+            &self.theta,
+            &self.kappa,
+            &self.sensing,
+            &self.moment,
+        ])
     }
 }
