@@ -3,15 +3,35 @@
 
 mod common;
 
+use common::nystrom::nystrom;
+use common::quadrature::{adaptive_gk_split, gauss_kernel};
 use common::{rel, shoot};
+use elastica::continuation::{SweepParam, linearize};
 use elastica::model::linear::{SineSeries, local_kappa0, local_tip_y};
+use elastica::solver::{Operator, System};
+use elastica::spectral::{Grid, lobatto_interpolate};
 use elastica::{Params, Regime, Resolution, SolveError, Solver, TipBc};
+use std::sync::Arc;
 
 fn solve(p: Params, n: Resolution) -> elastica::Solution {
     Solver::new(n)
         .reach(&p)
         .unwrap_or_else(|e| panic!("{p:?}: {e}"))
         .0
+}
+
+/// y = M x for a faer matrix and a slice.
+fn apply(m: &faer::Mat<f64>, x: &[f64]) -> Vec<f64> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)] * x[j]).sum())
+        .collect()
+}
+
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -78,7 +98,11 @@ fn agrees_with_shooting_in_local_and_global_regimes() {
 }
 
 #[test]
-fn sensing_and_actuation_kernels_are_interchangeable() {
+fn identity_mixed_widths_exchanged_give_the_same_matrices() {
+    // Identity: same matrices. (W, 0) builds D·K·D and (0, W) builds D·K·I·D, so this only
+    // checks that the operator treats a zero width as the identity on either side; the
+    // mixed regime itself is checked against an independent method in
+    // `kernel_regimes_agree_with_a_nystrom_method`.
     let n = Resolution::Fixed(64);
     let s = solve(Params::kernel(8.0, 1.5, 0.22, 0.0), n);
     let a = solve(Params::kernel(8.0, 1.5, 0.0, 0.22), n);
@@ -116,6 +140,59 @@ fn truncated_convolutions_do_not_commute() {
         ab.tip_y,
         ba.tip_y
     );
+}
+
+/// (K_w f)(x) = ∫₀¹ g_w(x − v) f(v) dv by adaptive Gauss–Kronrod, split at the peak.
+fn convolve(w: f64, x: f64, f: &dyn Fn(f64) -> f64, tol: f64) -> f64 {
+    adaptive_gk_split(&|v| gauss_kernel(x - v, w) * f(v), 0.0, 1.0, x, tol)
+}
+
+#[test]
+fn moment_operator_senses_first_then_actuates() {
+    // m_a / A = K_a K_s θ' for θ = 0.3 sin 2s + 0.2 s², against the double integral
+    // ∫₀¹ g_{Wa}(s − u) ∫₀¹ g_{Ws}(u − v) θ'(v) dv du by nested adaptive G7/K15.
+    let grid = Arc::new(Grid::new(128));
+    let dtheta = |s: f64| 0.6 * (2.0 * s).cos() + 0.4 * s;
+    let theta: Vec<f64> = grid
+        .nodes()
+        .iter()
+        .map(|&s| 0.3 * (2.0 * s).sin() + 0.2 * s * s)
+        .collect();
+    let nodes = grid.nodes();
+    for (ws, wa) in [(0.1, 0.3), (0.3, 0.1)] {
+        let op = Operator::new(grid.clone(), ws, wa);
+        // built with the widths exchanged, this is K_s K_a D: the wrong order
+        let wrong_order = Operator::new(grid.clone(), wa, ws);
+        let sensed = apply(&op.sensing, &theta);
+        let moment = apply(&op.moment, &theta);
+        let wrong = apply(&wrong_order.moment, &theta);
+        let mut worst = 0.0f64;
+        let mut swap_gap = 0.0f64;
+        for s in [0.0, 0.25, 0.5, 1.0] {
+            let sensed_ref = convolve(ws, s, &dtheta, 1e-14);
+            let inner = |u: f64| convolve(ws, u, &dtheta, 1e-14);
+            let moment_ref = convolve(wa, s, &inner, 1e-13);
+            let got_s = lobatto_interpolate(nodes, &sensed, s);
+            let got_m = lobatto_interpolate(nodes, &moment, s);
+            let got_w = lobatto_interpolate(nodes, &wrong, s);
+            assert!(
+                (got_s - sensed_ref).abs() < 1e-10,
+                "Ws={ws} Wa={wa} s={s}: K_s θ' = {got_s} vs {sensed_ref}"
+            );
+            assert!(
+                (got_m - moment_ref).abs() < 1e-10,
+                "Ws={ws} Wa={wa} s={s}: K_a K_s θ' = {got_m} vs {moment_ref}"
+            );
+            worst = worst.max((got_m - moment_ref).abs());
+            swap_gap = swap_gap.max((got_w - moment_ref).abs());
+        }
+        // the other order is far outside the tolerance, so a swap cannot pass
+        assert!(
+            swap_gap > 1e4 * 1e-10,
+            "Ws={ws} Wa={wa}: K_s K_a differs by only {swap_gap:e}"
+        );
+        eprintln!("Ws={ws} Wa={wa}: worst {worst:e}, wrong order off by {swap_gap:e}");
+    }
 }
 
 #[test]
@@ -175,37 +252,108 @@ fn narrowest_kernel_is_resolved_automatically() {
 
 #[test]
 fn sine_series_matches_the_weakly_nonlinear_solution() {
+    // G = A = 0.01, W = 0.2: the feedback moves κ0 by 0.34 % and ỹ(1) by more than 0.1 %;
+    // the linearisation itself (cos θ ≈ 1, sin θ ≈ θ) costs ≈ 1.2e-6 relative.
     let (g, a, w) = (0.01, 0.01, 0.2);
     let sol = solve(Params::kernel(g, a, w, 0.0), Resolution::Fixed(64));
-    let series = SineSeries::solve(g, a, w, 64);
+    let series = |a: f64, m: usize| SineSeries::solve(g, a, w, m);
+    // measured: ỹ(1) relative error 1.0e-6 with 64 terms
     assert!(
-        rel(series.tip_y(), sol.tip_y) < 1e-4,
+        rel(series(a, 64).tip_y(), sol.tip_y) < 1e-5,
         "{} vs {}",
-        series.tip_y(),
+        series(a, 64).tip_y(),
         sol.tip_y
     );
-    // κ0 = Σ a_n k_n converges slowly (a_n ~ n⁻³): the error falls steadily with the terms.
+    // κ0 = Σ a_n k_n converges slowly (a_n ~ n⁻³, so the error is ≈ 0.41/M relative:
+    // 5.1e-2, 2.6e-2, 1.3e-2, 6.4e-3, 3.2e-3 for M = 8 … 128), and a partial sum cannot
+    // see the 0.34 % feedback effect. The error falls steadily with the terms…
+    let kappa0 = |a: f64, m: usize| series(a, m).kappa0();
     let errors: Vec<f64> = [8, 16, 32, 64]
         .iter()
-        .map(|&m| (SineSeries::solve(g, a, w, m).kappa0() - sol.kappa0).abs())
+        .map(|&m| (kappa0(a, m) - sol.kappa0).abs())
         .collect();
     assert!(errors.windows(2).all(|e| e[1] < 0.6 * e[0]), "{errors:?}");
-    assert!(
-        rel(SineSeries::solve(g, a, w, 64).kappa0(), sol.kappa0) < 1e-2,
-        "{errors:?}"
-    );
-    // the feedback matters here: the series without it is farther away
-    let passive = SineSeries::solve(g, 0.0, w, 64);
+    // …and, being c/M + O(1/M²), Richardson extrapolation 2κ0(2M) − κ0(M) removes the
+    // leading term: measured relative errors 1.3e-4, 1.7e-5, 1.5e-6, 3.5e-7 for
+    // M = 8/16 … 64/128 (beyond that the series' fixed projection quadrature limits it).
+    let extrapolated = |a: f64| 2.0 * kappa0(a, 128) - kappa0(a, 64);
+    let err = rel(extrapolated(a), sol.kappa0);
+    assert!(err < 1e-5, "extrapolated κ0 off by {err:e}");
+    // without the feedback term the same extrapolation is ≈ 3.4e-3 away: far outside
+    let passive_err = rel(extrapolated(0.0), sol.kappa0);
+    eprintln!("extrapolated κ0: {err:.2e} relative; without feedback {passive_err:.2e}");
+    assert!(passive_err > 1e-3, "{passive_err:e}");
+    // the feedback matters for ỹ(1) too: the series without it is farther away
+    let passive = series(0.0, 64);
     assert!(rel(passive.tip_y(), sol.tip_y) > 1e-3);
 }
 
 #[test]
-fn global_with_zero_alpha_is_the_passive_rod() {
+fn identity_global_with_zero_alpha_is_the_passive_rod() {
+    // Identity: same matrices (the global regime with α = 0 builds exactly the passive
+    // system); `global_with_zero_alpha_agrees_with_shooting` checks the numbers.
     for g in [2.0, 15.0] {
         let glob = solve(Params::global(g, 0.0), Resolution::Fixed(64));
         let passive = solve(Params::kernel(g, 0.0, 0.0, 0.0), Resolution::Fixed(64));
         assert!((glob.kappa0 - passive.kappa0).abs() < 1e-12);
         assert!((glob.tip_y - passive.tip_y).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn global_with_zero_alpha_agrees_with_shooting() {
+    for g in [2.0, 15.0, 40.0] {
+        let glob = solve(Params::global(g, 0.0), Resolution::Auto);
+        let (k0, y1) = shoot(g, 0.0);
+        assert!(
+            (glob.kappa0 - k0).abs() < 1e-8 * k0.abs().max(1.0),
+            "G={g}: {} vs {k0}",
+            glob.kappa0
+        );
+        assert!(
+            (glob.tip_y - y1).abs() < 1e-8,
+            "G={g}: {} vs {y1}",
+            glob.tip_y
+        );
+        assert!(glob.kappa[glob.n].abs() < 1e-10);
+    }
+}
+
+#[test]
+fn kernel_regimes_agree_with_a_nystrom_method() {
+    // The integrated equation solved for κ = θ' by Nyström on composite Gauss–Legendre
+    // panels (tests/common/nystrom.rs), against the spectral solution at N = 64 (resolved
+    // for W ≥ 0.1). The Nyström result is first checked against itself on a coarser set of
+    // panels, which bounds its own error.
+    let points = [
+        (8.0, 1.5, 0.22, 0.0),
+        (8.0, 1.5, 0.0, 0.22),
+        (8.0, 2.0, 0.1, 0.3),
+        (8.0, 2.0, 0.3, 0.1),
+        (5.0, -0.6, 0.3, 0.0),
+    ];
+    for (g, a, ws, wa) in points {
+        for bc in [TipBc::Paper, TipBc::Moment] {
+            let p = Params::kernel(g, a, ws, wa).with_bc(bc);
+            let sol = solve(p, Resolution::Fixed(64));
+            let moment = bc == TipBc::Moment;
+            let fine = nystrom(g, a, ws, wa, moment, 12, 16);
+            let coarse = nystrom(g, a, ws, wa, moment, 8, 16);
+            let self_gap = (fine.kappa0 - coarse.kappa0)
+                .abs()
+                .max((fine.tip_y - coarse.tip_y).abs());
+            assert!(self_gap < 1e-11, "{p:?}: Nyström self-gap {self_gap:e}");
+            assert!(fine.residual < 1e-12, "{p:?}: {}", fine.residual);
+            let dk = (sol.kappa0 - fine.kappa0).abs();
+            let dy = (sol.tip_y - fine.tip_y).abs();
+            eprintln!(
+                "{g} {a} {ws} {wa} {bc}: κ0 {} (Δ {dk:.1e}), ỹ(1) {} (Δ {dy:.1e}), self {self_gap:.1e}",
+                sol.kappa0, sol.tip_y
+            );
+            // measured: Δκ0 ≤ 8.3e-13, Δỹ(1) ≤ 3.4e-13, Nyström self-gap ≤ 3.1e-15
+            assert!(dk < 1e-10, "{p:?}: κ0 {} vs {}", sol.kappa0, fine.kappa0);
+            assert!(dy < 1e-10, "{p:?}: ỹ(1) {} vs {}", sol.tip_y, fine.tip_y);
+        }
     }
 }
 
@@ -229,6 +377,97 @@ fn tip_conditions_coincide_locally_and_differ_nonlocally() {
     let tip = d.n;
     assert!((d.kappa[tip] + d.moment[tip]).abs() < 1e-10);
     assert!(c.kappa[tip].abs() < 1e-10);
+}
+
+#[test]
+fn width_derivative_of_the_residual_matches_finite_differences() {
+    // linearize's R_λ for λ = W_s, W_a (exact kernel derivative) against a Richardson-
+    // extrapolated central difference of System::residual, at a nonlocal equilibrium, for
+    // both tip conditions.
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    for bc in [TipBc::Paper, TipBc::Moment] {
+        let p = Params::kernel(8.0, 2.0, 0.2, 0.3).with_bc(bc);
+        let sol = solver.reach(&p).unwrap().0;
+        let theta = sol.theta.clone();
+        let n = sol.n;
+        let grid = solver.grid(n);
+        for param in [SweepParam::Ws, SweepParam::Wa] {
+            let lin = linearize(&mut solver, &p, param, &theta);
+            assert!(max_abs_diff(&lin.residual, &vec![0.0; n + 1]) < 1e-9);
+            let w = param.get(&p);
+            // The residual as System computes it, and its width-dependent part alone:
+            // A·D K_a K_s D θ in the collocation rows, A·(K_a K_s D θ)(1) in the
+            // zero-moment tip row. The first carries the rounding of D² ~ N⁴ (≈ 1e-9 in
+            // R, so ≈ 1e-7 in a difference quotient over h = 1e-3), the second does not.
+            let residual_at = |v: f64| {
+                let q = param.set(&p, v);
+                let op = Operator::new(grid.clone(), q.ws, q.wa);
+                System::new(&op, &q).residual(&theta)
+            };
+            let feedback_part_at = |v: f64| {
+                let q = param.set(&p, v);
+                let op = Operator::new(grid.clone(), q.ws, q.wa);
+                let mut r: Vec<f64> = apply(&op.feedback, &theta)
+                    .iter()
+                    .map(|x| p.a * x)
+                    .collect();
+                r[0] = 0.0;
+                r[n] = if bc == TipBc::Moment {
+                    p.a * apply(&op.moment, &theta)[n]
+                } else {
+                    0.0
+                };
+                r
+            };
+            // central differences at h and h/2, Richardson-extrapolated (error O(h⁴))
+            let richardson = |f: &dyn Fn(f64) -> Vec<f64>, h: f64| -> Vec<f64> {
+                let central = |h: f64| -> Vec<f64> {
+                    let (lo, hi) = (f(w - h), f(w + h));
+                    lo.iter()
+                        .zip(&hi)
+                        .map(|(a, b)| (b - a) / (2.0 * h))
+                        .collect()
+                };
+                let (c1, c2) = (central(h), central(h / 2.0));
+                c1.iter()
+                    .zip(&c2)
+                    .map(|(a, b)| (4.0 * b - a) / 3.0)
+                    .collect()
+            };
+            let of_residual = richardson(&residual_at, 1e-3);
+            let of_part = richardson(&feedback_part_at, 1e-3);
+            let scale = of_part.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = max_abs_diff(&lin.r_lambda, &of_part);
+            let err_r = max_abs_diff(&lin.r_lambda, &of_residual);
+            eprintln!(
+                "{bc} {param}: |R_λ|∞ = {scale:.3e}, error {err:.1e} (vs FD of R: {err_r:.1e})"
+            );
+            assert!(
+                scale > 1.0,
+                "{bc} {param}: R_λ is too small to test ({scale})"
+            );
+            assert!(err < 1e-8 * scale, "{bc} {param}: {err:e} of {scale:e}");
+            assert!(err_r < 1e-6 * scale, "{bc} {param}: {err_r:e} of {scale:e}");
+            assert_eq!(lin.r_lambda[0], 0.0);
+            // the tip row depends on the widths only through the zero-moment condition
+            if bc == TipBc::Moment {
+                assert!(lin.r_lambda[n].abs() > 1e-3, "{}", lin.r_lambda[n]);
+            } else {
+                assert_eq!(lin.r_lambda[n], 0.0);
+            }
+        }
+    }
+    // no kernels in the global regime; at a zero width a finite one-sided secant
+    let glob = Params::global(4.0, 0.5);
+    let theta = solver.reach(&glob).unwrap().0.theta;
+    for param in [SweepParam::Ws, SweepParam::Wa] {
+        let lin = linearize(&mut solver, &glob, param, &theta);
+        assert!(lin.r_lambda.iter().all(|&v| v == 0.0));
+    }
+    let mixed = Params::kernel(8.0, 1.5, 0.22, 0.0);
+    let theta = solver.reach(&mixed).unwrap().0.theta;
+    let lin = linearize(&mut solver, &mixed, SweepParam::Wa, &theta);
+    assert!(lin.r_lambda.iter().all(|v| v.is_finite()));
 }
 
 #[test]

@@ -473,7 +473,7 @@ impl Explorer {
             ui.add_enabled(
                 !s.auto_n,
                 egui::DragValue::new(&mut s.n)
-                    .range(8..=1024)
+                    .range(8..=2048)
                     .prefix("N = "),
             );
         });
@@ -664,19 +664,7 @@ impl Explorer {
         };
         let value = x.get(&shape.params);
         std::thread::spawn(move || {
-            let current = BranchPoint {
-                value,
-                kappa0: shape.kappa0,
-                tip_y: shape.tip_y,
-                tip_x: shape.tip_x,
-                converged: true,
-                jump: false,
-                fold: false,
-                stability: None,
-                iterations: shape.iterations,
-                residual: shape.residual,
-                n: shape.n,
-            };
+            let current = shape.as_point(value);
             let title = format!("{} regime", shape.params.regime());
             let frame = VideoFrame {
                 title: &title,

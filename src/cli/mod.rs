@@ -82,8 +82,8 @@ pub struct ModelArgs {
     /// Tip condition: paper (θ'(1) = 0) or moment (θ'(1) + m_a(1) = 0).
     #[arg(long, default_value = "paper")]
     pub bc: String,
-    /// Chebyshev degree N in [8, 1024], or auto.
-    #[arg(long = "N", default_value = "64")]
+    /// Chebyshev degree N in [8, 2048], or auto (every point passes the resolution test).
+    #[arg(long = "N", default_value = "auto")]
     pub n: String,
 }
 

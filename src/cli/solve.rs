@@ -18,6 +18,9 @@ pub struct SolveArgs {
     /// Write the nodal profiles s, x, y, θ, κ, S, m_a to this CSV file.
     #[arg(long)]
     pub shape: Option<PathBuf>,
+    /// Exit 0 even when the solution fails the resolution test (it is still labelled).
+    #[arg(long)]
+    pub accept_under_resolved: bool,
 }
 
 pub fn run(args: &SolveArgs) -> Result<()> {
@@ -33,8 +36,17 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         write_atomic(path, sol.shape_csv().as_bytes())?;
     }
     let summary = sol.summary();
+    let followed = (!report.direct).then_some(
+        "reached from the straight rod by ramping G with the feedback off, then the gain: \
+         this is the equilibrium connected to rest along that path; others may exist \
+         (elastica equilibria lists them, elastica sweep follows a branch)",
+    );
     if args.json {
-        let value = serde_json::json!({ "solution": summary, "continuation": report });
+        let value = serde_json::json!({
+            "solution": summary,
+            "continuation": report,
+            "branch": followed.unwrap_or("Newton from the straight rod, every iteration reducing the residual"),
+        });
         say!("{value}");
     } else {
         say!("regime      {} (tip: {})", summary.regime, summary.bc);
@@ -44,21 +56,50 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         say!("iterations  {}", summary.iterations);
         say!("residual    {:.3e}", summary.residual);
         say!(
-            "N           {} (trailing coefficients {:.1e})",
+            "N           {} (trailing coefficients {:.1e}, kernel quadrature {:.1e}): {}",
             summary.n,
-            summary.tail
+            summary.tail,
+            summary.kernel_error,
+            if summary.resolved {
+                "resolved"
+            } else {
+                "UNDER-RESOLVED"
+            }
         );
-        if !report.direct {
+        match summary.crossing {
+            Some(c) => say!(
+                "shape       PASSES THROUGH ITSELF at s = {:.4} and s = {:.4} (no contact in this model: not a physical state)",
+                c.s1,
+                c.s2
+            ),
+            None => say!(
+                "shape       free of self-contact (smallest gap {:.4})",
+                summary.min_gap
+            ),
+        }
+        if let Some(text) = followed {
             say!(
-                "reached by continuation: {} G steps, {} gain steps, {} rejected",
+                "reached by continuation ({} G steps, {} gain steps, {} rejected): {text}",
                 report.g_steps,
                 report.gain_steps,
                 report.rejected
             );
         }
         if let Some(path) = &args.shape {
-            say!("shape       {}", path.display());
+            say!("profiles    {}", path.display());
         }
+    }
+    if !summary.resolved && !args.accept_under_resolved {
+        return Err(crate::solver::SolveError::Unresolved {
+            n: summary.n,
+            tail: summary.tail,
+            tol: crate::solver::AUTO_TAIL_TOL,
+        })
+        .context(format!(
+            "the solution is under-resolved (kernel quadrature error {:.1e}, tolerance {:.0e}); use --N auto or a larger N, or --accept-under-resolved to keep it",
+            summary.kernel_error,
+            crate::solver::AUTO_KERNEL_TOL
+        ));
     }
     Ok(())
 }

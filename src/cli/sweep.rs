@@ -2,7 +2,7 @@
 
 use super::ModelArgs;
 use crate::continuation::{
-    ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength, natural,
+    AfterLoss, ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength, natural,
 };
 use crate::output::write_atomic;
 use crate::solver::Solver;
@@ -36,6 +36,10 @@ pub struct SweepArgs {
     /// Print the branch as JSON.
     #[arg(long)]
     pub json: bool,
+    /// After a branch ends and the rod runs away: follow the nearest equilibrium (follow)
+    /// or stop the sweep there (stop).
+    #[arg(long, default_value = "follow")]
+    pub after_runaway: String,
 }
 
 pub fn run(args: &SweepArgs) -> Result<()> {
@@ -55,8 +59,14 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         bail!("--steps must be between 2 and 1000000, got {}", args.steps);
     }
     let mut solver = Solver::new(resolution);
+    let after_loss = match args.after_runaway.as_str() {
+        "follow" => AfterLoss::Follow,
+        "stop" => AfterLoss::Stop,
+        other => bail!("--after-runaway must be follow or stop, got {other:?}"),
+    };
     let opts = SweepOptions {
         stability: !args.no_stability,
+        after_loss,
         ..SweepOptions::default()
     };
     let start = param.set(&base, args.from);
@@ -106,17 +116,45 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         if branch.partial { " (partial)" } else { "" }
     );
     for e in &branch.events {
-        let what = match e.kind {
-            EventKind::Jump => "jump",
-            EventKind::Fold => "fold",
-            EventKind::Branch => "branch point",
-        };
         say!(
-            "  {what:<12} at {param} = {:.10}  (kappa0 {:.6}, tip_y {:.6})",
+            "  {:<18} at {param} = {:.10}  (kappa0 {:.6}, tip_y {:.6}){}",
+            e.kind.name(),
             e.value,
             e.kappa0,
-            e.tip_y
+            e.tip_y,
+            if e.note.is_empty() {
+                String::new()
+            } else {
+                format!("  {}", e.note)
+            }
         );
+    }
+    let unresolved = branch
+        .points
+        .iter()
+        .filter(|p| p.kind.is_equilibrium() && !p.resolved)
+        .count();
+    if unresolved > 0 {
+        say!(
+            "  WARNING: {unresolved} points are under-resolved at their N (column resolved = false); use --N auto"
+        );
+    }
+    let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
+    if crossing > 0 {
+        say!(
+            "  {crossing} points pass through themselves (column self_intersecting): equilibria of the equations, not of a real rod (the model has no contact)"
+        );
+    }
+    let jumps: Vec<_> = branch.events_of(EventKind::Jump).collect();
+    for e in jumps {
+        if let Some(p) = branch.points.get(e.index)
+            && p.self_intersecting
+        {
+            say!(
+                "  the jump at {param} = {:.6} lands on a shape that passes through itself",
+                e.value
+            );
+        }
     }
     if branch.events.is_empty() {
         say!("  no jumps, folds or branch points");

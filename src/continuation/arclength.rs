@@ -58,12 +58,14 @@ pub fn arclength(
     };
     let dir = if bounds.to >= bounds.from { 1.0 } else { -1.0 };
     let n = sol.n;
-    let zero = vec![0.0; n + 1];
     let no_tangent = SweepError::Start(crate::solver::SolveError::NotConverged {
         n,
         iterations: 0,
         residual: f64::NAN,
     });
+    let auto = solver.resolution == crate::model::Resolution::Auto;
+    let sol = if auto { solver.refine(sol) } else { sol };
+    let zero = vec![0.0; sol.n + 1];
     let mut node =
         tangent_at(solver, base, param, bounds.from, sol, &zero, dir).ok_or(no_tangent)?;
     record(&mut branch, solver, opts, &node, false, on_point);
@@ -100,15 +102,29 @@ pub fn arclength(
             return Ok(branch);
         }
         if node.t_lambda * next.t_lambda < 0.0 {
-            if let Some(fold) = locate_fold(solver, base, param, &node, ds) {
-                branch.events.push(Event {
-                    kind: EventKind::Fold,
-                    value: fold.lambda,
-                    kappa0: fold.sol.kappa0,
-                    tip_y: fold.sol.tip_y,
+            match locate_fold(solver, base, param, &node, ds) {
+                Some(fold) => {
+                    branch.events.push(Event {
+                        kind: EventKind::Fold,
+                        value: fold.lambda,
+                        kappa0: fold.sol.kappa0,
+                        tip_y: fold.sol.tip_y,
+                        index: branch.points.len(),
+                        note: String::new(),
+                    });
+                    record(&mut branch, solver, opts, &fold, true, on_point);
+                }
+                None => branch.events.push(Event {
+                    kind: EventKind::FoldNotLocated,
+                    value: 0.5 * (node.lambda + next.lambda),
+                    kappa0: next.sol.kappa0,
+                    tip_y: next.sol.tip_y,
                     index: branch.points.len(),
-                });
-                record(&mut branch, solver, opts, &fold, true, on_point);
+                    note: format!(
+                        "the tangent's {param}-component changed sign between {param} = {:.10} and {:.10}; false position did not converge",
+                        node.lambda, next.lambda
+                    ),
+                }),
             }
         } else if node.det_sign * next.det_sign < 0.0 {
             branch.events.push(Event {
@@ -117,8 +133,32 @@ pub fn arclength(
                 kappa0: next.sol.kappa0,
                 tip_y: next.sol.tip_y,
                 index: branch.points.len(),
+                note: String::new(),
             });
         }
+        // Automatic resolution: every accepted point passes the test; a change of N moves
+        // the node (shape and tangent) to the new grid. The determinant's sign is not
+        // comparable across grids, so the next branch-point test starts afresh there.
+        let next = if auto {
+            match regrid_node(solver, base, param, next) {
+                Ok(moved) => {
+                    if let Some(from) = moved.1 {
+                        branch.events.push(Event {
+                            kind: EventKind::Resolution,
+                            value: moved.0.lambda,
+                            kappa0: moved.0.sol.kappa0,
+                            tip_y: moved.0.sol.tip_y,
+                            index: branch.points.len(),
+                            note: format!("N {from} → {}", moved.0.sol.n),
+                        });
+                    }
+                    moved.0
+                }
+                Err(kept) => kept,
+            }
+        } else {
+            next
+        };
         record(&mut branch, solver, opts, &next, false, on_point);
         node = next;
         ds = if iterations <= 3 {
@@ -131,6 +171,33 @@ pub fn arclength(
     }
     branch.partial = true;
     Ok(branch)
+}
+
+/// The node on the grid automatic resolution asks for, with the old N when it moved;
+/// `Err` gives the node back unchanged when the move failed.
+fn regrid_node(
+    solver: &mut Solver,
+    base: &Params,
+    param: SweepParam,
+    node: Node,
+) -> Result<(Node, Option<usize>), Node> {
+    let from = node.sol.n;
+    let sol = solver.refine(node.sol.clone());
+    if sol.n == from {
+        return Ok((node, None));
+    }
+    let nodes = solver.grid(sol.n).nodes().to_vec();
+    let b: Vec<f64> = nodes
+        .iter()
+        .map(|&s| crate::spectral::lobatto_interpolate(&node.sol.s, &node.t_theta, s))
+        .collect();
+    match tangent_at(solver, base, param, node.lambda, sol, &b, node.t_lambda) {
+        Some(mut moved) => {
+            moved.det_sign = 0.0;
+            Ok((moved, Some(from)))
+        }
+        None => Err(node),
+    }
 }
 
 fn record(

@@ -5,9 +5,55 @@ use super::param::SweepParam;
 use crate::solver::{Solution, Stability};
 use serde::Serialize;
 
+/// What a branch point is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PointKind {
+    /// A stable equilibrium (every eigenvalue has negative real part).
+    Stable,
+    /// An unstable equilibrium, followed by continuation on purpose (the rod would leave it).
+    Unstable,
+    /// An equilibrium whose stability was not computed.
+    Unclassified,
+    /// The stable state the rod relaxed to after its branch ended.
+    JumpDestination,
+    /// The branch ended and the rod's dynamics ran away (no equilibrium reached).
+    Diverged,
+    /// The branch ended and the rod kept oscillating.
+    Oscillating,
+    /// No equilibrium found (Newton failed, or the dynamics did not settle in time).
+    NotConverged,
+}
+
+impl PointKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PointKind::Stable => "stable",
+            PointKind::Unstable => "unstable",
+            PointKind::Unclassified => "unclassified",
+            PointKind::JumpDestination => "jump-destination",
+            PointKind::Diverged => "diverged",
+            PointKind::Oscillating => "oscillating",
+            PointKind::NotConverged => "not-converged",
+        }
+    }
+
+    /// An equilibrium of the equations (whatever its stability).
+    pub fn is_equilibrium(self) -> bool {
+        matches!(
+            self,
+            PointKind::Stable
+                | PointKind::Unstable
+                | PointKind::Unclassified
+                | PointKind::JumpDestination
+        )
+    }
+}
+
 /// One point of a branch.
 #[derive(Debug, Clone, Serialize)]
 pub struct BranchPoint {
+    pub kind: PointKind,
     pub value: f64,
     pub kappa0: f64,
     pub tip_y: f64,
@@ -22,6 +68,12 @@ pub struct BranchPoint {
     pub residual: f64,
     #[serde(rename = "N")]
     pub n: usize,
+    /// Passed the resolution test (tail and kernel quadrature) at its N.
+    pub resolved: bool,
+    /// The centreline crosses itself: an equilibrium of the equations, not of a real rod.
+    pub self_intersecting: bool,
+    /// Where it first crosses itself (s₁, s₂).
+    pub crossing: Option<(f64, f64)>,
 }
 
 impl BranchPoint {
@@ -31,7 +83,15 @@ impl BranchPoint {
         jump: bool,
         stability: Option<Stability>,
     ) -> Self {
+        let check = sol.self_check();
+        let kind = match stability {
+            _ if jump => PointKind::JumpDestination,
+            Some(s) if s.unstable > 0 => PointKind::Unstable,
+            Some(_) => PointKind::Stable,
+            None => PointKind::Unclassified,
+        };
         Self {
+            kind,
             value,
             kappa0: sol.kappa0,
             tip_y: sol.tip_y,
@@ -43,12 +103,21 @@ impl BranchPoint {
             iterations: sol.iterations,
             residual: sol.residual,
             n: sol.n,
+            resolved: sol.resolved(),
+            self_intersecting: check.intersects(),
+            crossing: check.crossing.map(|c| (c.s1, c.s2)),
         }
     }
 
     /// A point where no equilibrium was found: recorded, never faked.
     pub fn failed(value: f64, iterations: usize, residual: f64, n: usize) -> Self {
+        Self::lost(PointKind::NotConverged, value, iterations, residual, n)
+    }
+
+    /// A point without an equilibrium, of the given kind (diverged, oscillating, …).
+    pub fn lost(kind: PointKind, value: f64, iterations: usize, residual: f64, n: usize) -> Self {
         Self {
+            kind,
             value,
             kappa0: f64::NAN,
             tip_y: f64::NAN,
@@ -60,6 +129,9 @@ impl BranchPoint {
             iterations,
             residual,
             n,
+            resolved: false,
+            self_intersecting: false,
+            crossing: None,
         }
     }
 
@@ -71,7 +143,7 @@ impl BranchPoint {
 
 /// What kind of event happened between points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum EventKind {
     /// Natural continuation left the branch (a fold was passed).
     Jump,
@@ -79,6 +151,31 @@ pub enum EventKind {
     Fold,
     /// The determinant changed sign without a fold: two branches cross.
     Branch,
+    /// A sign change of the tangent's parameter component whose location failed.
+    FoldNotLocated,
+    /// Automatic resolution changed N (the note says from what to what).
+    Resolution,
+    /// The branch ended and the rod ran away instead of settling.
+    Diverged,
+    /// The branch ended and the rod kept oscillating.
+    Oscillating,
+    /// The branch ended and the rod did not settle within the time limit.
+    Unsettled,
+}
+
+impl EventKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Jump => "jump",
+            EventKind::Fold => "fold",
+            EventKind::Branch => "branch point",
+            EventKind::FoldNotLocated => "fold (not located)",
+            EventKind::Resolution => "resolution",
+            EventKind::Diverged => "diverged",
+            EventKind::Oscillating => "oscillating",
+            EventKind::Unsettled => "unsettled",
+        }
+    }
 }
 
 /// A located event along a branch.
@@ -90,6 +187,9 @@ pub struct Event {
     pub tip_y: f64,
     /// Index of the branch point at or just after the event.
     pub index: usize,
+    /// Details (the new N, the time to run away or settle, contact, period …).
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub note: String,
 }
 
 /// A computed branch.
@@ -134,7 +234,7 @@ impl Branch {
 /// CSV of branch points (one row each), with `param` naming the first column.
 pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
     let mut out = format!(
-        "{},kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N\n",
+        "{},kind,kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N,resolved,self_intersecting\n",
         param
     );
     for p in points {
@@ -143,8 +243,9 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             .map(|s| s.unstable.to_string())
             .unwrap_or_default();
         out.push_str(&format!(
-            "{:.15e},{:.15e},{:.15e},{:.15e},{},{},{},{},{},{:.3e},{}\n",
+            "{:.15e},{},{:.15e},{:.15e},{:.15e},{},{},{},{},{},{:.3e},{},{},{}\n",
             p.value,
+            p.kind.name(),
             p.kappa0,
             p.tip_y,
             p.tip_x,
@@ -154,7 +255,9 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             unstable,
             p.iterations,
             p.residual,
-            p.n
+            p.n,
+            p.resolved,
+            p.self_intersecting
         ));
     }
     out

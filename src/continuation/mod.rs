@@ -12,14 +12,14 @@ mod phase;
 mod relax;
 
 pub use arclength::{ArclengthBounds, arclength};
-pub use branch::{Branch, BranchPoint, Event, EventKind, points_csv};
+pub use branch::{Branch, BranchPoint, Event, EventKind, PointKind, points_csv};
 pub use cancel::CancelToken;
 pub use deflation::{Equilibrium, EquilibriumSummary, equilibria};
 pub use linearize::{Linearization, linearize};
-pub use natural::{SweepOptions, check_sweep, natural};
+pub use natural::{AfterLoss, SweepOptions, check_sweep, natural};
 pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam};
 pub use phase::{Along, LineResult, MAX_PHASE_POINTS, PhaseKind, PhaseSpec, Transition, phase_csv};
-pub use relax::relax;
+pub use relax::{RelaxOptions, RelaxSummary, Relaxed, relax};
 
 use crate::model::ParamError;
 use crate::solver::{Solution, SolveError, Solver, Stability, stability_of};

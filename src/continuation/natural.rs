@@ -1,15 +1,17 @@
 //! Natural-parameter continuation: step the parameter through given values, each solve
 //! warm-started from a secant (or tangent) prediction, halving the step when Newton
-//! fails, relaxing to the nearest attracting state when the branch ends (a jump).
+//! fails, and when the branch ends following the rod's own dynamics to where it goes: a
+//! stable state (a jump), or a runaway / oscillation recorded as such. Under automatic
+//! resolution every accepted point passes the resolution test, N moving up or down.
 
-use super::branch::{Branch, BranchPoint, Event, EventKind};
+use super::branch::{Branch, BranchPoint, Event, EventKind, PointKind};
 use super::cancel::CancelToken;
 use super::linearize::linearize;
 use super::param::SweepParam;
-use super::relax::relax;
+use super::relax::{RelaxOptions, Relaxed, relax};
 use super::{SweepError, stability_at, weighted_norm};
-use crate::model::{ParamError, Params, Regime};
-use crate::solver::{Lu, Solution, SolveError, Solver};
+use crate::model::{ParamError, Params, Regime, Resolution};
+use crate::solver::{Lu, Solution, SolveError, Solver, Stability};
 
 /// Options shared by the continuation methods.
 #[derive(Debug, Clone)]
@@ -21,6 +23,21 @@ pub struct SweepOptions {
     pub cancel: Option<CancelToken>,
     /// Step halvings before a target is declared unreachable on the current branch.
     pub max_halvings: u32,
+    /// What natural continuation does after the rod ran away from an ended branch.
+    pub after_loss: AfterLoss,
+    pub relax: RelaxOptions,
+}
+
+/// When a branch ends and the rod's dynamics do not settle (it diverges or oscillates),
+/// there is no state for the rod to be in; the point is recorded as such, and then:
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AfterLoss {
+    /// continue along the equilibrium nearest the last shape at the next values (found by
+    /// Newton, else by deflation), flagged by its stability: the equations' solutions,
+    /// which the rod itself would not stay on when they are unstable;
+    Follow,
+    /// or stop: the remaining values get no points.
+    Stop,
 }
 
 impl Default for SweepOptions {
@@ -30,6 +47,8 @@ impl Default for SweepOptions {
             keep_solutions: false,
             cancel: None,
             max_halvings: 10,
+            after_loss: AfterLoss::Follow,
+            relax: RelaxOptions::default(),
         }
     }
 }
@@ -66,7 +85,9 @@ pub fn natural(
     check_sweep(base, param, values)?;
     let mut branch = Branch::new(param, "natural");
     let first = param.set(base, values[0]);
+    let auto = solver.resolution == Resolution::Auto;
     let mut cur = match start {
+        Some(s) if auto => solver.refine(s),
         Some(s) => s,
         None => solver.reach(&first).map_err(SweepError::Start)?.0,
     };
@@ -74,7 +95,7 @@ pub fn natural(
     let mut prev: Option<(f64, Solution)> = None;
     push(&mut branch, solver, opts, cur_v, &cur, false, on_point);
     for &v in &values[1..] {
-        if opts.cancel.as_ref().is_some_and(CancelToken::is_cancelled) {
+        if cancelled(opts) {
             branch.partial = true;
             return Ok(branch);
         }
@@ -95,16 +116,10 @@ pub fn natural(
             prev = None;
         }
         match advance(solver, base, param, (cur_v, &cur), prev.as_ref(), v, opts) {
-            Ok((sol, jumped, sub_prev)) => {
-                let det_flip = cur.det_sign * sol.det_sign < 0.0;
-                if jumped {
-                    branch.events.push(event(
-                        EventKind::Jump,
-                        0.5 * (cur_v + v),
-                        &sol,
-                        branch.points.len(),
-                    ));
-                } else if det_flip {
+            Ok(Step::On(sol, sub_prev)) => {
+                let sol = regrid(solver, auto, sol, &mut branch, v, &cur);
+                let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;
+                if det_flip {
                     branch.events.push(event(
                         EventKind::Branch,
                         0.5 * (cur_v + v),
@@ -112,10 +127,65 @@ pub fn natural(
                         branch.points.len(),
                     ));
                 }
-                push(&mut branch, solver, opts, v, &sol, jumped, on_point);
-                prev = if jumped { None } else { Some(sub_prev) };
+                push(&mut branch, solver, opts, v, &sol, false, on_point);
+                prev = (sub_prev.1.n == sol.n).then_some(sub_prev);
                 cur = sol;
                 cur_v = v;
+            }
+            Ok(Step::Jumped(sol, _stability, note)) => {
+                let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
+                let mut e = event(
+                    EventKind::Jump,
+                    0.5 * (cur_v + v),
+                    &sol,
+                    branch.points.len(),
+                );
+                e.note = note;
+                branch.events.push(e);
+                push(&mut branch, solver, opts, v, &sol, true, on_point);
+                prev = None;
+                cur = sol;
+                cur_v = v;
+            }
+            Ok(Step::Lost(relaxed, last_v, last)) => {
+                let (kind, ekind) = match relaxed {
+                    Relaxed::Diverged { .. } => (PointKind::Diverged, EventKind::Diverged),
+                    Relaxed::Oscillating { .. } => (PointKind::Oscillating, EventKind::Oscillating),
+                    _ => (PointKind::NotConverged, EventKind::Unsettled),
+                };
+                if matches!(relaxed, Relaxed::Cancelled) {
+                    branch.partial = true;
+                    return Ok(branch);
+                }
+                branch.events.push(Event {
+                    kind: ekind,
+                    value: 0.5 * (last_v + v),
+                    kappa0: last.kappa0,
+                    tip_y: last.tip_y,
+                    index: branch.points.len(),
+                    note: format!(
+                        "branch ended after {param} = {last_v:.10}; from there the rod {}",
+                        relaxed.describe()
+                    ),
+                });
+                let pt = BranchPoint::lost(kind, v, 0, f64::NAN, last.n);
+                on_point(&pt, None);
+                branch.points.push(pt);
+                branch.solutions.push(None);
+                if opts.after_loss == AfterLoss::Stop {
+                    return Ok(branch);
+                }
+                // Follow the equations: the equilibrium nearest the last shape at v, if any,
+                // becomes the start of the next step (it is not itself a point: the rod is
+                // not there).
+                if let Some(sol) = nearest_equilibrium(solver, &p, &last) {
+                    cur = sol;
+                    cur_v = v;
+                } else {
+                    cur = *last;
+                    cur_v = last_v;
+                }
+                prev = None;
             }
             Err(e) => {
                 let (iterations, residual) = match e {
@@ -136,6 +206,51 @@ pub fn natural(
     Ok(branch)
 }
 
+fn cancelled(opts: &SweepOptions) -> bool {
+    opts.cancel.as_ref().is_some_and(CancelToken::is_cancelled)
+}
+
+/// Under automatic resolution, moves `sol` to the N the resolution test asks for and
+/// records a change of N as an event.
+fn regrid(
+    solver: &mut Solver,
+    auto: bool,
+    sol: Solution,
+    branch: &mut Branch,
+    v: f64,
+    cur: &Solution,
+) -> Solution {
+    if !auto {
+        return sol;
+    }
+    let from = cur.n;
+    let sol = solver.refine(sol);
+    if sol.n != from {
+        let mut e = event(EventKind::Resolution, v, &sol, branch.points.len());
+        e.note = format!("N {from} → {}", sol.n);
+        branch.events.push(e);
+    }
+    sol
+}
+
+/// An equilibrium at `p` near `last`: Newton from it, else the closest one deflation finds.
+fn nearest_equilibrium(solver: &mut Solver, p: &Params, last: &Solution) -> Option<Solution> {
+    if let Ok(sol) = solver.solve_on(last.n, p, Some(last)) {
+        return Some(sol);
+    }
+    let all = super::deflation::equilibria(solver, p).ok()?;
+    all.into_iter()
+        .map(|e| e.solution)
+        .filter(|s| s.n == last.n)
+        .min_by(|a, b| {
+            weighted_norm(last, &a.theta, &last.theta).total_cmp(&weighted_norm(
+                last,
+                &b.theta,
+                &last.theta,
+            ))
+        })
+}
+
 fn event(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Event {
     Event {
         kind,
@@ -143,6 +258,7 @@ fn event(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Event {
         kappa0: sol.kappa0,
         tip_y: sol.tip_y,
         index,
+        note: String::new(),
     }
 }
 
@@ -155,7 +271,7 @@ fn push(
     jump: bool,
     on_point: &mut dyn FnMut(&BranchPoint, Option<&Solution>),
 ) {
-    let stability = if opts.stability {
+    let stability = if opts.stability || jump {
         stability_at(solver, sol)
     } else {
         None
@@ -168,8 +284,18 @@ fn push(
         .push(opts.keep_solutions.then(|| sol.clone()));
 }
 
+/// The outcome of one natural step.
+enum Step {
+    /// Still on the branch; with the last point before the target (for the secant).
+    On(Solution, (f64, Solution)),
+    /// The branch ended; the rod relaxed to this stable state (note: how it got there).
+    Jumped(Box<Solution>, Stability, String),
+    /// The branch ended after the value given with the last shape on it, and the rod did
+    /// not settle.
+    Lost(Relaxed, f64, Box<Solution>),
+}
+
 /// Moves from (cur_v, cur) to the target value, sub-stepping when Newton fails.
-/// Returns the solution, whether it jumped, and the last point before it (for the secant).
 fn advance(
     solver: &mut Solver,
     base: &Params,
@@ -178,12 +304,15 @@ fn advance(
     prev: Option<&(f64, Solution)>,
     target: f64,
     opts: &SweepOptions,
-) -> Result<(Solution, bool, (f64, Solution)), SolveError> {
+) -> Result<Step, SolveError> {
     let mut here = cur.clone();
     let mut before: Option<(f64, Solution)> = prev.cloned();
     let mut h = target - cur_v;
     let mut halvings = 0;
-    let last_err = loop {
+    loop {
+        if cancelled(opts) {
+            return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
+        }
         let t = if (target - cur_v).abs() <= h.abs() {
             target
         } else {
@@ -216,27 +345,63 @@ fn advance(
                 here = sol;
                 cur_v = t;
                 if t == target {
-                    return Ok((here, false, before.expect("set above")));
+                    return Ok(Step::On(here, before.expect("set above")));
                 }
                 h = target - cur_v;
             }
-            Err(e) => {
+            Err(_) => {
                 halvings += 1;
                 if halvings > opts.max_halvings {
-                    break e;
+                    break;
                 }
                 h *= 0.5;
             }
         }
-    };
-    // The branch ends before the target: let the rod relax to where it goes.
+    }
+    // The branch ends before the target: follow the rod's dynamics from its last shape,
+    // pushed slightly further along the direction it was moving.
     let p = param.set(base, target);
-    match relax(solver, &p, &here) {
-        Some(sol) => {
-            let jumped = !returns_to(solver, base, param, cur_v, &here, &sol);
-            Ok((sol, jumped, (cur_v, here)))
+    let push = before
+        .as_ref()
+        .filter(|(_, b)| b.n == here.n)
+        .map(|(_, b)| {
+            let d: Vec<f64> = here
+                .theta
+                .iter()
+                .zip(&b.theta)
+                .map(|(x, y)| x - y)
+                .collect();
+            let norm = weighted_norm(&here, &d, &vec![0.0; d.len()]).max(1e-300);
+            d.into_iter().map(|x| 1e-3 * x / norm).collect::<Vec<f64>>()
+        });
+    let relaxed = relax(
+        solver,
+        &p,
+        &here,
+        push.as_deref(),
+        opts.cancel.as_ref(),
+        &opts.relax,
+    );
+    match relaxed {
+        Relaxed::Settled {
+            solution,
+            stability,
+            time,
+            contact_time,
+        } => {
+            let mut note =
+                format!("branch ended after {param} = {cur_v:.10}; settled after t = {time:.3} τ");
+            if let Some(c) = contact_time {
+                note.push_str(&format!(", passing through itself at t = {c:.3} τ"));
+            }
+            if returns_to(solver, base, param, cur_v, &here, &solution) {
+                // It came back to the same branch: no jump after all (a slow stretch).
+                Ok(Step::On(*solution, (cur_v, here)))
+            } else {
+                Ok(Step::Jumped(solution, stability, note))
+            }
         }
-        None => Err(last_err),
+        other => Ok(Step::Lost(other, cur_v, Box::new(here))),
     }
 }
 

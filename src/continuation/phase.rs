@@ -230,7 +230,7 @@ fn transitions(branch: &Branch) -> Vec<Transition> {
     branch
         .events
         .iter()
-        .filter(|e| e.index > 0)
+        .filter(|e| e.index > 0 && e.kind != EventKind::Resolution)
         .map(|e| {
             let before = branch.points[..e.index].iter().rev().find(|p| p.converged);
             let after = &branch.points[e.index];
@@ -258,11 +258,7 @@ pub fn phase_csv(spec: &PhaseSpec, lines: &[LineResult]) -> (String, String) {
     let mut summary = format!("{a},{b},points,failed,transitions,error\n");
     for l in lines {
         for t in &l.transitions {
-            let kind = match t.kind {
-                EventKind::Jump => "jump",
-                EventKind::Fold => "fold",
-                EventKind::Branch => "branch",
-            };
+            let kind = t.kind.name().replace(' ', "-");
             tr.push_str(&format!(
                 "{},{},{kind},{:.10},{:.10},{:.10},{:.10},{:.10}\n",
                 l.fixed[0],

@@ -4,6 +4,8 @@
 mod kernel;
 pub mod linear;
 mod params;
+mod product;
 
 pub use kernel::{gaussian_convolution, kernel_quadrature_error};
 pub use params::{MAX_N, MIN_N, ParamError, Params, Regime, Resolution, TipBc};
+pub use product::{kernel_error, kernel_matrix};

@@ -8,7 +8,7 @@ use thiserror::Error;
 
 /// Smallest and largest Chebyshev degree accepted.
 pub const MIN_N: usize = 8;
-pub const MAX_N: usize = 1024;
+pub const MAX_N: usize = 2048;
 
 /// Which limit of the kernels the parameters describe.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -105,7 +105,7 @@ pub enum Resolution {
 
 impl Default for Resolution {
     fn default() -> Self {
-        Resolution::Fixed(64)
+        Resolution::Auto
     }
 }
 
@@ -349,8 +349,8 @@ mod tests {
         );
         assert_eq!("4".parse::<Resolution>(), Err(ParamError::NOutOfRange(4)));
         assert_eq!(
-            "2000".parse::<Resolution>(),
-            Err(ParamError::NOutOfRange(2000))
+            "3000".parse::<Resolution>(),
+            Err(ParamError::NOutOfRange(3000))
         );
         assert_eq!("auto".parse::<Resolution>(), Ok(Resolution::Auto));
         assert!("x".parse::<Resolution>().is_err());

@@ -1,5 +1,5 @@
 //! Dense LU through faer, sequential and with reusable storage: the solver's systems are
-//! small (N ≤ 1024), where threads cost more than they save.
+//! small (N ≤ 2048), where threads cost more than they save.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};

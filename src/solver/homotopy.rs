@@ -30,11 +30,13 @@ impl Solver {
         let mut report = HomotopyReport::default();
         // Newton from the straight rod is trusted only when every iteration reduced the
         // residual: a wandering iteration may land on a branch not connected to θ = 0.
+        // The residual's floor grows like N⁴ × rounding, so "reduced" is judged above ten
+        // times the final residual.
         if let Ok(sol) = self.solve(target, None)
             && sol
                 .residual_history
                 .windows(2)
-                .all(|w| w[1] < w[0].max(1e-8))
+                .all(|w| w[1] < w[0].max(1e-8).max(10.0 * sol.residual))
         {
             report.direct = true;
             return Ok((sol, report));

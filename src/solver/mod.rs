@@ -3,6 +3,7 @@
 
 mod dense;
 mod error;
+mod geometry;
 mod homotopy;
 mod newton;
 mod operator;
@@ -12,9 +13,10 @@ mod stability;
 
 pub use dense::Lu;
 pub use error::SolveError;
+pub use geometry::{Crossing, GAP_SEPARATION, SelfCheck, self_check};
 pub use homotopy::HomotopyReport;
 pub use newton::{NewtonOptions, NewtonRun, System};
 pub use operator::Operator;
 pub use solution::{ShapePoint, Solution, Summary};
-pub use solve::{AUTO_TAIL_TOL, Solver};
+pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, Solver};
 pub use stability::{Stability, stability_of};

@@ -7,6 +7,9 @@ use crate::model::{Params, Regime, TipBc};
 use faer::Mat;
 use std::sync::Arc;
 
+/// Steps below this (relative) that no longer contract are rounding noise.
+const ROUNDING_FLOOR: f64 = 1e-9;
+
 /// Stopping rules for Newton's method.
 #[derive(Debug, Clone, Copy)]
 pub struct NewtonOptions {
@@ -185,8 +188,11 @@ impl<'a> System<'a> {
             // Stop when the update, or the error left after it (estimated from the observed
             // contraction step/prev_step), is below tolerance.
             let rate = step / prev_step;
+            // Stagnation at a tiny step is the rounding floor of a large grid (the
+            // collocation matrix's condition number grows like N⁴), not a failure.
             if step <= opts.step_tol * size
                 || (prev_step.is_finite() && rate < 0.1 && rate * step <= opts.step_tol * size)
+                || (step <= ROUNDING_FLOOR * size && rate > 0.5)
             {
                 converged = true;
                 break;

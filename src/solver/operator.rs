@@ -1,7 +1,7 @@
 //! The linear part of the discretised equation for one (N, W_s, W_a), cached so that a
 //! change of G or A costs no kernel rebuild: L(A) = D² + A·D·K_a·K_s·D.
 
-use crate::model::{gaussian_convolution, kernel_quadrature_error};
+use crate::model::kernel_matrix;
 use crate::spectral::Grid;
 use faer::Mat;
 use std::sync::{Arc, Mutex};
@@ -26,13 +26,11 @@ pub struct Operator {
 impl Operator {
     pub fn new(grid: Arc<Grid>, ws: f64, wa: f64) -> Self {
         let d = grid.d1();
-        let sensing = if ws > 0.0 {
-            gaussian_convolution(&grid, ws) * d
-        } else {
-            d.clone()
-        };
+        let (ks, es) = kernel_matrix(&grid, ws);
+        let (ka, ea) = kernel_matrix(&grid, wa);
+        let sensing = if ws > 0.0 { ks * d } else { d.clone() };
         let moment = if wa > 0.0 {
-            gaussian_convolution(&grid, wa) * &sensing
+            ka * &sensing
         } else {
             sensing.clone()
         };
@@ -41,8 +39,7 @@ impl Operator {
         } else {
             d * &moment
         };
-        let kernel_error =
-            kernel_quadrature_error(&grid, ws).max(kernel_quadrature_error(&grid, wa));
+        let kernel_error = es.max(ea);
         Self {
             grid,
             ws,

@@ -71,7 +71,16 @@ pub struct Summary {
     #[serde(rename = "N")]
     pub n: usize,
     pub tail: f64,
+    /// Quadrature error of the kernels on this grid.
+    pub kernel_error: f64,
     pub converged: bool,
+    /// Passed the resolution test (coefficient tail and kernel quadrature).
+    pub resolved: bool,
+    /// The centreline crosses itself (not physical: the model has no contact).
+    pub self_intersecting: bool,
+    pub crossing: Option<super::geometry::Crossing>,
+    /// Smallest distance between points at least 0.1 apart along the rod.
+    pub min_gap: f64,
 }
 
 impl Solution {
@@ -138,6 +147,26 @@ impl Solution {
         }
     }
 
+    /// Passes the resolution test of automatic resolution: the kernels integrate
+    /// constants to `AUTO_KERNEL_TOL` and the trailing tenth of the Chebyshev
+    /// coefficients of θ (and m_a) is below `AUTO_TAIL_TOL` of the largest.
+    pub fn resolved(&self) -> bool {
+        self.tail <= super::solve::AUTO_TAIL_TOL
+            && self.kernel_error <= super::solve::AUTO_KERNEL_TOL
+    }
+
+    /// Self-intersection and smallest gap of the centreline (sampled at equal steps).
+    pub fn self_check(&self) -> super::geometry::SelfCheck {
+        let pts = self.sample(super::geometry::SAMPLES);
+        let col = |f: fn(&ShapePoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
+        super::geometry::self_check(
+            &col(|p| p.s),
+            &col(|p| p.x),
+            &col(|p| p.y),
+            &col(|p| p.theta),
+        )
+    }
+
     /// The shape at arbitrary s ∈ [0, 1] (barycentric interpolation).
     pub fn eval(&self, s: f64) -> ShapePoint {
         let t = s.clamp(0.0, 1.0);
@@ -162,6 +191,7 @@ impl Solution {
 
     pub fn summary(&self) -> Summary {
         let p = &self.params;
+        let check = self.self_check();
         Summary {
             regime: p.regime().to_string(),
             bc: if p.regime() == Regime::Global {
@@ -181,7 +211,12 @@ impl Solution {
             residual: self.residual,
             n: self.n,
             tail: self.tail,
+            kernel_error: self.kernel_error,
             converged: true,
+            resolved: self.resolved(),
+            self_intersecting: check.intersects(),
+            crossing: check.crossing,
+            min_gap: check.min_gap,
         }
     }
 

@@ -15,10 +15,13 @@ use std::sync::Arc;
 /// Trailing-coefficient tolerance of automatic resolution.
 pub const AUTO_TAIL_TOL: f64 = 1e-12;
 /// Kernel quadrature tolerance of automatic resolution.
-const AUTO_KERNEL_TOL: f64 = 1e-13;
+pub const AUTO_KERNEL_TOL: f64 = 1e-13;
+/// A resolved solution may move down the ladder when the coefficients beyond the smaller
+/// grid's trailing tenth are below this fraction of the tail tolerance.
+const COARSEN_MARGIN: f64 = 1e-2;
 /// Degrees tried by automatic resolution, smallest first.
-const AUTO_LADDER: [usize; 16] = [
-    24, 32, 48, 64, 96, 128, 160, 192, 256, 320, 384, 448, 512, 640, 768, 1024,
+pub const AUTO_LADDER: [usize; 19] = [
+    24, 32, 48, 64, 96, 128, 160, 192, 256, 320, 384, 448, 512, 640, 768, 1024, 1280, 1536, 2048,
 ];
 const CACHE_OPERATORS: usize = 8;
 
@@ -27,6 +30,9 @@ const CACHE_OPERATORS: usize = 8;
 pub struct Solver {
     grids: HashMap<usize, Arc<Grid>>,
     operators: Vec<Arc<Operator>>,
+    /// Kernel quadrature errors by (N, width bits): what the ladder reads, without
+    /// building whole operators.
+    kernel_errors: HashMap<(usize, u64), f64>,
     pub resolution: Resolution,
     pub newton: NewtonOptions,
     /// LU storage reused by every Newton step on a grid of the same size.
@@ -154,41 +160,131 @@ impl Solver {
         Solution::build(*params, &op, theta, iterations, vec![residual])
     }
 
-    /// Grows N along the ladder until the kernels and the solution are resolved.
+    /// Quadrature error of both kernels of `p` on the grid of degree `n` (cached).
+    pub fn kernel_error(&mut self, n: usize, p: &Params) -> f64 {
+        if p.global {
+            return 0.0;
+        }
+        let mut worst = 0.0f64;
+        for w in [p.ws, p.wa] {
+            if w == 0.0 {
+                continue;
+            }
+            let key = (n, w.to_bits());
+            let e = match self.kernel_errors.get(&key) {
+                Some(&e) => e,
+                None => {
+                    let grid = self.grid(n);
+                    let e = crate::model::kernel_error(&grid, w);
+                    self.kernel_errors.insert(key, e);
+                    e
+                }
+            };
+            worst = worst.max(e);
+        }
+        worst
+    }
+
+    /// The smallest ladder degree ≥ `from` whose grid integrates the kernels of `p`
+    /// (the top of the ladder when none does).
+    fn first_kernel_degree(&mut self, p: &Params, from: usize) -> usize {
+        for &n in AUTO_LADDER.iter().filter(|&&n| n >= from) {
+            if self.kernel_error(n, p) <= AUTO_KERNEL_TOL {
+                return n;
+            }
+        }
+        MAX_N
+    }
+
+    /// Automatic resolution: Newton on the guess's grid (or the smallest grid that
+    /// resolves the kernels), then up or down the ladder until resolved.
     fn solve_auto(
         &mut self,
         params: &Params,
         guess: Option<&Solution>,
     ) -> Result<Solution, SolveError> {
-        let mut last: Option<Solution> = None;
-        let mut last_err = None;
-        for &n in &AUTO_LADDER {
-            if self.operator(n, params).kernel_error > AUTO_KERNEL_TOL && n < MAX_N {
-                continue;
-            }
-            let start = last.as_ref().or(guess);
-            match self.solve_on(n, params, start) {
-                Ok(sol) => {
-                    if sol.tail <= AUTO_TAIL_TOL {
-                        return Ok(sol);
+        let from = guess.map_or(AUTO_LADDER[0], |g| g.n);
+        let mut n = self.first_kernel_degree(params, from);
+        // Newton may fail on a coarse grid that cannot hold the shape: try finer ones.
+        let first = loop {
+            match self.solve_on(n, params, guess) {
+                Ok(sol) => break sol,
+                Err(e) => match AUTO_LADDER.iter().find(|&&m| m > n) {
+                    Some(&m) if m <= 4 * from.max(AUTO_LADDER[0]) => {
+                        n = self.first_kernel_degree(params, m)
                     }
-                    last = Some(sol);
-                }
-                Err(e) => last_err = Some(e),
+                    _ => return Err(e),
+                },
             }
+        };
+        Ok(self.refine(first))
+    }
+
+    /// Moves a converged solution to the degree automatic resolution asks for: up the
+    /// ladder (re-solving from the interpolated shape) while the kernels or the
+    /// coefficient tail fail the test, down when a much smaller grid would pass it.
+    /// Returns the best solution found; `Solution::resolved` says whether it passed.
+    pub fn refine(&mut self, sol: Solution) -> Solution {
+        if sol.resolved() {
+            return self.coarsen(sol);
         }
-        match (last, last_err) {
-            (Some(sol), _) => Err(SolveError::Unresolved {
-                n: sol.n,
-                tail: sol.tail,
-                tol: AUTO_TAIL_TOL,
-            }),
-            (None, Some(e)) => Err(e),
-            (None, None) => Err(SolveError::Unresolved {
-                n: MAX_N,
-                tail: f64::NAN,
-                tol: AUTO_TAIL_TOL,
-            }),
+        let params = sol.params;
+        let mut best = sol;
+        let mut from = best.n + 1;
+        while from <= MAX_N {
+            let n = self.first_kernel_degree(&params, from);
+            if n <= best.n {
+                break;
+            }
+            match self.solve_on(n, &params, Some(&best)) {
+                Ok(next) => {
+                    let done = next.resolved();
+                    best = next;
+                    if done {
+                        return best;
+                    }
+                }
+                Err(_) if n < MAX_N => {}
+                Err(_) => break,
+            }
+            // Far from the tolerance: skip ahead (the cost is in the last rungs).
+            from = if best.n == n && best.tail > 1e-6 {
+                2 * n
+            } else {
+                n + 1
+            }
+            .min(MAX_N);
+        }
+        best
+    }
+
+    /// The resolved `sol` moved to the smallest ladder degree at most ¾ of its own whose
+    /// trailing tenth its coefficients already leave far below the tolerance.
+    fn coarsen(&mut self, sol: Solution) -> Solution {
+        let grid = self.grid(sol.n);
+        let mut coefs = vec![grid.coefficients(&sol.theta)];
+        if sol.params.a != 0.0 && !sol.params.global {
+            coefs.push(grid.coefficients(&sol.moment));
+        }
+        let fits = |m: usize| {
+            coefs.iter().all(|c| {
+                let scale = c.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let start = m + 1 - ((m + 1) / 10).max(3);
+                let beyond = c[start.min(c.len())..]
+                    .iter()
+                    .fold(0.0f64, |a, v| a.max(v.abs()));
+                scale == 0.0 || beyond <= COARSEN_MARGIN * AUTO_TAIL_TOL * scale
+            })
+        };
+        let params = sol.params;
+        let candidate = AUTO_LADDER
+            .iter()
+            .copied()
+            .filter(|&m| 4 * m <= 3 * sol.n)
+            .find(|&m| fits(m) && self.kernel_error(m, &params) <= AUTO_KERNEL_TOL);
+        match candidate.map(|m| self.solve_on(m, &params, Some(&sol))) {
+            Some(Ok(small)) if small.resolved() => small,
+            _ => sol,
         }
     }
 }

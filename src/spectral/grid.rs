@@ -50,6 +50,11 @@ impl Grid {
         }
     }
 
+    /// C with a = C f: nodal values to Chebyshev coefficients of T_k(2s − 1).
+    pub fn coefficient_matrix(&self) -> &Mat<f64> {
+        &self.coef
+    }
+
     /// Polynomial degree N (the grid has N + 1 nodes).
     pub fn degree(&self) -> usize {
         self.n

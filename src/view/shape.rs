@@ -1,8 +1,9 @@
 //! The part of an equilibrium the views need: the centreline sampled at equal arclength
 //! and the scalars, copied out of a solver `Solution`.
 
+use crate::continuation::{BranchPoint, PointKind};
 use crate::model::Params;
-use crate::solver::Solution;
+use crate::solver::{Crossing, Solution};
 use serde::Serialize;
 
 /// A sampled equilibrium shape (plain vectors; cheap to send between threads).
@@ -24,6 +25,10 @@ pub struct ShapeView {
     pub residual: f64,
     /// None when not classified.
     pub stable: Option<bool>,
+    /// Passed the resolution test at its N.
+    pub resolved: bool,
+    /// Where the centreline first crosses itself (no contact in the model).
+    pub crossing: Option<Crossing>,
 }
 
 impl ShapeView {
@@ -46,6 +51,8 @@ impl ShapeView {
             iterations: sol.iterations,
             residual: sol.residual,
             stable,
+            resolved: sol.resolved(),
+            crossing: None,
         };
         for i in 0..m {
             let t = i as f64 / (m - 1) as f64;
@@ -62,7 +69,33 @@ impl ShapeView {
                 t,
             ));
         }
+        v.crossing = crate::solver::self_check(&v.s, &v.x, &v.y, &v.theta).crossing;
         v
+    }
+
+    /// This state as a branch point at parameter value `value` (for the current marker).
+    pub fn as_point(&self, value: f64) -> BranchPoint {
+        BranchPoint {
+            kind: match self.stable {
+                Some(true) => PointKind::Stable,
+                Some(false) => PointKind::Unstable,
+                None => PointKind::Unclassified,
+            },
+            value,
+            kappa0: self.kappa0,
+            tip_y: self.tip_y,
+            tip_x: self.tip_x,
+            converged: true,
+            jump: false,
+            fold: false,
+            stability: None,
+            iterations: self.iterations,
+            residual: self.residual,
+            n: self.n,
+            resolved: self.resolved,
+            self_intersecting: self.crossing.is_some(),
+            crossing: self.crossing.map(|c| (c.s1, c.s2)),
+        }
     }
 }
 

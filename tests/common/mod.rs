@@ -1,6 +1,9 @@
 //! Independent reference methods used by the integration tests.
 #![allow(dead_code)]
 
+pub mod nystrom;
+pub mod quadrature;
+
 /// Shooting for θ'' = g(1 − s) cos θ, θ(0) = 0, θ'(1) = tip: RK4 on (θ, θ', y, z, z')
 /// with the variational equation for z = ∂θ/∂θ'(0), Newton on θ'(0).
 /// Returns (κ0, ỹ(1)), continuing in g from 0 so the sagging branch is followed.
