@@ -118,14 +118,16 @@ mod tests {
 
     #[test]
     fn a_closed_loop_with_a_straight_tail_crosses_it() {
-        // A circle of length 0.6 that turns 2π + 0.5, then a straight tail: the tail starts
-        // inside the circle, just past the clamp, and must cut through the first turn.
+        // A circle of length 0.6 that turns 2π + 0.5, then a straight tail: the loop closes
+        // over its own start and goes on inside it.
         // (Curves of monotone curvature never cross themselves: the loop must close.)
         let turn = 2.0 * std::f64::consts::PI + 0.5;
         let (s, x, y, th) = curve(|s| turn * s.min(0.6) / 0.6);
         let c = self_check(&s, &x, &y, &th);
         let cr = c.crossing.expect("crosses");
-        assert!(cr.s1 < 0.1 && cr.s2 > 0.6, "{cr:?}");
+        // it first closes where the circle has turned 2π: s = 0.6 · 2π / turn ≈ 0.556
+        let closing = 0.6 * 2.0 * std::f64::consts::PI / turn;
+        assert!(cr.s1 < 0.01 && (cr.s2 - closing).abs() < 0.01, "{cr:?}");
         assert_eq!(c.min_gap, 0.0);
         // the crossing point lies on both pieces of the curve
         let near = |sv: f64| {
