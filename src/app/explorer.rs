@@ -40,6 +40,8 @@ pub struct Explorer {
     branch_id: u64,
     pub shape: Option<ShapeView>,
     pub ghost: Option<ShapeView>,
+    /// The last snap, while the rod stays where it snapped to.
+    pub snap: Option<String>,
     /// Set when the latest solve failed (the last good shape stays, greyed).
     pub failure: Option<String>,
     pub branch: Vec<BranchPoint>,
@@ -76,6 +78,7 @@ impl Explorer {
             branch_id: 0,
             shape: None,
             ghost: None,
+            snap: None,
             failure: None,
             branch: Vec::new(),
             branch_param: SweepParam::G,
@@ -189,7 +192,30 @@ impl Explorer {
 
     fn apply(&mut self, r: Reply) {
         match r {
-            Reply::Solved { shape, micros, .. } => {
+            Reply::Solved {
+                shape,
+                micros,
+                snap,
+                ..
+            } => {
+                if let Some(snap) = snap {
+                    self.ghost = self.shape.clone();
+                    self.snap = Some(format!(
+                        "snapped at {} = {:.4}: {}",
+                        snap.param, snap.at, snap.note
+                    ));
+                    self.failure = None;
+                    self.solve_micros = micros;
+                    self.shape = Some(*shape);
+                    return;
+                }
+                if self
+                    .shape
+                    .as_ref()
+                    .is_some_and(|o| o.params != shape.params)
+                {
+                    self.snap = None;
+                }
                 if let Some(old) = &self.shape {
                     let moved = old
                         .theta
@@ -366,18 +392,42 @@ impl Explorer {
                     ui.colored_label(egui::Color32::from_rgb(200, 40, 40), format!("NOT CONVERGED: {msg}"));
                 }
                 (None, Some(s)) => {
+                    let red = egui::Color32::from_rgb(200, 40, 40);
                     let stab = match s.stable {
                         Some(true) => "stable",
-                        Some(false) => "unstable",
+                        Some(false) => "UNSTABLE",
                         None => "stability not computed",
                     };
-                    ui.label(format!(
+                    let text = format!(
                         "converged · residual {:.1e} · {} Newton iterations · N = {} · {:.2} ms · {stab}",
                         s.residual,
                         s.iterations,
                         s.n,
                         self.solve_micros / 1e3
-                    ));
+                    );
+                    if s.stable == Some(false) {
+                        ui.colored_label(red, text);
+                    } else {
+                        ui.label(text);
+                    }
+                    if !s.resolved {
+                        ui.separator();
+                        ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (use auto)", s.n));
+                    }
+                    if let Some(c) = s.crossing {
+                        ui.separator();
+                        ui.colored_label(
+                            red,
+                            format!(
+                                "passes through itself at s = {:.2} / {:.2} — no contact in this model",
+                                c.s1, c.s2
+                            ),
+                        );
+                    }
+                    if let Some(snap) = &self.snap {
+                        ui.separator();
+                        ui.colored_label(egui::Color32::from_rgb(220, 130, 0), snap);
+                    }
                 }
                 (None, None) => {
                     ui.label("solving…");

@@ -5,7 +5,7 @@
 //! window's request_repaint) after each answer. It never sees egui.
 
 use crate::continuation::{
-    BranchPoint, CancelToken, SweepOptions, SweepParam, natural, stability_at,
+    AfterLoss, BranchPoint, CancelToken, EventKind, SweepOptions, SweepParam, natural, stability_at,
 };
 use crate::model::{Params, Resolution};
 use crate::solver::{Solution, Solver};
@@ -43,6 +43,8 @@ pub enum Reply {
         id: u64,
         shape: Box<ShapeView>,
         micros: f64,
+        /// The rod's branch ended on the way here and it snapped to this state.
+        snap: Option<Snap>,
     },
     Failed {
         id: u64,
@@ -62,6 +64,16 @@ pub enum Reply {
         id: u64,
         partial: bool,
     },
+}
+
+/// A snap on the way to a live solve: the branch the rod was on ended.
+#[derive(Debug, Clone)]
+pub struct Snap {
+    pub param: SweepParam,
+    /// Parameter value of the last state on the old branch.
+    pub at: f64,
+    /// How the rod got to the new state (time to settle, contact on the way).
+    pub note: String,
 }
 
 /// Largest grid on which a live solve is also classified (eigenvalues cost O(N³)).
@@ -234,13 +246,24 @@ impl State {
     fn serve_solve(&mut self, id: u64, params: Params, resolution: Resolution) {
         let started = Instant::now();
         self.solver.resolution = resolution;
-        let guess = self.guess_for(&params).cloned();
-        let result = match guess.map(|g| self.solver.solve(&params, Some(&g))) {
-            Some(Ok(sol)) => Ok(sol),
-            _ => self.solver.reach(&params).map(|(s, _)| s),
+        let result = match self.follow(&params) {
+            Some(r) => r,
+            None => {
+                // No history to follow (first solve, or several parameters changed at
+                // once): warm start from the nearest branch point, else from rest.
+                let guess = self.guess_for(&params).cloned();
+                match guess.map(|g| self.solver.solve(&params, Some(&g))) {
+                    Some(Ok(sol)) => Ok((sol, None)),
+                    _ => self
+                        .solver
+                        .reach(&params)
+                        .map(|(s, _)| (s, None))
+                        .map_err(|e| e.to_string()),
+                }
+            }
         };
         match result {
-            Ok(sol) => {
+            Ok((sol, snap)) => {
                 let stability = (sol.n <= LIVE_STABILITY_MAX_N)
                     .then(|| stability_at(&mut self.solver, &sol))
                     .flatten();
@@ -255,13 +278,77 @@ impl State {
                     id,
                     shape: Box::new(shape),
                     micros,
+                    snap,
                 });
             }
-            Err(e) => self.reply(Reply::Failed {
+            Err(message) => self.reply(Reply::Failed {
                 id,
                 params,
-                message: e.to_string(),
+                message,
             }),
+        }
+    }
+
+    /// Follows the rod's own history: when exactly one parameter changed since the last
+    /// live state, continue from that state to the new value (natural continuation, which
+    /// relaxes the rod when its branch ends). `None` when there is no history to follow.
+    #[allow(clippy::type_complexity)]
+    fn follow(&mut self, params: &Params) -> Option<Result<(Solution, Option<Snap>), String>> {
+        let last = self.last.as_ref()?;
+        let from = last.params;
+        let changed: Vec<SweepParam> = SweepParam::ALL
+            .into_iter()
+            .filter(|p| p.get(&from).to_bits() != p.get(params).to_bits())
+            .collect();
+        let same_model = from.global == params.global && from.bc == params.bc;
+        if !same_model || from.regime() != params.regime() {
+            return None;
+        }
+        let param = match changed.as_slice() {
+            [] => return Some(Ok((last.clone(), None))),
+            [p] => *p,
+            _ => return None,
+        };
+        let opts = SweepOptions {
+            stability: false,
+            keep_solutions: true,
+            after_loss: AfterLoss::Stop,
+            ..SweepOptions::default()
+        };
+        let values = [param.get(&from), param.get(params)];
+        let start = last.clone();
+        let branch = natural(
+            &mut self.solver,
+            &from,
+            param,
+            &values,
+            Some(start),
+            &opts,
+            &mut |_, _| {},
+        );
+        let mut branch = match branch {
+            Ok(b) => b,
+            Err(e) => return Some(Err(e.to_string())),
+        };
+        let point = branch.points.get(1)?.clone();
+        let event = branch
+            .events
+            .iter()
+            .find(|e| e.kind != EventKind::Resolution)
+            .cloned();
+        match branch.solutions.get_mut(1).and_then(Option::take) {
+            Some(sol) => {
+                let snap = point.jump.then(|| Snap {
+                    param,
+                    at: values[0],
+                    note: event.map(|e| e.note).unwrap_or_default(),
+                });
+                Some(Ok((sol, snap)))
+            }
+            None => Some(Err(match event {
+                Some(e) => format!("no stable state at {param} = {}: {}", values[1], e.note),
+                None => format!("no equilibrium found at {param} = {}", values[1]),
+            })),
         }
     }
 
@@ -287,34 +374,59 @@ impl State {
         self.branch_param = Some((param, base));
         self.reply(Reply::BranchStarted { id, param });
         let start = param.set(&base, from);
-        let result = natural(
-            &mut solver,
-            &start,
-            param,
-            &values,
-            None,
-            &opts,
-            &mut |pt, sol| {
-                self.reply(Reply::BranchPoint {
-                    id,
-                    point: pt.clone(),
-                });
-                if let Some(s) = sol {
-                    self.branch.push((pt.value, s.clone()));
+        // There and back: a range that contains a fold shows both directions of the loop.
+        let back: Vec<f64> = values.iter().rev().copied().collect();
+        let mut end: Option<Solution> = None;
+        let mut result = Ok(());
+        for (leg, path) in [&values, &back].into_iter().enumerate() {
+            let first = if leg == 0 { None } else { end.take() };
+            if leg == 1 && first.is_none() {
+                break;
+            }
+            let r = natural(
+                &mut solver,
+                &start,
+                param,
+                path,
+                first,
+                &opts,
+                &mut |pt, sol| {
+                    self.reply(Reply::BranchPoint {
+                        id,
+                        point: pt.clone(),
+                    });
+                    match sol {
+                        Some(s) => {
+                            self.branch.push((pt.value, s.clone()));
+                            end = Some(s.clone());
+                        }
+                        None => end = None,
+                    }
+                    // Live solves are answered between branch steps; a newer branch (or the window
+                    // closing) cancels this one.
+                    if !self.drain() {
+                        self.shutdown = true;
+                    }
+                    if self.pending_branch.is_some() || self.shutdown {
+                        cancel.cancel();
+                    }
+                    self.serve_pending_solve();
+                },
+            );
+            match r {
+                Ok(b) if b.partial => {
+                    result = Err(None);
+                    break;
                 }
-                // Live solves are answered between branch steps; a newer branch (or the window
-                // closing) cancels this one.
-                if !self.drain() {
-                    self.shutdown = true;
+                Ok(_) => {}
+                Err(e) => {
+                    result = Err(Some(e));
+                    break;
                 }
-                if self.pending_branch.is_some() || self.shutdown {
-                    cancel.cancel();
-                }
-                self.serve_pending_solve();
-            },
-        );
-        let partial = result.as_ref().map(|b| b.partial).unwrap_or(true);
-        if let Err(e) = result {
+            }
+        }
+        let partial = result.is_err();
+        if let Err(Some(e)) = result {
             self.reply(Reply::Failed {
                 id,
                 params: base,

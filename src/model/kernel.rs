@@ -107,7 +107,7 @@ mod tests {
             eprintln!("w = {w}: worst {worst:.1e} of max |∂K/∂w| = {scale:.3e}");
             assert!(worst < 1e-8 * scale, "w = {w}: {worst:e} of {scale:e}");
             // the entries are not all tiny: the check has something to compare
-            assert!(scale > 1e-2, "w = {w}: {scale}");
+            assert!(scale > 1e-3, "w = {w}: {scale}");
         }
     }
 

@@ -151,6 +151,31 @@ pub fn draw_rod(
     if let Some(tip) = pts.last() {
         painter.circle_stroke(*tip, style.thickness * 0.9, Stroke::new(1.5, ink));
     }
+    let warn = Color32::from_rgb(220, 40, 40);
+    let mut notes: Vec<String> = Vec::new();
+    if let Some(c) = shape.crossing {
+        let p = to_screen(c.x, c.y);
+        let r = style.thickness * 1.6;
+        painter.circle_stroke(p, r, Stroke::new(2.5, warn));
+        painter.line_segment([p - vec2(r, r), p + vec2(r, r)], Stroke::new(2.0, warn));
+        painter.line_segment([p + vec2(-r, r), p + vec2(r, -r)], Stroke::new(2.0, warn));
+        notes.push("passes through itself — no contact in this model".into());
+    }
+    if !shape.resolved {
+        notes.push(format!("under-resolved at N = {}", shape.n));
+    }
+    if shape.stable == Some(false) {
+        notes.push("unstable state".into());
+    }
+    for (i, text) in notes.iter().enumerate() {
+        painter.text(
+            pos2(plot_rect.min.x + 10.0, plot_rect.max.y - 12.0 - 20.0 * i as f32),
+            Align2::LEFT_BOTTOM,
+            text,
+            FontId::proportional(15.0),
+            warn,
+        );
+    }
     colour_bar(
         &painter,
         Rect::from_min_max(
