@@ -252,3 +252,74 @@ fn worker_serves_the_latest_request_and_streams_branches() {
     }
     assert_eq!(points, 40);
 }
+
+#[test]
+fn the_window_follows_the_rods_history_through_a_hysteresis_loop() {
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    assert!(h.state_mut().load_preset("Snap and hysteresis"));
+    settle(&mut h);
+    let mut seen = Vec::new();
+    let down: Vec<f64> = (0..=80).map(|i| -0.05 * i as f64).collect();
+    let up: Vec<f64> = down.iter().rev().skip(1).copied().collect();
+    for (leg, path) in [(0, &down), (1, &up)] {
+        for &a in path.iter() {
+            h.state_mut().settings.a = a;
+            settle(&mut h);
+            let app = h.state();
+            let s = app.shape.as_ref().expect("a shape");
+            assert_eq!(s.params.a, a);
+            assert_eq!(s.stable, Some(true), "unstable state shown at A = {a}");
+            seen.push((leg, a, s.kappa0, s.crossing.is_some(), app.snap.clone()));
+        }
+    }
+    // down: on the sagging branch (κ0 < −2, clean) to the fold at A = −3.4527, then
+    // snapped onto the coil, which passes through itself
+    for &(leg, a, k0, crossing, _) in &seen {
+        if leg == 0 && a > -3.45 {
+            assert!(k0 < -2.0 && !crossing, "A = {a}: κ0 = {k0}");
+        }
+    }
+    let at = |leg: usize, a: f64| {
+        seen.iter()
+            .find(|s| s.0 == leg && (s.1 - a).abs() < 1e-9)
+            .unwrap()
+            .clone()
+    };
+    assert!(at(0, -3.5).3, "the snapped shape is flagged");
+    // back: on the other branch between the folds, the same states beyond them
+    for &(leg, a, k0, _, _) in &seen {
+        if leg == 1 && (-3.45..=-2.4).contains(&a) {
+            assert!(
+                (at(0, a).2 - k0).abs() > 0.1,
+                "A = {a}: same state both ways"
+            );
+        }
+        if leg == 1 && (-2.35..=-1.35).contains(&a) {
+            assert!(
+                (at(0, a).2 - k0).abs() < 1e-6,
+                "A = {a}: {} vs {k0}",
+                at(0, a).2
+            );
+        }
+    }
+    // the independent numbers of the report: κ0 = −3.91 at −2.40 back, −5.50 at −2.35
+    assert!((at(1, -2.4).2 + 3.9088).abs() < 1e-3, "{}", at(1, -2.4).2);
+    assert!((at(1, -2.35).2 + 5.5018).abs() < 1e-3);
+    let snap_down = seen.iter().find(|s| s.0 == 0 && s.4.is_some()).unwrap();
+    assert!(
+        (snap_down.1 + 3.5).abs() < 1e-9,
+        "snapped at {}",
+        snap_down.1
+    );
+    let snap_up = seen.iter().find(|s| s.0 == 1 && s.4.is_some()).unwrap();
+    assert!(
+        (snap_up.1 + 2.35).abs() < 1e-9,
+        "snapped back at {}",
+        snap_up.1
+    );
+    // the window says so: the rod view and the status bar flag the coil
+    h.state_mut().settings.a = -3.6;
+    settle(&mut h);
+    assert!(h.query_by_label_contains("passes through itself").is_some());
+}

@@ -211,7 +211,7 @@ fn positive_gains_give_smooth_branches() {
         None,
     );
     assert!(
-        b.events.is_empty() && b.failed_count() == 0,
+        b.events.iter().all(|e| e.kind == EventKind::Resolution) && b.failed_count() == 0,
         "{:?}",
         b.events
     );
@@ -412,6 +412,14 @@ fn phase_grid_is_deterministic_and_finds_the_negative_gain_transitions() {
         "{strongest:?}"
     );
     for t in &strongest.transitions {
+        if t.kind == EventKind::Diverged {
+            // the rod ran away: there is no state after it
+            assert!(
+                t.kappa0_after.is_nan() && t.kappa0_before.is_finite(),
+                "{t:?}"
+            );
+            continue;
+        }
         assert!(
             (t.kappa0_before - t.kappa0_after).abs() > 1e-3,
             "a jump changes the shape: {t:?}"

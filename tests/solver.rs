@@ -228,7 +228,8 @@ fn automatic_resolution_for_a_narrow_kernel() {
         fixed.kappa0
     );
     assert!((auto.tip_y - fixed.tip_y).abs() < 1e-8);
-    assert!(auto.n >= 192 && auto.n <= 400, "auto chose N = {}", auto.n);
+    // product-integration kernels: the grid is set by θ and m_a, not by the Gaussian
+    assert!(auto.n >= 128 && auto.n <= 400, "auto chose N = {}", auto.n);
     assert!(auto.tail <= elastica::solver::AUTO_TAIL_TOL);
     // an under-resolved grid is visibly wrong, so the test above has teeth
     let coarse = solve(p, Resolution::Fixed(64));
@@ -241,7 +242,7 @@ fn narrowest_kernel_is_resolved_automatically() {
     let p = Params::kernel(4.0, 0.5, 0.005, 0.0);
     let auto = solve(p, Resolution::Auto);
     let finer = solve(p, Resolution::Fixed(768));
-    assert!(auto.n >= 384 && auto.n <= 768, "N = {}", auto.n);
+    assert!(auto.n >= 192 && auto.n <= 768, "N = {}", auto.n);
     assert!(
         (auto.kappa0 - finer.kappa0).abs() < 1e-8,
         "{} vs {}",
@@ -557,10 +558,10 @@ fn bad_input_is_a_named_error() {
         .solve(&Params::default(), None)
         .unwrap_err();
     assert!(e.to_string().contains("got 4"), "{e}");
-    let e = Solver::new(Resolution::Fixed(2000))
+    let e = Solver::new(Resolution::Fixed(3000))
         .solve(&Params::default(), None)
         .unwrap_err();
-    assert!(e.to_string().contains("got 2000"), "{e}");
+    assert!(e.to_string().contains("got 3000"), "{e}");
 }
 
 #[test]

@@ -374,7 +374,7 @@ impl State {
         self.branch_param = Some((param, base));
         self.reply(Reply::BranchStarted { id, param });
         let start = param.set(&base, from);
-        // There and back: a range that contains a fold shows both directions of the loop.
+        // There and back when the way there jumped: both directions of a hysteresis loop.
         let back: Vec<f64> = values.iter().rev().copied().collect();
         let mut end: Option<Solution> = None;
         let mut result = Ok(());
@@ -416,6 +416,15 @@ impl State {
             match r {
                 Ok(b) if b.partial => {
                     result = Err(None);
+                    break;
+                }
+                // The way back differs only where the way there left its branch.
+                Ok(b)
+                    if !b
+                        .events
+                        .iter()
+                        .any(|e| !matches!(e.kind, EventKind::Resolution | EventKind::Branch)) =>
+                {
                     break;
                 }
                 Ok(_) => {}

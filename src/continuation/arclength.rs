@@ -86,6 +86,26 @@ pub fn arclength(
             turn_cosine(&node, next) > 0.9 && next.correction <= 0.1 * ds.abs()
         });
         let Some((next, iterations)) = accepted else {
+            // A corrector that fails only because the prediction leaves the window (a width
+            // cannot leave [0, 1]): land on the edge from here.
+            let predicted = node.lambda + ds * node.t_lambda;
+            if !(lo..=hi).contains(&predicted) {
+                let edge = predicted.clamp(lo, hi);
+                if let Ok(sol) = solver.solve_from_theta(
+                    node.sol.n,
+                    &param.set(base, edge),
+                    node.sol.theta.clone(),
+                ) && let Some(last) =
+                    tangent_at(solver, base, param, edge, sol, &node.t_theta, node.t_lambda)
+                {
+                    let last = match auto {
+                        true => regrid_node(solver, base, param, last).map_or_else(|n| *n, |m| m.0),
+                        false => last,
+                    };
+                    record(&mut branch, solver, opts, &last, false, on_point);
+                    return Ok(branch);
+                }
+            }
             ds *= 0.5;
             if ds < ds_min {
                 branch.partial = true;
@@ -97,6 +117,10 @@ pub fn arclength(
         if next.lambda > hi || next.lambda < lo {
             let edge = if next.lambda > hi { hi } else { lo };
             if let Some(last) = land_on(solver, base, param, &node, &next, edge) {
+                let last = match auto {
+                    true => regrid_node(solver, base, param, last).map_or_else(|n| *n, |m| m.0),
+                    false => last,
+                };
                 record(&mut branch, solver, opts, &last, false, on_point);
             }
             return Ok(branch);
@@ -154,7 +178,7 @@ pub fn arclength(
                     }
                     moved.0
                 }
-                Err(kept) => kept,
+                Err(kept) => *kept,
             }
         } else {
             next
@@ -180,7 +204,7 @@ fn regrid_node(
     base: &Params,
     param: SweepParam,
     node: Node,
-) -> Result<(Node, Option<usize>), Node> {
+) -> Result<(Node, Option<usize>), Box<Node>> {
     let from = node.sol.n;
     let sol = solver.refine(node.sol.clone());
     if sol.n == from {
@@ -196,7 +220,7 @@ fn regrid_node(
             moved.det_sign = 0.0;
             Ok((moved, Some(from)))
         }
-        None => Err(node),
+        None => Err(Box::new(node)),
     }
 }
 

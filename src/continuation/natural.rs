@@ -117,7 +117,8 @@ pub fn natural(
         }
         match advance(solver, base, param, (cur_v, &cur), prev.as_ref(), v, opts) {
             Ok(Step::On(sol, sub_prev)) => {
-                let sol = regrid(solver, auto, sol, &mut branch, v, &cur);
+                let sub_prev = *sub_prev;
+                let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
                 let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;
                 if det_flip {
                     branch.events.push(event(
@@ -287,7 +288,7 @@ fn push(
 /// The outcome of one natural step.
 enum Step {
     /// Still on the branch; with the last point before the target (for the secant).
-    On(Solution, (f64, Solution)),
+    On(Box<Solution>, Box<(f64, Solution)>),
     /// The branch ended; the rod relaxed to this stable state (note: how it got there).
     Jumped(Box<Solution>, Stability, String),
     /// The branch ended after the value given with the last shape on it, and the rod did
@@ -345,7 +346,10 @@ fn advance(
                 here = sol;
                 cur_v = t;
                 if t == target {
-                    return Ok(Step::On(here, before.expect("set above")));
+                    return Ok(Step::On(
+                        Box::new(here),
+                        Box::new(before.expect("set above")),
+                    ));
                 }
                 h = target - cur_v;
             }
@@ -396,7 +400,7 @@ fn advance(
             }
             if returns_to(solver, base, param, cur_v, &here, &solution) {
                 // It came back to the same branch: no jump after all (a slow stretch).
-                Ok(Step::On(*solution, (cur_v, here)))
+                Ok(Step::On(solution, Box::new((cur_v, here))))
             } else {
                 Ok(Step::Jumped(solution, stability, note))
             }

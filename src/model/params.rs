@@ -96,17 +96,13 @@ impl FromStr for TipBc {
 }
 
 /// Grid resolution: a fixed Chebyshev degree or automatic (grow until resolved).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Resolution {
     Fixed(usize),
+    /// Every solution passes the resolution test (the default).
+    #[default]
     Auto,
-}
-
-impl Default for Resolution {
-    fn default() -> Self {
-        Resolution::Auto
-    }
 }
 
 impl FromStr for Resolution {

@@ -224,7 +224,7 @@ fn encode_gif(frames: &[RgbaImage], fps: u32) -> Result<Vec<u8>> {
 /// One row per frame: the swept value and what the solver found there.
 pub fn data_csv(scenario: &Scenario, points: &[BranchPoint]) -> String {
     let mut out = format!(
-        "frame,{},kappa0,tip_y,tip_x,converged,jump,unstable\n",
+        "frame,{},kappa0,tip_y,tip_x,converged,jump,unstable,kind,N,resolved,self_intersecting\n",
         scenario.label
     );
     for (i, p) in points.iter().enumerate() {
@@ -233,8 +233,18 @@ pub fn data_csv(scenario: &Scenario, points: &[BranchPoint]) -> String {
             .map(|s| s.unstable.to_string())
             .unwrap_or_default();
         out.push_str(&format!(
-            "{i},{:.12},{:.12},{:.12},{:.12},{},{},{}\n",
-            p.value, p.kappa0, p.tip_y, p.tip_x, p.converged, p.jump, unstable
+            "{i},{:.12},{:.12},{:.12},{:.12},{},{},{},{},{},{},{}\n",
+            p.value,
+            p.kappa0,
+            p.tip_y,
+            p.tip_x,
+            p.converged,
+            p.jump,
+            unstable,
+            p.kind.name(),
+            p.n,
+            p.resolved,
+            p.self_intersecting
         ));
     }
     out

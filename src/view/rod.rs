@@ -169,7 +169,10 @@ pub fn draw_rod(
     }
     for (i, text) in notes.iter().enumerate() {
         painter.text(
-            pos2(plot_rect.min.x + 10.0, plot_rect.max.y - 12.0 - 20.0 * i as f32),
+            pos2(
+                plot_rect.min.x + 10.0,
+                plot_rect.max.y - 12.0 - 20.0 * i as f32,
+            ),
             Align2::LEFT_BOTTOM,
             text,
             FontId::proportional(15.0),
