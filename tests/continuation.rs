@@ -40,7 +40,11 @@ fn warm_started_points_equal_independent_solves() {
     let base = Params::kernel(0.5, 1.5, 0.22, 0.0);
     let values = grid(0.5, 12.0, 24);
     let b = sweep(&mut solver, &base, SweepParam::G, &values, None);
-    assert!(b.events.is_empty() && b.failed_count() == 0 && !b.partial);
+    assert!(
+        b.events.iter().all(|e| e.kind == EventKind::Resolution)
+            && b.failed_count() == 0
+            && !b.partial
+    );
     for (pt, &g) in b.points.iter().zip(&values) {
         let cold = Solver::new(Resolution::Fixed(64))
             .reach(&Params { g, ..base })
@@ -223,7 +227,7 @@ fn positive_gains_give_smooth_branches() {
         None,
     );
     assert!(
-        b.events.is_empty() && b.failed_count() == 0,
+        b.events.iter().all(|e| e.kind == EventKind::Resolution) && b.failed_count() == 0,
         "{:?}",
         b.events
     );

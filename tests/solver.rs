@@ -233,7 +233,10 @@ fn automatic_resolution_for_a_narrow_kernel() {
     assert!(auto.tail <= elastica::solver::AUTO_TAIL_TOL);
     // an under-resolved grid is visibly wrong, so the test above has teeth
     let coarse = solve(p, Resolution::Fixed(64));
-    assert!((coarse.kappa0 - fixed.kappa0).abs() > 1e-4);
+    // (with product-integration kernels N = 64 is off by 2.3e-7 and flagged, N = 32 by 3e-4)
+    assert!((coarse.kappa0 - fixed.kappa0).abs() > 1e-7 && !coarse.resolved());
+    let coarser = solve(p, Resolution::Fixed(32));
+    assert!((coarser.kappa0 - fixed.kappa0).abs() > 1e-4 && !coarser.resolved());
     assert!(coarse.tail > 1e-8);
 }
 

@@ -102,8 +102,10 @@ impl Solution {
         y[0] = 0.0;
         let n = grid.degree();
         let (sensing, moment) = if params.regime() == Regime::Global {
+            // The σ, γ → L limit senses the total turning and applies a uniform moment;
+            // the gain does not enter: that moment is whatever makes the tip free, −α.
             let total = theta[n] - theta[0];
-            (vec![total; n + 1], vec![params.a * total; n + 1])
+            (vec![total; n + 1], vec![-params.alpha; n + 1])
         } else {
             // K_0 is the identity: skip the products it would cost.
             let s = if op.ws > 0.0 {
