@@ -140,7 +140,7 @@ fn composite_gauss_legendre(panels: usize, q: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1] by Newton's method on P_q.
-fn gauss_legendre(q: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn gauss_legendre(q: usize) -> (Vec<f64>, Vec<f64>) {
     let mut x = vec![0.0; q];
     let mut w = vec![0.0; q];
     for i in 0..q {

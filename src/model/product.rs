@@ -82,44 +82,11 @@ fn grid_coefficients(grid: &Grid) -> &Mat<f64> {
     grid.coefficient_matrix()
 }
 
-/// Gauss–Legendre nodes and weights on [−1, 1] (Newton on the Legendre recurrence).
-fn gauss_legendre(m: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut x = vec![0.0; m];
-    let mut w = vec![0.0; m];
-    for i in 0..m {
-        let mut z = libm::cos(PI * (i as f64 + 0.75) / (m as f64 + 0.5));
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, z);
-            for k in 2..=m {
-                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            let dp = m as f64 * (z * p1 - p0) / (z * z - 1.0);
-            let dz = p1 / dp;
-            z -= dz;
-            if dz.abs() < 1e-16 {
-                let (mut q0, mut q1) = (1.0, z);
-                for k in 2..=m {
-                    let q2 = ((2 * k - 1) as f64 * z * q1 - (k - 1) as f64 * q0) / k as f64;
-                    q0 = q1;
-                    q1 = q2;
-                }
-                let dq = m as f64 * (z * q1 - q0) / (z * z - 1.0);
-                w[i] = 2.0 / ((1.0 - z * z) * dq * dq);
-                break;
-            }
-        }
-        x[i] = z;
-    }
-    (x, w)
-}
-
 /// μ_k(s_i), k = 0..=kmax, as an (N+1) × (kmax+1) matrix, and the worst error of μ_0
 /// against the exact mass.
 fn moments(grid: &Grid, w: f64, kmax: usize) -> (Mat<f64>, f64) {
     const GL: usize = 20;
-    let (gx, gw) = gauss_legendre(GL);
+    let (gx, gw) = super::linear::gauss_legendre(GL);
     let n = grid.degree();
     let phi_of = |u: f64| 2.0 * libm::asin(u.clamp(0.0, 1.0).sqrt());
     // A panel spans at most half a period of cos Nφ and, since du/dφ ≤ ½, at most one
