@@ -2,9 +2,7 @@
 //! and the derivative of the residual with respect to the continuation parameter.
 
 use super::param::SweepParam;
-use crate::model::{
-    Params, Regime, TipBc, gaussian_convolution, kernel_matrix, kernel_quadrature_error,
-};
+use crate::model::{Params, Regime, TipBc, kernel_quadrature_error};
 use crate::solver::{Operator, Solver, System};
 use crate::spectral::mat_vec;
 use faer::Mat;
@@ -37,26 +35,7 @@ pub fn linearize(
             vec![0.0; n + 1]
         }
         SweepParam::Ws | SweepParam::Wa if param.get(p) > 0.0 => {
-            match d_residual_d_width(&op, p, param, theta) {
-                Some(v) => v,
-                None => {
-                    // The operator's kernel of this width is not the Clenshaw–Curtis
-                    // matrix (a narrow kernel integrated against the interpolant), whose
-                    // width derivative is not available here: central difference.
-                    let w = param.get(p);
-                    let h = 1e-6 * w;
-                    let r = |v: f64, solver: &mut Solver| {
-                        let q = param.set(p, v);
-                        let op = solver.operator(n, &q);
-                        System::new(&op, &q).residual(theta)
-                    };
-                    let (rl, rh) = (r(w - h, solver), r(w + h, solver));
-                    rl.iter()
-                        .zip(&rh)
-                        .map(|(a, b)| (b - a) / (2.0 * h))
-                        .collect()
-                }
-            }
+            d_residual_d_width(&op, p, param, theta)
         }
         SweepParam::Ws | SweepParam::Wa => {
             // At w = 0 the width derivative does not exist: the truncated kernel jumps
@@ -84,41 +63,26 @@ pub fn linearize(
     }
 }
 
-/// Exact ∂R/∂W_s or ∂R/∂W_a at a positive width, from the derivative of the Gaussian
-/// kernel: R = D²θ + A·D·K_a·K_s·D·θ − G(1 − s) cos θ in the collocation rows, so
+/// Exact ∂R/∂W_s or ∂R/∂W_a at a positive width, from the derivative of the kernel
+/// matrix (Clenshaw–Curtis or product rule, whichever built it; cached in the operator):
+/// R = D²θ + A·D·K_a·K_s·D·θ − G(1 − s) cos θ in the collocation rows, so
 /// ∂R/∂W_s = A·D·K_a·(∂K_s/∂w)·D·θ and ∂R/∂W_a = A·D·(∂K_a/∂w)·K_s·D·θ (a kernel of
 /// width 0 is the identity). The clamp row θ(0) does not depend on the widths; the tip
 /// row θ'(1) does not either, unless it is the zero-moment row θ'(1) + A·(K_a K_s D θ)(1).
-/// `None` when the operator's kernel of the swept width is not the Clenshaw–Curtis matrix
-/// `gaussian_convolution` (whose derivative `gaussian_convolution_dw` is).
-fn d_residual_d_width(
-    op: &Operator,
-    p: &Params,
-    param: SweepParam,
-    theta: &[f64],
-) -> Option<Vec<f64>> {
+fn d_residual_d_width(op: &Operator, p: &Params, param: SweepParam, theta: &[f64]) -> Vec<f64> {
     let n = theta.len() - 1;
     let grid = &op.grid;
-    let w = if param == SweepParam::Ws {
-        op.ws
-    } else {
-        op.wa
-    };
-    let cc = gaussian_convolution(grid, w);
-    if kernel_matrix(grid, w).0 != cc {
-        return None;
-    }
-    let dk = grid.gaussian_convolution_dw(w);
+    let sensing = param == SweepParam::Ws;
+    let dk = op.kernel_dw(sensing).expect("called at a positive width");
     // ∂(K_a K_s D θ)/∂w, the derivative of the moment per unit gain
-    let dm = if param == SweepParam::Ws {
-        let u = mat_vec(&dk, &grid.derivative(theta));
-        if op.wa > 0.0 {
-            mat_vec(&kernel_matrix(grid, op.wa).0, &u)
-        } else {
-            u
+    let dm = if sensing {
+        let u = mat_vec(dk, &grid.derivative(theta));
+        match op.actuation() {
+            Some(ka) => mat_vec(ka, &u),
+            None => u,
         }
     } else {
-        mat_vec(&dk, &mat_vec(&op.sensing, theta))
+        mat_vec(dk, &mat_vec(&op.sensing, theta))
     };
     let mut v: Vec<f64> = grid.derivative(&dm).iter().map(|x| p.a * x).collect();
     v[0] = 0.0;
@@ -127,5 +91,5 @@ fn d_residual_d_width(
     } else {
         0.0
     };
-    Some(v)
+    v
 }

@@ -6,7 +6,7 @@ use faer::Mat;
 use std::f64::consts::PI;
 
 /// Full-line-normalised Gaussian of width w.
-fn gaussian(d: f64, w: f64) -> f64 {
+pub(crate) fn gaussian(d: f64, w: f64) -> f64 {
     libm::exp(-(d * d) / (2.0 * w * w)) / ((2.0 * PI).sqrt() * w)
 }
 
@@ -32,18 +32,18 @@ pub fn gaussian_convolution_dw(grid: &Grid, w: f64) -> Mat<f64> {
     let n = grid.len();
     let s = grid.nodes();
     let cc = grid.weights();
-    Mat::from_fn(n, n, |i, j| {
-        let d = s[i] - s[j];
-        cc[j] * gaussian(d, w) * (d * d / (w * w * w) - 1.0 / w)
-    })
+    Mat::from_fn(n, n, |i, j| cc[j] * gaussian_dw(s[i] - s[j], w))
 }
 
-impl Grid {
-    /// ∂K_w/∂w on this grid, [`gaussian_convolution_dw`] as a method, so that code outside
-    /// `model` (the continuation's linearisation) can reach it through `Grid`.
-    pub fn gaussian_convolution_dw(&self, w: f64) -> Mat<f64> {
-        gaussian_convolution_dw(self, w)
-    }
+/// ∂g_w(d)/∂w = g_w(d) (d²/w³ − 1/w).
+pub(crate) fn gaussian_dw(d: f64, w: f64) -> f64 {
+    gaussian(d, w) * (d * d / (w * w * w) - 1.0 / w)
+}
+
+/// Exact ∫₀¹ g_w(s − u) du: the kernel applied to the constant 1.
+pub(crate) fn exact_mass(s: f64, w: f64) -> f64 {
+    let r = std::f64::consts::SQRT_2 * w;
+    0.5 * (libm::erf((1.0 - s) / r) + libm::erf(s / r))
 }
 
 /// Largest error of the quadrature on the constant function: Σ_j w_j g(s_i − s_j) against
@@ -54,7 +54,6 @@ pub fn kernel_quadrature_error(grid: &Grid, w: f64) -> f64 {
     }
     let s = grid.nodes();
     let cc = grid.weights();
-    let r = std::f64::consts::SQRT_2 * w;
     s.iter()
         .map(|&si| {
             let quad: f64 = s
@@ -62,8 +61,7 @@ pub fn kernel_quadrature_error(grid: &Grid, w: f64) -> f64 {
                 .zip(cc)
                 .map(|(&sj, &wj)| wj * gaussian(si - sj, w))
                 .sum();
-            let exact = 0.5 * (libm::erf((1.0 - si) / r) + libm::erf(si / r));
-            (quad - exact).abs()
+            (quad - exact_mass(si, w)).abs()
         })
         .fold(0.0, f64::max)
 }
@@ -86,7 +84,6 @@ mod tests {
         let g = Grid::new(48);
         for w in [0.05, 0.1, 0.3, 1.0] {
             let exact = gaussian_convolution_dw(&g, w);
-            assert_eq!(g.gaussian_convolution_dw(w), exact);
             let central =
                 |h: f64| gaussian_convolution(&g, w + h) - gaussian_convolution(&g, w - h);
             let h = 1e-3 * w;

@@ -12,6 +12,10 @@
 //! polynomial of degree N, whatever w; what remains is whether θ and m_a are resolved,
 //! which the coefficient tail measures.
 
+use super::kernel::{
+    exact_mass, gaussian, gaussian_convolution, gaussian_convolution_dw, gaussian_dw,
+    kernel_quadrature_error,
+};
 use crate::spectral::Grid;
 use faer::Mat;
 use std::f64::consts::PI;
@@ -21,49 +25,29 @@ const WINDOW: f64 = 8.6;
 /// Clenshaw–Curtis is kept when its error on constants is below this.
 const CC_ACCEPT: f64 = 1e-14;
 
-fn gaussian(d: f64, w: f64) -> f64 {
-    libm::exp(-(d * d) / (2.0 * w * w)) / ((2.0 * PI).sqrt() * w)
+/// True when Clenshaw–Curtis is accurate for width `w > 0` on this grid.
+fn clenshaw_curtis_suffices(grid: &Grid, w: f64) -> Option<f64> {
+    let err = kernel_quadrature_error(grid, w);
+    (err <= CC_ACCEPT).then_some(err)
 }
 
-/// Exact ∫₀¹ g_w(s − u) du (the kernel applied to the constant 1).
-fn exact_mass(s: f64, w: f64) -> f64 {
-    let r = std::f64::consts::SQRT_2 * w;
-    0.5 * (libm::erf((1.0 - s) / r) + libm::erf(s / r))
-}
-
-/// Worst error of the Clenshaw–Curtis kernel on the constant function.
-fn cc_error(grid: &Grid, w: f64) -> f64 {
-    let s = grid.nodes();
-    let cc = grid.weights();
-    s.iter()
-        .map(|&si| {
-            let quad: f64 = s
-                .iter()
-                .zip(cc)
-                .map(|(&sj, &c)| c * gaussian(si - sj, w))
-                .sum();
-            (quad - exact_mass(si, w)).abs()
-        })
-        .fold(0.0, f64::max)
-}
-
-/// The kernel K_w on the grid (identity for w = 0) and its worst error on constants.
-/// Clenshaw–Curtis when it is accurate, product integration otherwise.
+/// The kernel K_w (w > 0) on the grid and its worst error on constants: Clenshaw–Curtis
+/// when it is accurate, product integration otherwise.
 pub fn kernel_matrix(grid: &Grid, w: f64) -> (Mat<f64>, f64) {
-    let n = grid.len();
-    if w == 0.0 {
-        return (Mat::identity(n, n), 0.0);
+    assert!(w > 0.0, "a kernel of width 0 is the identity");
+    if let Some(err) = clenshaw_curtis_suffices(grid, w) {
+        return (gaussian_convolution(grid, w), err);
     }
-    let err = cc_error(grid, w);
-    if err <= CC_ACCEPT {
-        let (s, cc) = (grid.nodes(), grid.weights());
-        return (
-            Mat::from_fn(n, n, |i, j| cc[j] * gaussian(s[i] - s[j], w)),
-            err,
-        );
+    let (mu, err) = moments(grid, w, grid.degree(), gaussian);
+    (mu * grid.coefficient_matrix(), err)
+}
+
+/// ∂K_w/∂w of the matrix `kernel_matrix` builds (the same rule, differentiated exactly).
+pub fn kernel_matrix_dw(grid: &Grid, w: f64) -> Mat<f64> {
+    if clenshaw_curtis_suffices(grid, w).is_some() {
+        return gaussian_convolution_dw(grid, w);
     }
-    let (mu, err) = moments(grid, w, grid.degree());
-    (mu * grid_coefficients(grid), err)
+    moments(grid, w, grid.degree(), gaussian_dw).0 * grid.coefficient_matrix()
 }
 
 /// The error `kernel_matrix` would report, without building the matrix.
@@ -71,20 +55,14 @@ pub fn kernel_error(grid: &Grid, w: f64) -> f64 {
     if w == 0.0 {
         return 0.0;
     }
-    let err = cc_error(grid, w);
-    if err <= CC_ACCEPT {
-        return err;
-    }
-    moments(grid, w, 0).1
+    clenshaw_curtis_suffices(grid, w).unwrap_or_else(|| moments(grid, w, 0, gaussian).1)
 }
 
-fn grid_coefficients(grid: &Grid) -> &Mat<f64> {
-    grid.coefficient_matrix()
-}
-
-/// μ_k(s_i), k = 0..=kmax, as an (N+1) × (kmax+1) matrix, and the worst error of μ_0
-/// against the exact mass.
-fn moments(grid: &Grid, w: f64, kmax: usize) -> (Mat<f64>, f64) {
+/// μ_k(s_i) = ∫ f(s_i − u, w) T_k(2u − 1) du, k = 0..=kmax, as an (N+1) × (kmax+1)
+/// matrix, for f the Gaussian (or its width derivative, which has the same support and
+/// smoothness), and the worst error of μ_0 against the exact mass (meaningful for the
+/// Gaussian only).
+fn moments(grid: &Grid, w: f64, kmax: usize, f: fn(f64, f64) -> f64) -> (Mat<f64>, f64) {
     const GL: usize = 20;
     let (gx, gw) = super::linear::gauss_legendre(GL);
     let n = grid.degree();
@@ -126,7 +104,7 @@ fn moments(grid: &Grid, w: f64, kmax: usize) -> (Mat<f64>, f64) {
                 let phi = phi_i + psi;
                 let d = offset + libm::sin(0.5 * psi) * libm::sin(phi_i + 0.5 * psi);
                 let u = si + d;
-                let weight = 0.5 * h * wq * gaussian(d, w) * 0.5 * libm::sin(phi);
+                let weight = 0.5 * h * wq * f(d, w) * 0.5 * libm::sin(phi);
                 if weight == 0.0 {
                     continue;
                 }
@@ -163,7 +141,7 @@ mod tests {
     fn narrow_kernels_integrate_constants_and_polynomials() {
         // W far below the node spacing: Clenshaw–Curtis is useless, the product rule is not.
         let g = Grid::new(64);
-        assert!(cc_error(&g, 1e-3) > 1e-2);
+        assert!(kernel_quadrature_error(&g, 1e-3) > 1e-2);
         let (k, err) = kernel_matrix(&g, 1e-3);
         assert!(err < 1e-14, "{err}");
         // K applied to f(s) = s² against the closed form of ∫ g(s − u) u² du.
@@ -187,11 +165,10 @@ mod tests {
     fn product_rule_agrees_with_clenshaw_curtis_where_both_are_accurate() {
         // Entries differ (CC aliases the degree > N part of g·ℓ_j); on a smooth f they agree.
         let g = Grid::new(96);
-        let (mu, _) = moments(&g, 0.15, g.degree());
-        let product = mu * grid_coefficients(&g);
-        let (s, cc) = (g.nodes(), g.weights());
-        let n = g.len();
-        let clenshaw = Mat::from_fn(n, n, |i, j| cc[j] * gaussian(s[i] - s[j], 0.15));
+        let (mu, _) = moments(&g, 0.15, g.degree(), gaussian);
+        let product = mu * g.coefficient_matrix();
+        let clenshaw = gaussian_convolution(&g, 0.15);
+        let s = g.nodes();
         let f: Vec<f64> = s.iter().map(|&x| libm::sin(3.0 * x) + x * x).collect();
         let (a, b) = (
             crate::spectral::mat_vec(&product, &f),
@@ -199,6 +176,35 @@ mod tests {
         );
         for (x, y) in a.iter().zip(&b) {
             assert!((x - y).abs() < 1e-13, "{x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn the_width_derivative_of_the_product_rule_is_exact() {
+        // Narrow width: product rule. Richardson-extrapolated central differences of K f.
+        let g = Grid::new(64);
+        let w = 2e-3;
+        assert!(clenshaw_curtis_suffices(&g, w).is_none());
+        let f: Vec<f64> = g.nodes().iter().map(|&x| libm::cos(2.0 * x) + x).collect();
+        let kf = |v: f64| crate::spectral::mat_vec(&kernel_matrix(&g, v).0, &f);
+        let diff = |h: f64| -> Vec<f64> {
+            kf(w + h)
+                .iter()
+                .zip(kf(w - h))
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect()
+        };
+        let (d1, d2) = (diff(2e-5), diff(1e-5));
+        let exact = crate::spectral::mat_vec(&kernel_matrix_dw(&g, w), &f);
+        let scale = exact.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 1.0, "the ends feel the width: {scale}");
+        for i in 0..exact.len() {
+            let rich = (4.0 * d2[i] - d1[i]) / 3.0;
+            assert!(
+                (exact[i] - rich).abs() < 1e-6 * scale,
+                "{i}: {} vs {rich}",
+                exact[i]
+            );
         }
     }
 }

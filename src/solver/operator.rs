@@ -1,10 +1,10 @@
 //! The linear part of the discretised equation for one (N, W_s, W_a), cached so that a
 //! change of G or A costs no kernel rebuild: L(A) = D² + A·D·K_a·K_s·D.
 
-use crate::model::kernel_matrix;
+use crate::model::{kernel_matrix, kernel_matrix_dw};
 use crate::spectral::Grid;
 use faer::Mat;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Feedback operators on one grid for given kernel widths.
 #[derive(Debug)]
@@ -20,26 +20,37 @@ pub struct Operator {
     pub feedback: Mat<f64>,
     /// Worst quadrature error of the two kernels on the constant function.
     pub kernel_error: f64,
+    /// K_a (None for W_a = 0, the identity), for the width derivatives.
+    actuation: Option<Mat<f64>>,
+    /// ∂K_s/∂w and ∂K_a/∂w, built on first use (only continuation in a width needs them).
+    sensing_dw: OnceLock<Mat<f64>>,
+    actuation_dw: OnceLock<Mat<f64>>,
     last_linear: Mutex<Option<(u64, Arc<Mat<f64>>)>>,
 }
 
 impl Operator {
     pub fn new(grid: Arc<Grid>, ws: f64, wa: f64) -> Self {
         let d = grid.d1();
-        let (ks, es) = kernel_matrix(&grid, ws);
-        let (ka, ea) = kernel_matrix(&grid, wa);
-        let sensing = if ws > 0.0 { ks * d } else { d.clone() };
-        let moment = if wa > 0.0 {
-            ka * &sensing
-        } else {
-            sensing.clone()
+        let kernel = |w: f64| (w > 0.0).then(|| kernel_matrix(&grid, w));
+        let (ks, ka) = (kernel(ws), kernel(wa));
+        let kernel_error = [&ks, &ka]
+            .iter()
+            .filter_map(|k| k.as_ref().map(|k| k.1))
+            .fold(0.0, f64::max);
+        let sensing = match &ks {
+            Some((k, _)) => k * d,
+            None => d.clone(),
+        };
+        let actuation = ka.map(|k| k.0);
+        let moment = match &actuation {
+            Some(k) => k * &sensing,
+            None => sensing.clone(),
         };
         let feedback = if ws == 0.0 && wa == 0.0 {
             grid.d2().clone()
         } else {
             d * &moment
         };
-        let kernel_error = es.max(ea);
         Self {
             grid,
             ws,
@@ -48,8 +59,27 @@ impl Operator {
             moment,
             feedback,
             kernel_error,
+            actuation,
+            sensing_dw: OnceLock::new(),
+            actuation_dw: OnceLock::new(),
             last_linear: Mutex::new(None),
         }
+    }
+
+    /// K_a, or `None` when W_a = 0 (the identity).
+    pub fn actuation(&self) -> Option<&Mat<f64>> {
+        self.actuation.as_ref()
+    }
+
+    /// ∂K_s/∂w (sensing = true) or ∂K_a/∂w at this operator's width, exact for whichever
+    /// quadrature built the kernel; `None` at width 0, where it does not exist.
+    pub fn kernel_dw(&self, sensing: bool) -> Option<&Mat<f64>> {
+        let (w, cell) = if sensing {
+            (self.ws, &self.sensing_dw)
+        } else {
+            (self.wa, &self.actuation_dw)
+        };
+        (w > 0.0).then(|| cell.get_or_init(|| kernel_matrix_dw(&self.grid, w)))
     }
 
     pub fn matches(&self, n: usize, ws: f64, wa: f64) -> bool {
