@@ -83,7 +83,7 @@ impl BranchPoint {
         jump: bool,
         stability: Option<Stability>,
     ) -> Self {
-        let check = sol.self_check();
+        let crossing = sol.crossing();
         let kind = match stability {
             _ if jump => PointKind::JumpDestination,
             Some(s) if s.unstable > 0 => PointKind::Unstable,
@@ -104,8 +104,8 @@ impl BranchPoint {
             residual: sol.residual,
             n: sol.n,
             resolved: sol.resolved(),
-            self_intersecting: check.intersects(),
-            crossing: check.crossing.map(|c| (c.s1, c.s2)),
+            self_intersecting: crossing.is_some(),
+            crossing: crossing.map(|c| (c.s1, c.s2)),
         }
     }
 

@@ -12,10 +12,16 @@
 //! A candidate destination counts only when its eigenvalues say it is stable.
 
 use super::cancel::CancelToken;
+use super::weighted_norm;
 use crate::model::Params;
-use crate::solver::{Lu, Solution, Solver, Stability, System, self_check, stability_of};
+use crate::solver::{
+    Lu, Solution, Solver, Stability, System, can_cross, crossing, inf_norm, stability_of,
+};
 use faer::Mat;
 use serde::Serialize;
+
+/// Speed (relative to 1 + ‖θ‖∞) below which a settled state is looked for.
+const SETTLE_CHECK: f64 = 1e-4;
 
 /// Limits of one relaxation (time in units of the relaxation time τ = ηL²/B_p).
 #[derive(Debug, Clone, Copy)]
@@ -186,6 +192,7 @@ pub fn relax(
     let mut contact_time = None;
     let mut maxima = Maxima::default();
     let mut saddles = 0;
+    let mut check_below = SETTLE_CHECK;
     let mut lu = Lu::from_owned(Mat::identity(n + 1, n + 1));
     let mut jac = Mat::zeros(n + 1, n + 1);
     let mut steps = 0;
@@ -236,7 +243,7 @@ pub fn relax(
         let mut f1 = system.residual(&theta1);
         interior(&mut f1);
         steps += 1;
-        let speed = weighted_dist(grid.weights(), &theta1, &theta) / dt;
+        let speed = weighted_norm(start, &theta1, &theta) / dt;
         history.push((t, std::mem::replace(&mut theta, theta1)));
         if history.len() > 2 {
             history.remove(0);
@@ -245,7 +252,7 @@ pub fn relax(
         f0 = f1;
         dt *= factor.clamp(1.0, 4.0);
         let theta_max = inf_norm(&theta);
-        if theta_max > opts.theta_bound {
+        if !(theta_max <= opts.theta_bound) {
             return Relaxed::Diverged {
                 time: t,
                 contact_time,
@@ -274,38 +281,41 @@ pub fn relax(
                 contact_time,
             };
         }
-        // Near an equilibrium: polish it and ask whether it attracts.
-        if speed < 1e-4 * size
-            && let Ok(eq) = solver.solve_from_theta(n, p, theta.clone())
-        {
-            let dist = weighted_dist(&eq.weights, &eq.theta, &theta);
-            let j = System::new(&op, p).jacobian(&eq.theta);
-            match stability_of(&j) {
-                Some(stability) if stability.unstable == 0 && dist < 0.05 * size => {
-                    return Relaxed::Settled {
-                        solution: Box::new(eq),
-                        stability,
-                        time: t,
-                        contact_time,
-                    };
-                }
-                Some(s) if s.unstable > 0 && dist < 1e-6 * size => {
-                    // Sitting on a saddle (or focus): leave it along the direction of motion.
-                    saddles += 1;
-                    if saddles > 5 {
-                        return Relaxed::Stalled { time: t };
+        // Near an equilibrium: polish it and ask whether it attracts. After a check that
+        // decides nothing, the next waits until the rod has slowed 3× more (each check is
+        // a Newton solve and an eigenvalue problem).
+        if speed < check_below * size {
+            check_below = 0.3 * speed / size;
+            if let Ok(eq) = solver.solve_from_theta(n, p, theta.clone()) {
+                let dist = weighted_norm(start, &eq.theta, &theta);
+                match stability_of(&system.jacobian(&eq.theta)) {
+                    Some(stability) if stability.unstable == 0 && dist < 0.05 * size => {
+                        return Relaxed::Settled {
+                            solution: Box::new(eq),
+                            stability,
+                            time: t,
+                            contact_time,
+                        };
                     }
-                    let v = inf_norm(&f0).max(1e-300);
-                    theta
-                        .iter_mut()
-                        .zip(&f0)
-                        .for_each(|(x, d)| *x += 1e-3 * d / v);
-                    f0 = system.residual(&theta);
-                    interior(&mut f0);
-                    history.clear();
-                    dt = 1e-3;
+                    Some(s) if s.unstable > 0 && dist < 1e-6 * size => {
+                        // On a saddle (or focus): leave it along the direction of motion.
+                        saddles += 1;
+                        if saddles > 5 {
+                            return Relaxed::Stalled { time: t };
+                        }
+                        let v = inf_norm(&f0).max(1e-300);
+                        theta
+                            .iter_mut()
+                            .zip(&f0)
+                            .for_each(|(x, d)| *x += 1e-3 * d / v);
+                        f0 = system.residual(&theta);
+                        interior(&mut f0);
+                        history.clear();
+                        dt = 1e-3;
+                        check_below = SETTLE_CHECK;
+                    }
+                    _ => {}
                 }
-                _ => {}
             }
         }
     }
@@ -369,18 +379,13 @@ fn trapezoid_step(
 
 /// The nodal centreline crosses itself (cheap check for the first contact time).
 fn touches(grid: &crate::spectral::Grid, theta: &[f64]) -> bool {
-    let (lo, hi) = theta
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
-    if hi - lo < std::f64::consts::PI {
+    if !can_cross(theta) {
         return false;
     }
     let cos: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
     let sin: Vec<f64> = theta.iter().map(|&t| libm::sin(t)).collect();
     let (x, y) = (grid.cumulative(&cos), grid.cumulative(&sin));
-    self_check(grid.nodes(), &x, &y, theta).intersects()
+    crossing(grid.nodes(), &x, &y, theta).is_some()
 }
 
 /// Local maxima of κ0(t); reports (period, amplitude) once four successive periods and
@@ -435,17 +440,4 @@ fn lagrange3(ts: [f64; 3], t: f64) -> (f64, f64, f64) {
         (t - a) * (t - c) / ((b - a) * (b - c)),
         (t - a) * (t - b) / ((c - a) * (c - b)),
     )
-}
-
-fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
-}
-
-fn weighted_dist(w: &[f64], a: &[f64], b: &[f64]) -> f64 {
-    w.iter()
-        .zip(a)
-        .zip(b)
-        .map(|((w, a), b)| w * (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt()
 }

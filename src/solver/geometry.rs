@@ -35,22 +35,32 @@ impl SelfCheck {
 /// interval shorter than π is a graph over the bisecting direction and cannot cross
 /// itself; the crossing search is skipped then (the gap is still measured).
 pub fn self_check(s: &[f64], x: &[f64], y: &[f64], theta: &[f64]) -> SelfCheck {
-    let (lo, hi) = theta
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
-    let crossing = if hi - lo < std::f64::consts::PI {
-        None
-    } else {
-        first_crossing(s, x, y)
-    };
+    let crossing = crossing(s, x, y, theta);
     let min_gap = if crossing.is_some() {
         0.0
     } else {
         smallest_gap(s, x, y)
     };
     SelfCheck { crossing, min_gap }
+}
+
+/// The first crossing only (no gap): skipped when θ spans less than π.
+pub fn crossing(s: &[f64], x: &[f64], y: &[f64], theta: &[f64]) -> Option<Crossing> {
+    if can_cross(theta) {
+        first_crossing(s, x, y)
+    } else {
+        None
+    }
+}
+
+/// A curve can cross itself only when its tangent angle spans at least π.
+pub fn can_cross(theta: &[f64]) -> bool {
+    let (lo, hi) = theta
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    hi - lo >= std::f64::consts::PI
 }
 
 fn smallest_gap(s: &[f64], x: &[f64], y: &[f64]) -> f64 {

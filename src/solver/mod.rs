@@ -13,8 +13,9 @@ mod stability;
 
 pub use dense::Lu;
 pub use error::SolveError;
-pub use geometry::{Crossing, GAP_SEPARATION, SelfCheck, self_check};
+pub use geometry::{Crossing, GAP_SEPARATION, SelfCheck, can_cross, crossing, self_check};
 pub use homotopy::HomotopyReport;
+pub(crate) use newton::inf_norm;
 pub use newton::{NewtonOptions, NewtonRun, System};
 pub use operator::Operator;
 pub use solution::{ShapePoint, Solution, Summary};

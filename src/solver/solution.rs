@@ -159,14 +159,31 @@ impl Solution {
 
     /// Self-intersection and smallest gap of the centreline (sampled at equal steps).
     pub fn self_check(&self) -> super::geometry::SelfCheck {
-        let pts = self.sample(super::geometry::SAMPLES);
-        let col = |f: fn(&ShapePoint) -> f64| pts.iter().map(f).collect::<Vec<f64>>();
-        super::geometry::self_check(
-            &col(|p| p.s),
-            &col(|p| p.x),
-            &col(|p| p.y),
-            &col(|p| p.theta),
-        )
+        let (s, x, y, theta) = self.centreline_samples();
+        super::geometry::self_check(&s, &x, &y, &theta)
+    }
+
+    /// Where the centreline first crosses itself; cheap (no sampling) when the nodal θ
+    /// spans less than π, where no crossing is possible.
+    pub fn crossing(&self) -> Option<super::geometry::Crossing> {
+        if !super::geometry::can_cross(&self.theta) {
+            return None;
+        }
+        let (s, x, y, theta) = self.centreline_samples();
+        super::geometry::crossing(&s, &x, &y, &theta)
+    }
+
+    /// s, x, y, θ at `geometry::SAMPLES` equal steps.
+    fn centreline_samples(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let m = super::geometry::SAMPLES;
+        let s: Vec<f64> = (0..m).map(|i| i as f64 / (m - 1) as f64).collect();
+        let f = |v: &[f64]| -> Vec<f64> {
+            s.iter()
+                .map(|&t| lobatto_interpolate(&self.s, v, t))
+                .collect()
+        };
+        let (x, y, theta) = (f(&self.x), f(&self.y), f(&self.theta));
+        (s, x, y, theta)
     }
 
     /// The shape at arbitrary s ∈ [0, 1] (barycentric interpolation).

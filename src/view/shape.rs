@@ -69,7 +69,7 @@ impl ShapeView {
                 t,
             ));
         }
-        v.crossing = crate::solver::self_check(&v.s, &v.x, &v.y, &v.theta).crossing;
+        v.crossing = crate::solver::crossing(&v.s, &v.x, &v.y, &v.theta);
         v
     }
 
