@@ -198,38 +198,21 @@ impl Explorer {
                 snap,
                 ..
             } => {
+                // The worker says when the rod snapped (its branch ended on the way): the old
+                // shape stays as a ghost, with the note, until the parameters move on.
+                let moved = self
+                    .shape
+                    .as_ref()
+                    .is_none_or(|old| old.params != shape.params);
                 if let Some(snap) = snap {
-                    self.ghost = self.shape.clone();
+                    self.ghost = self.shape.take();
                     self.snap = Some(format!(
                         "snapped at {} = {:.4}: {}",
                         snap.param, snap.at, snap.note
                     ));
-                    self.failure = None;
-                    self.solve_micros = micros;
-                    self.shape = Some(*shape);
-                    return;
-                }
-                if self
-                    .shape
-                    .as_ref()
-                    .is_some_and(|o| o.params != shape.params)
-                {
+                } else if moved {
+                    self.ghost = None;
                     self.snap = None;
-                }
-                if let Some(old) = &self.shape {
-                    let moved = old
-                        .theta
-                        .iter()
-                        .zip(&shape.theta)
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0, f64::max);
-                    let x = self.settings.x_param();
-                    let r = self.settings.range(x);
-                    let dp = (x.get(&old.params) - x.get(&shape.params)).abs()
-                        / (r.max - r.min).max(1e-12);
-                    self.ghost = (moved > 0.3 && dp < 0.02)
-                        .then(|| old.clone())
-                        .or(self.ghost.take().filter(|_| moved < 1e-3));
                 }
                 self.failure = None;
                 self.solve_micros = micros;

@@ -76,6 +76,10 @@ pub struct Snap {
     pub note: String,
 }
 
+/// A live state reached by following the rod's history (and the snap on the way), or why
+/// there is none.
+type Followed = Result<(Solution, Option<Snap>), String>;
+
 /// Largest grid on which a live solve is also classified (eigenvalues cost O(N³)).
 const LIVE_STABILITY_MAX_N: usize = 200;
 const SHAPE_SAMPLES: usize = 300;
@@ -292,8 +296,7 @@ impl State {
     /// Follows the rod's own history: when exactly one parameter changed since the last
     /// live state, continue from that state to the new value (natural continuation, which
     /// relaxes the rod when its branch ends). `None` when there is no history to follow.
-    #[allow(clippy::type_complexity)]
-    fn follow(&mut self, params: &Params) -> Option<Result<(Solution, Option<Snap>), String>> {
+    fn follow(&mut self, params: &Params) -> Option<Followed> {
         let last = self.last.as_ref()?;
         let from = last.params;
         let changed: Vec<SweepParam> = SweepParam::ALL

@@ -89,22 +89,12 @@ pub fn arclength(
             // A corrector that fails only because the prediction leaves the window (a width
             // cannot leave [0, 1]): land on the edge from here.
             let predicted = node.lambda + ds * node.t_lambda;
-            if !(lo..=hi).contains(&predicted) {
-                let edge = predicted.clamp(lo, hi);
-                if let Ok(sol) = solver.solve_from_theta(
-                    node.sol.n,
-                    &param.set(base, edge),
-                    node.sol.theta.clone(),
-                ) && let Some(last) =
-                    tangent_at(solver, base, param, edge, sol, &node.t_theta, node.t_lambda)
-                {
-                    let last = match auto {
-                        true => regrid_node(solver, base, param, last).map_or_else(|n| *n, |m| m.0),
-                        false => last,
-                    };
-                    record(&mut branch, solver, opts, &last, false, on_point);
-                    return Ok(branch);
-                }
+            if !(lo..=hi).contains(&predicted)
+                && let Some(last) =
+                    land_on(solver, base, param, &node, None, predicted.clamp(lo, hi))
+            {
+                record(&mut branch, solver, opts, &last, false, on_point);
+                return Ok(branch);
             }
             ds *= 0.5;
             if ds < ds_min {
@@ -116,11 +106,7 @@ pub fn arclength(
         // Left the parameter window: land exactly on its edge and stop.
         if next.lambda > hi || next.lambda < lo {
             let edge = if next.lambda > hi { hi } else { lo };
-            if let Some(last) = land_on(solver, base, param, &node, &next, edge) {
-                let last = match auto {
-                    true => regrid_node(solver, base, param, last).map_or_else(|n| *n, |m| m.0),
-                    false => last,
-                };
+            if let Some(last) = land_on(solver, base, param, &node, Some(&next), edge) {
                 record(&mut branch, solver, opts, &last, false, on_point);
             }
             return Ok(branch);
@@ -423,27 +409,34 @@ fn correct(
     None
 }
 
-/// Corrects onto λ = edge from the last node inside the window (secant between the two).
+/// Corrects onto λ = edge from the last node inside the window: from the secant towards
+/// `outside` when there is one, else from the inside shape; under automatic resolution
+/// the landed node passes the resolution test like every other.
 fn land_on(
     solver: &mut Solver,
     base: &Params,
     param: SweepParam,
     inside: &Node,
-    outside: &Node,
+    outside: Option<&Node>,
     edge: f64,
 ) -> Option<Node> {
-    let r = (edge - inside.lambda) / (outside.lambda - inside.lambda);
-    let guess: Vec<f64> = inside
-        .sol
-        .theta
-        .iter()
-        .zip(&outside.sol.theta)
-        .map(|(a, b)| a + r * (b - a))
-        .collect();
+    let guess: Vec<f64> = match outside {
+        Some(out) => {
+            let r = (edge - inside.lambda) / (out.lambda - inside.lambda);
+            inside
+                .sol
+                .theta
+                .iter()
+                .zip(&out.sol.theta)
+                .map(|(a, b)| a + r * (b - a))
+                .collect()
+        }
+        None => inside.sol.theta.clone(),
+    };
     let sol = solver
         .solve_from_theta(inside.sol.n, &param.set(base, edge), guess)
         .ok()?;
-    tangent_at(
+    let node = tangent_at(
         solver,
         base,
         param,
@@ -451,7 +444,12 @@ fn land_on(
         sol,
         &inside.t_theta,
         inside.t_lambda,
-    )
+    )?;
+    Some(if solver.resolution == crate::model::Resolution::Auto {
+        regrid_node(solver, base, param, node).map_or_else(|n| *n, |m| m.0)
+    } else {
+        node
+    })
 }
 
 /// Finds σ ∈ (0, ds] along the tangent of `node` where the tangent's λ-component vanishes

@@ -252,7 +252,7 @@ pub fn relax(
         f0 = f1;
         dt *= factor.clamp(1.0, 4.0);
         let theta_max = inf_norm(&theta);
-        if !(theta_max <= opts.theta_bound) {
+        if theta_max.is_nan() || theta_max > opts.theta_bound {
             return Relaxed::Diverged {
                 time: t,
                 contact_time,
