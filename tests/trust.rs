@@ -319,3 +319,30 @@ fn the_runaway_agrees_with_an_independent_explicit_integration() {
         "contact at t = {t_rk4} (RK4) vs {tc} (trapezoidal)"
     );
 }
+
+#[test]
+fn relaxing_from_an_unstable_focus_never_settles_there() {
+    // W = 0.2, A = −2.6, paper tip, G = 25: the only equilibrium is an unstable focus
+    // (../shared/notes: λ = 1.577 ± 1.971i). Started exactly on it, the rod must leave it:
+    // it is never reported as where the rod settles.
+    let p = Params::kernel(25.0, -2.6, 0.2, 0.0);
+    let mut solver = Solver::new(Resolution::Auto);
+    let all = elastica::continuation::equilibria(&mut solver, &p).unwrap();
+    assert_eq!(all.len(), 1);
+    let st = all[0].stability.unwrap();
+    assert_eq!(st.unstable, 2);
+    assert!((st.leading - 1.577).abs() < 2e-3, "{}", st.leading);
+    let out = relax(
+        &mut solver,
+        &p,
+        &all[0].solution,
+        None,
+        None,
+        &RelaxOptions::default(),
+    );
+    assert!(
+        matches!(out, Relaxed::Diverged { .. }),
+        "{}",
+        out.describe()
+    );
+}

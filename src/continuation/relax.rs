@@ -180,6 +180,9 @@ pub fn relax(
     if let Some(d) = push {
         theta.iter_mut().zip(d).for_each(|(t, d)| *t += d);
     }
+    // A pushed (or interpolated) start need not satisfy the boundary rows; an inconsistent
+    // start would make the first step's correction O(push) however small Δt is.
+    system.impose_boundary(&mut theta);
     let interior = |r: &mut Vec<f64>| {
         r[0] = 0.0;
         r[n] = 0.0;
@@ -196,13 +199,16 @@ pub fn relax(
     let mut lu = Lu::from_owned(Mat::identity(n + 1, n + 1));
     let mut jac = Mat::zeros(n + 1, n + 1);
     let mut steps = 0;
-    while steps < opts.max_steps && t < opts.t_max {
+    // Rejected steps count too, so that no sequence of rejections can loop forever.
+    let mut attempts = 0;
+    while steps < opts.max_steps && attempts < 4 * opts.max_steps && t < opts.t_max {
+        attempts += 1;
         if cancel.is_some_and(CancelToken::is_cancelled) {
             return Relaxed::Cancelled;
         }
         let Some(theta1) = trapezoid_step(&system, &theta, &f0, dt, &mut lu, &mut jac) else {
             dt *= 0.25;
-            if dt < 1e-12 {
+            if dt.is_nan() || dt < 1e-12 {
                 return Relaxed::Diverged {
                     time: t,
                     contact_time,
@@ -225,8 +231,9 @@ pub fn relax(
                 .map(|i| (theta1[i] - (la * a[i] + lb * b[i] + lc * theta[i])).abs() / 10.0)
                 .fold(0.0, f64::max)
         } else {
-            // First steps: the trapezoidal update against explicit Euler.
-            (0..=n)
+            // First steps: the trapezoidal update against explicit Euler (interior rows;
+            // the boundary values follow from them).
+            (1..n)
                 .map(|i| 0.5 * (theta1[i] - theta[i] - dt * f0[i]).abs())
                 .fold(0.0, f64::max)
         };
@@ -237,7 +244,12 @@ pub fn relax(
             4.0
         };
         if est > tol || !est.is_finite() {
-            dt *= factor.clamp(0.1, 0.9);
+            // (a NaN estimate shrinks the step by the largest factor, never to NaN)
+            dt *= if factor.is_nan() {
+                0.1
+            } else {
+                factor.clamp(0.1, 0.9)
+            };
             continue;
         }
         let mut f1 = system.residual(&theta1);
@@ -308,6 +320,7 @@ pub fn relax(
                             .iter_mut()
                             .zip(&f0)
                             .for_each(|(x, d)| *x += 1e-3 * d / v);
+                        system.impose_boundary(&mut theta);
                         f0 = system.residual(&theta);
                         interior(&mut f0);
                         history.clear();

@@ -91,6 +91,20 @@ impl<'a> System<'a> {
         r
     }
 
+    /// Makes `theta` satisfy the (linear) boundary rows: θ(0) = 0, and the tip row solved
+    /// for θ(1) with the other values kept.
+    pub fn impose_boundary(&self, theta: &mut [f64]) {
+        let n = theta.len() - 1;
+        theta[0] = 0.0;
+        let row: f64 = self
+            .tip_row
+            .iter()
+            .zip(theta.iter())
+            .map(|(a, b)| a * b)
+            .sum();
+        theta[n] -= (row - self.tip_value) / self.tip_row[n];
+    }
+
     /// ∂R/∂θ with the boundary rows.
     pub fn jacobian(&self, theta: &[f64]) -> Mat<f64> {
         let mut j = Mat::zeros(theta.len(), theta.len());
