@@ -1,7 +1,8 @@
 //! The headless renderer on Mesa's software Vulkan: frames of si-video-3 checked pixel by
 //! pixel against the solver, determinism, atomic output and scenario errors.
 
-use elastica::render::{RenderSettings, Scenario, render};
+use elastica::render::{Offscreen, RenderSettings, Scenario, render};
+use elastica::view::{RodStyle, ShapeView, VideoFrame, video_frame};
 use elastica::{Params, Resolution, Solver};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
@@ -38,30 +39,41 @@ fn load(dir: &Path, i: usize) -> RgbaImage {
         .to_rgba8()
 }
 
-/// Pixels of the curvature colour map's saturated blue end (a sagging rod) in the right half.
-fn rod_colour_pixels(img: &RgbaImage) -> usize {
-    img.enumerate_pixels()
-        .filter(|(x, _, p)| *x > img.width() / 2 && p.0[2] > 130 && p.0[0] < 110 && p.0[1] < 150)
-        .count()
+/// The rod panel's columns: right of the plots, left of the colour bar (the frame's
+/// layout: plots take 48 % of the width, the colour bar the last 56 px).
+fn rod_panel(img: &RgbaImage) -> std::ops::Range<u32> {
+    (img.width() as f64 * 0.48) as u32 + 24..img.width() - 72
 }
 
-/// Lowest drawn pixel row of the rod panel (between the plots and the colour bar): the
-/// rod is the lowest thing drawn there.
-fn lowest_drawn(img: &RgbaImage) -> f64 {
-    let bg = img.get_pixel(img.width() - 2, img.height() - 2).0;
-    let (lo, hi) = ((img.width() as f64 * 0.48) as u32 + 24, img.width() - 72);
+/// A colour on the curvature map (view::diverging) at least a fifth of the way from its
+/// grey middle (230, 230, 230) to the blue (33, 102, 172) or red (178, 24, 43) end.
+fn on_colour_map([r, g, b, _]: [u8; 4]) -> bool {
+    let (r, g, b) = (r as f64, g as f64, b as f64);
+    let near = |u: f64, p: [f64; 3]| {
+        (0.2..=1.05).contains(&u)
+            && (r - p[0]).abs() < 12.0
+            && (g - p[1]).abs() < 12.0
+            && (b - p[2]).abs() < 12.0
+    };
+    let blue = (230.0 - r) / 197.0;
+    let red = (230.0 - g) / 206.0;
+    near(blue, [230.0 - 197.0 * blue, 230.0 - 128.0 * blue, 230.0 - 58.0 * blue])
+        || near(red, [230.0 - 52.0 * red, 230.0 - 206.0 * red, 230.0 - 187.0 * red])
+}
+
+/// Pixels of the rod inside the rod panel: colours of the curvature map (the translucent
+/// green/orange footprints, the grey ghost and clamp, and text are not).
+fn rod_pixels(img: &RgbaImage) -> Vec<(u32, u32)> {
+    let cols = rod_panel(img);
     img.enumerate_pixels()
-        .filter(|(x, _, p)| {
-            *x > lo
-                && *x < hi
-                && p.0
-                    .iter()
-                    .zip(&bg)
-                    .any(|(a, b)| (*a as i32 - *b as i32).abs() > 24)
-        })
-        .map(|(_, y, _)| y)
-        .max()
-        .unwrap() as f64
+        .filter(|(x, _, p)| cols.contains(x) && on_colour_map(p.0))
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
+
+/// Lowest rod pixel row (image rows grow downwards).
+fn lowest_rod_row(img: &RgbaImage) -> f64 {
+    rod_pixels(img).iter().map(|p| p.1).max().expect("rod drawn") as f64
 }
 
 /// Centroid of the green current-state marker in the left half.
@@ -80,6 +92,53 @@ fn marker(img: &RgbaImage) -> Option<(f64, f64)> {
         }
     }
     (n > 5.0).then(|| (sx / n, sy / n))
+}
+
+/// One frame of the video layout at G = 8, A = 0.8, W_s = 0.22, with the given rod style.
+fn one_frame(rod: RodStyle) -> RgbaImage {
+    let sol = Solver::new(Resolution::Auto)
+        .reach(&Params::kernel(8.0, 0.8, 0.22, 0.0))
+        .unwrap()
+        .0;
+    let shape = ShapeView::from_solution(&sol, 400, Some(true));
+    let current = shape.as_point(0.8);
+    let frame = VideoFrame {
+        title: "test",
+        param: "A",
+        points: std::slice::from_ref(&current),
+        current: Some(&current),
+        shape: Some(&shape),
+        ghost: None,
+        tip_reference: None,
+        x_range: (0.0, 1.6),
+        rod,
+    };
+    Offscreen::new(640, 360)
+        .expect("offscreen target (needs mesa-vulkan-drivers)")
+        .render(|ui| video_frame(ui, &frame))
+        .unwrap()
+}
+
+#[test]
+fn the_rod_pixel_checks_see_the_rod_and_nothing_else() {
+    // The same frame with the rod drawn grey instead of in the colour map: every other
+    // element (plots, marker, colour bar, footprints, clamp, text) is still there, so what
+    // the counter finds in the first frame and not in the second is the rod. (Measured at
+    // 640 × 360: 288 pixels with the rod, 0 without.)
+    let drawn = one_frame(RodStyle::default());
+    let hidden = one_frame(RodStyle {
+        greyed: true,
+        ..RodStyle::default()
+    });
+    let (a, b) = (rod_pixels(&drawn).len(), rod_pixels(&hidden).len());
+    assert!(a > 200, "rod pixels with the rod drawn: {a}");
+    assert!(b < 5, "rod pixels with the rod not in colour: {b}");
+    // and the colour bar, with both ends saturated, is outside the counted columns
+    let bar = drawn
+        .enumerate_pixels()
+        .filter(|(x, _, p)| *x >= drawn.width() - 56 && on_colour_map(p.0))
+        .count();
+    assert!(bar > 50, "the colour bar is drawn ({bar}) but not counted");
 }
 
 #[test]
@@ -118,13 +177,13 @@ fn si_video_3_frames_show_what_the_solver_says() {
     let (first, last) = (load(&dir, 0), load(&dir, 32));
     assert_eq!(first.dimensions(), (640, 360));
     // the rod is drawn, and its lowest pixel rises as ỹ(1) does
-    let (cf, cl) = (rod_colour_pixels(&first), rod_colour_pixels(&last));
+    let (cf, cl) = (rod_pixels(&first).len(), rod_pixels(&last).len());
     assert!(cf > 100 && cl > 100, "{cf} {cl}");
     let y0: f64 = rows[0][3].parse().unwrap();
     let y32: f64 = rows[32][3].parse().unwrap();
     assert!(y32 > y0 + 0.05, "the feedback lifts the tip: {y0} → {y32}");
     // rod panel: width ≈ 640·0.52 minus margins and the colour bar; scale px per unit L
-    let rise = lowest_drawn(&first) - lowest_drawn(&last);
+    let rise = lowest_rod_row(&first) - lowest_rod_row(&last);
     assert!(rise > 0.0, "lowest rod pixel should move up: {rise}");
     let panel_w = 640.0 - (640.0 * 0.48f64).floor() - 16.0 - 56.0;
     let panel_h = 360.0 - 16.0;
