@@ -1,6 +1,9 @@
 //! The explorer: its UI driven through egui_kittest with the real solver thread behind it,
 //! a wgpu snapshot of the main view on lavapipe, and the real binary under Xvfb.
 
+mod common;
+
+use common::pixels::on_colour_map;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use elastica::app::{Explorer, Settings};
@@ -146,14 +149,24 @@ fn main_view_snapshot_through_wgpu() {
                 .any(|(x, y)| (*x as i32 - *y as i32).abs() > 48)
         })
         .count();
-    let fraction = differing as f64 / (want.width() * want.height()) as f64;
-    assert!(fraction < 0.01, "{:.3}% of pixels differ", 100.0 * fraction);
-    // and it is not blank: the rod's blue is there
-    let blue = image
+    // The tolerance is set by the rod itself: the pixels that leave the curvature colour map
+    // when the rod is drawn grey (the window greys it when a point fails) are the rod's; a
+    // snapshot that lost the rod would differ in at least those, so fewer than half of them
+    // may differ. (Measured on lavapipe: 42 pixels differ, the rod has 301; the old bound
+    // was 1 % of the window, 6400 pixels. With the rod not drawn the test fails.)
+    h.state_mut().failure = Some(String::new());
+    h.run_steps(1);
+    let greyed = h.render().expect("wgpu render");
+    let rod = image
         .pixels()
-        .filter(|p| p.0[2] > 130 && p.0[0] < 110 && p.0[1] < 150)
+        .zip(greyed.pixels())
+        .filter(|(a, b)| on_colour_map(a.0) && !on_colour_map(b.0))
         .count();
-    assert!(blue > 200, "{blue}");
+    assert!(rod > 200, "rod pixels: {rod}");
+    assert!(
+        2 * differing < rod,
+        "{differing} pixels differ from the snapshot; the rod has {rod}"
+    );
 }
 
 #[test]

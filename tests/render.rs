@@ -1,6 +1,9 @@
 //! The headless renderer on Mesa's software Vulkan: frames of si-video-3 checked pixel by
 //! pixel against the solver, determinism, atomic output and scenario errors.
 
+mod common;
+
+use common::pixels::on_colour_map;
 use elastica::render::{Offscreen, RenderSettings, Scenario, render};
 use elastica::view::{RodStyle, ShapeView, VideoFrame, video_frame};
 use elastica::{Params, Resolution, Solver};
@@ -45,22 +48,6 @@ fn rod_panel(img: &RgbaImage) -> std::ops::Range<u32> {
     (img.width() as f64 * 0.48) as u32 + 24..img.width() - 72
 }
 
-/// A colour on the curvature map (view::diverging) at least a fifth of the way from its
-/// grey middle (230, 230, 230) to the blue (33, 102, 172) or red (178, 24, 43) end.
-fn on_colour_map([r, g, b, _]: [u8; 4]) -> bool {
-    let (r, g, b) = (r as f64, g as f64, b as f64);
-    let near = |u: f64, p: [f64; 3]| {
-        (0.2..=1.05).contains(&u)
-            && (r - p[0]).abs() < 12.0
-            && (g - p[1]).abs() < 12.0
-            && (b - p[2]).abs() < 12.0
-    };
-    let blue = (230.0 - r) / 197.0;
-    let red = (230.0 - g) / 206.0;
-    near(blue, [230.0 - 197.0 * blue, 230.0 - 128.0 * blue, 230.0 - 58.0 * blue])
-        || near(red, [230.0 - 52.0 * red, 230.0 - 206.0 * red, 230.0 - 187.0 * red])
-}
-
 /// Pixels of the rod inside the rod panel: colours of the curvature map (the translucent
 /// green/orange footprints, the grey ghost and clamp, and text are not).
 fn rod_pixels(img: &RgbaImage) -> Vec<(u32, u32)> {
@@ -73,7 +60,11 @@ fn rod_pixels(img: &RgbaImage) -> Vec<(u32, u32)> {
 
 /// Lowest rod pixel row (image rows grow downwards).
 fn lowest_rod_row(img: &RgbaImage) -> f64 {
-    rod_pixels(img).iter().map(|p| p.1).max().expect("rod drawn") as f64
+    rod_pixels(img)
+        .iter()
+        .map(|p| p.1)
+        .max()
+        .expect("rod drawn") as f64
 }
 
 /// Centroid of the green current-state marker in the left half.

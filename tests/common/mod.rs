@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod nystrom;
+pub mod pixels;
 pub mod quadrature;
 
 /// Shooting for θ'' = g(1 − s) cos θ, θ(0) = 0, θ'(1) = tip: RK4 on (θ, θ', y, z, z')
