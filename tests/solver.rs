@@ -34,6 +34,22 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// κ0 and ỹ(1) of `sol` against RK4 shooting for θ'' = g(1 − s) cos θ, θ'(1) = tip, to 1e-8.
+fn agrees_with_shooting(sol: &elastica::Solution, g: f64, tip: f64) {
+    let (k0, y1) = shoot(g, tip);
+    let p = sol.params;
+    assert!(
+        (sol.kappa0 - k0).abs() < 1e-8 * k0.abs().max(1.0),
+        "{p:?}: κ0 {} vs {k0}",
+        sol.kappa0
+    );
+    assert!(
+        (sol.tip_y - y1).abs() < 1e-8,
+        "{p:?}: ỹ(1) {} vs {y1}",
+        sol.tip_y
+    );
+}
+
 #[test]
 fn linear_limit_matches_closed_form() {
     let g = 1e-5;
@@ -66,32 +82,12 @@ fn agrees_with_shooting_in_local_and_global_regimes() {
     for g in [0.5, 5.0, 20.0, 50.0] {
         // local regime with gain A = 0.5 is the passive rod at G_eff = G / 1.5
         let local = solve(Params::kernel(g, 0.5, 0.0, 0.0), Resolution::Auto);
-        let (k0, y1) = shoot(g / 1.5, 0.0);
-        assert!(
-            (local.kappa0 - k0).abs() < 1e-8 * k0.abs().max(1.0),
-            "local G={g}: {} vs {k0}",
-            local.kappa0
-        );
-        assert!(
-            (local.tip_y - y1).abs() < 1e-8,
-            "local G={g}: {} vs {y1}",
-            local.tip_y
-        );
+        agrees_with_shooting(&local, g / 1.5, 0.0);
         assert!(local.kappa0 < 0.0 && local.tip_y < 0.0, "sagging branch");
         // global regime with a prescribed tip curvature
         let alpha = 1.5;
         let global = solve(Params::global(g, alpha), Resolution::Auto);
-        let (k0, y1) = shoot(g, alpha);
-        assert!(
-            (global.kappa0 - k0).abs() < 1e-8 * k0.abs().max(1.0),
-            "global G={g}: {} vs {k0}",
-            global.kappa0
-        );
-        assert!(
-            (global.tip_y - y1).abs() < 1e-8,
-            "global G={g}: {} vs {y1}",
-            global.tip_y
-        );
+        agrees_with_shooting(&global, g, alpha);
         let n = global.n;
         assert!((global.kappa[n] - alpha).abs() < 1e-10);
     }
@@ -308,17 +304,7 @@ fn identity_global_with_zero_alpha_is_the_passive_rod() {
 fn global_with_zero_alpha_agrees_with_shooting() {
     for g in [2.0, 15.0, 40.0] {
         let glob = solve(Params::global(g, 0.0), Resolution::Auto);
-        let (k0, y1) = shoot(g, 0.0);
-        assert!(
-            (glob.kappa0 - k0).abs() < 1e-8 * k0.abs().max(1.0),
-            "G={g}: {} vs {k0}",
-            glob.kappa0
-        );
-        assert!(
-            (glob.tip_y - y1).abs() < 1e-8,
-            "G={g}: {} vs {y1}",
-            glob.tip_y
-        );
+        agrees_with_shooting(&glob, g, 0.0);
         assert!(glob.kappa[glob.n].abs() < 1e-10);
     }
 }
