@@ -239,17 +239,14 @@ fn nearest_equilibrium(solver: &mut Solver, p: &Params, last: &Solution) -> Opti
     if let Ok(sol) = solver.solve_on(last.n, p, Some(last)) {
         return Some(sol);
     }
+    // Deflation may answer on another grid: compare the shapes by their observables.
+    let gap = |s: &Solution| {
+        (s.kappa0 - last.kappa0).abs() + (s.tip_y - last.tip_y).abs() + (s.tip_x - last.tip_x).abs()
+    };
     let all = super::deflation::equilibria(solver, p).ok()?;
     all.into_iter()
         .map(|e| e.solution)
-        .filter(|s| s.n == last.n)
-        .min_by(|a, b| {
-            weighted_norm(last, &a.theta, &last.theta).total_cmp(&weighted_norm(
-                last,
-                &b.theta,
-                &last.theta,
-            ))
-        })
+        .min_by(|a, b| gap(a).total_cmp(&gap(b)))
 }
 
 fn event(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Event {
