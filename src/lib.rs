@@ -7,6 +7,7 @@
 
 pub mod continuation;
 pub mod model;
+pub mod morph;
 pub mod solver;
 pub mod spectral;
 pub mod view;

@@ -12,6 +12,7 @@ macro_rules! say_raw {
 
 mod bench;
 mod equilibria;
+mod morph;
 mod phase;
 mod render;
 mod solve;
@@ -54,6 +55,10 @@ pub enum Command {
     Phase(phase::PhaseArgs),
     /// PNG frame sequences from a scenario file, in place of the paper's videos.
     Render(render::RenderArgs),
+    /// Shape morphing at one (K, W): the shape error and the achieved shape (paper Fig. 4).
+    Morph(morph::MorphArgs),
+    /// The morphing error landscape E(K, W), W*(K) and its power-law fit.
+    MorphLandscape(morph::LandscapeArgs),
     /// Time the standard cases; one JSON line per case.
     Bench(bench::BenchArgs),
 }
@@ -140,6 +145,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Equilibria(args)) => equilibria::run(&args),
         Some(Command::Phase(args)) => phase::run(&args),
         Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Morph(args)) => morph::run(&args),
+        Some(Command::MorphLandscape(args)) => morph::run_landscape(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         None => {
             if cli.screenshot.is_some() && cli.quit_after.is_none() {

@@ -50,6 +50,111 @@ pub fn kernel_matrix_dw(grid: &Grid, w: f64) -> Mat<f64> {
     moments(grid, w, grid.degree(), gaussian_dw).0 * grid.coefficient_matrix()
 }
 
+/// K_w applied to a few vectors without forming the matrix, by Clenshaw–Curtis on a
+/// finer Chebyshev grid of degree M = m·N (m = 1, 2, 3, …: its nodes contain this grid's,
+/// so the outputs are fine nodes). The vectors' interpolants are evaluated at the fine
+/// nodes the Gaussian windows |s_i − t| ≤ 8.6 w reach, and the node differences come
+/// from a product of sines, exact to relative rounding. The first m whose error on
+/// constants is below 10⁻¹⁴ is kept, so this is the same quadrature as
+/// [`kernel_matrix`] up to that error; where no M ≤ 2¹⁴ reaches it, [`kernel_matrix`]
+/// itself is used. Returns the images and the worst error on constants. Width 0: copies.
+pub fn convolve(grid: &Grid, w: f64, fs: &[&[f64]]) -> (Vec<Vec<f64>>, f64) {
+    if w == 0.0 {
+        return (fs.iter().map(|f| f.to_vec()).collect(), 0.0);
+    }
+    const MULTIPLIERS: [usize; 14] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128];
+    const MAX_FINE: usize = 1 << 14;
+    let n = grid.degree();
+    for m in MULTIPLIERS {
+        // Below ≈ 2 fine intervals per w in the middle Clenshaw–Curtis cannot pass.
+        if (m * n) as f64 * w < 1.5 && m != 1 {
+            continue;
+        }
+        if m * n > MAX_FINE {
+            break;
+        }
+        if let Some(done) = fine_clenshaw_curtis(grid, m, w, fs) {
+            return done;
+        }
+    }
+    let (k, err) = kernel_matrix(grid, w);
+    (fs.iter().map(|f| crate::spectral::mat_vec(&k, f)).collect(), err)
+}
+
+/// Clenshaw–Curtis weights of degree `m` (on [0, 1]), cached: the fine grids recur.
+fn fine_weights(m: usize) -> std::sync::Arc<Vec<f64>> {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<usize, Arc<Vec<f64>>>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Mutex::default);
+    if let Some(w) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&m) {
+        return w.clone();
+    }
+    let w = Arc::new(crate::spectral::clenshaw_curtis_weights(m));
+    let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+    if c.len() > 64 {
+        c.clear();
+    }
+    c.insert(m, w.clone());
+    w
+}
+
+/// One try of [`convolve`] at multiplier `m`; None when its error on constants fails.
+fn fine_clenshaw_curtis(
+    grid: &Grid,
+    m: usize,
+    w: f64,
+    fs: &[&[f64]],
+) -> Option<(Vec<Vec<f64>>, f64)> {
+    let n = grid.degree();
+    let big = m * n;
+    let cc = if m == 1 {
+        std::sync::Arc::new(grid.weights().to_vec())
+    } else {
+        fine_weights(big)
+    };
+    let half = PI / (2 * big) as f64;
+    let phi_of = |u: f64| 2.0 * libm::asin(u.clamp(0.0, 1.0).sqrt());
+    let mut memo = vec![vec![f64::NAN; big + 1]; fs.len()];
+    let mut out = vec![vec![0.0; n + 1]; fs.len()];
+    let mut err = 0.0f64;
+    for (i, &si) in grid.nodes().iter().enumerate() {
+        let centre = m * i;
+        // fine indices J whose node t_J = sin²(πJ/2M) may lie in the window
+        let index = |u: f64| phi_of(u) / (2.0 * half);
+        let lo = (index(si - WINDOW * w).floor() as usize).saturating_sub(1);
+        let hi = ((index(si + WINDOW * w).ceil() as usize) + 1).min(big);
+        let mut mass = 0.0;
+        for j in lo..=hi {
+            // s_i − t_j = sin²a − sin²b = sin(a − b) sin(a + b)
+            let d = libm::sin(half * (centre as f64 - j as f64))
+                * libm::sin(half * (centre + j) as f64);
+            let g = gaussian(d, w);
+            if g == 0.0 {
+                continue;
+            }
+            let k = cc[j] * g;
+            mass += k;
+            for ((o, memo), f) in out.iter_mut().zip(memo.iter_mut()).zip(fs) {
+                if memo[j].is_nan() {
+                    memo[j] = if j % m == 0 {
+                        f[j / m]
+                    } else {
+                        let t = libm::sin(half * j as f64);
+                        crate::spectral::lobatto_interpolate(grid.nodes(), f, t * t)
+                    };
+                }
+                o[i] += k * memo[j];
+            }
+        }
+        err = err.max((mass - exact_mass(si, w)).abs());
+        if err > CC_ACCEPT {
+            return None;
+        }
+    }
+    Some((out, err))
+}
+
 /// The error `kernel_matrix` would report, without building the matrix.
 pub fn kernel_error(grid: &Grid, w: f64) -> f64 {
     if w == 0.0 {

@@ -179,10 +179,9 @@ fn differentiation_matrix(n: usize, bary: &[f64]) -> Mat<f64> {
 }
 
 /// Clenshaw–Curtis weights for the Lobatto nodes, mapped to [0, 1].
-fn clenshaw_curtis_weights(n: usize) -> Vec<f64> {
+pub(crate) fn clenshaw_curtis_weights(n: usize) -> Vec<f64> {
     let nf = n as f64;
     let mut w = vec![0.0; n + 1];
-    let theta = |j: usize| PI * j as f64 / nf;
     if n.is_multiple_of(2) {
         w[0] = 1.0 / (nf * nf - 1.0);
         w[n] = w[0];
@@ -190,20 +189,30 @@ fn clenshaw_curtis_weights(n: usize) -> Vec<f64> {
         w[0] = 1.0 / (nf * nf);
         w[n] = w[0];
     }
-    for (j, wj) in w.iter_mut().enumerate().take(n).skip(1) {
+    // cos(2kθ_j) with θ_j = πj/n is cos(2π·(kj mod n)/n): a table of n values, exact to
+    // rounding, replaces n²/2 calls of cos. The weights are symmetric, w_j = w_{n−j}.
+    let table: Vec<f64> = (0..n)
+        .map(|t| libm::cos(2.0 * PI * t as f64 / nf))
+        .collect();
+    let half = n / 2;
+    let even = n.is_multiple_of(2);
+    for j in 1..=half.min(n - 1) {
         let mut v = 1.0;
-        let half = n / 2;
-        if n.is_multiple_of(2) {
-            v -= libm::cos(2.0 * half as f64 * theta(j)) / (4.0 * (half * half) as f64 - 1.0);
-            for k in 1..half {
-                v -= 2.0 * libm::cos(2.0 * k as f64 * theta(j)) / (4.0 * (k * k) as f64 - 1.0);
+        let mut idx = 0usize;
+        let last = if even { half - 1 } else { half };
+        for k in 1..=last {
+            idx += j;
+            if idx >= n {
+                idx -= n;
             }
-        } else {
-            for k in 1..=half {
-                v -= 2.0 * libm::cos(2.0 * k as f64 * theta(j)) / (4.0 * (k * k) as f64 - 1.0);
-            }
+            v -= 2.0 * table[idx] / (4.0 * (k * k) as f64 - 1.0);
         }
-        *wj = 2.0 * v / nf;
+        if even {
+            let t = (half * j) % n;
+            v -= table[t] / (4.0 * (half * half) as f64 - 1.0);
+        }
+        w[j] = 2.0 * v / nf;
+        w[n - j] = w[j];
     }
     // Map from [−1, 1] (weights sum to 2) to [0, 1].
     w.iter_mut().for_each(|v| *v *= 0.5);
