@@ -99,7 +99,11 @@ pub fn run(args: &MorphArgs) -> Result<()> {
             s.n,
             s.tail,
             s.kernel_error,
-            if s.resolved { "resolved" } else { "UNDER-RESOLVED" }
+            if s.resolved {
+                "resolved"
+            } else {
+                "UNDER-RESOLVED"
+            }
         );
         if let Some(path) = &args.shape {
             say!("profiles    {}", path.display());
@@ -193,13 +197,21 @@ fn write_outputs(args: &LandscapeArgs, morpher: &Morpher, results: &[Landscape])
         results[0].spec.tip
     );
     let mut land = header.clone() + "G,K,W,E,converged,resolved,N\n";
-    let mut wstar = header + "# W* = argmin_W E at each K, refined by Brent between grid neighbours; at_edge: the minimum is at the end of the W axis\nG,K,W_star,E_min,at_edge\n";
+    let mut wstar = header
+        + "# W* = argmin_W E at each K, refined by Brent between grid neighbours; at_edge: the minimum is at the end of the W axis\nG,K,W_star,E_min,at_edge\n";
     let mut fits = Vec::new();
     for l in results {
         let g = l.spec.g;
         for p in &l.points {
-            let e = if p.converged { format!("{:e}", p.error) } else { String::new() };
-            land += &format!("{g},{},{},{e},{},{},{}\n", p.k, p.w, p.converged, p.resolved, p.n);
+            let e = if p.converged {
+                format!("{:e}", p.error)
+            } else {
+                String::new()
+            };
+            land += &format!(
+                "{g},{},{},{e},{},{},{}\n",
+                p.k, p.w, p.converged, p.resolved, p.n
+            );
         }
         for w in &l.wstar {
             wstar += &format!("{g},{},{:e},{:e},{}\n", w.k, w.w_star, w.e_min, w.at_edge);
@@ -227,7 +239,11 @@ fn write_outputs(args: &LandscapeArgs, morpher: &Morpher, results: &[Landscape])
                 f.zeta,
                 f.residual,
                 f.points,
-                if f.k_star_at_bound { "; K* at the search bound" } else { "" }
+                if f.k_star_at_bound {
+                    "; K* at the search bound"
+                } else {
+                    ""
+                }
             ),
             None => say!("G = {}: fewer than 3 interior minima, no fit", l.spec.g),
         }

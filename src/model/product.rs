@@ -50,6 +50,10 @@ pub fn kernel_matrix_dw(grid: &Grid, w: f64) -> Mat<f64> {
     moments(grid, w, grid.degree(), gaussian_dw).0 * grid.coefficient_matrix()
 }
 
+/// Refinements of the grid [`convolve`] tries, and the finest degree it accepts.
+const MULTIPLIERS: [usize; 14] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128];
+const MAX_FINE: usize = 1 << 14;
+
 /// K_w applied to a few vectors without forming the matrix, by Clenshaw–Curtis on a
 /// finer Chebyshev grid of degree M = m·N (m = 1, 2, 3, …: its nodes contain this grid's,
 /// so the outputs are fine nodes). The vectors' interpolants are evaluated at the fine
@@ -62,8 +66,6 @@ pub fn convolve(grid: &Grid, w: f64, fs: &[&[f64]]) -> (Vec<Vec<f64>>, f64) {
     if w == 0.0 {
         return (fs.iter().map(|f| f.to_vec()).collect(), 0.0);
     }
-    const MULTIPLIERS: [usize; 14] = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128];
-    const MAX_FINE: usize = 1 << 14;
     let n = grid.degree();
     for m in MULTIPLIERS {
         // Below ≈ 2 fine intervals per w in the middle Clenshaw–Curtis cannot pass.
@@ -78,7 +80,10 @@ pub fn convolve(grid: &Grid, w: f64, fs: &[&[f64]]) -> (Vec<Vec<f64>>, f64) {
         }
     }
     let (k, err) = kernel_matrix(grid, w);
-    (fs.iter().map(|f| crate::spectral::mat_vec(&k, f)).collect(), err)
+    (
+        fs.iter().map(|f| crate::spectral::mat_vec(&k, f)).collect(),
+        err,
+    )
 }
 
 /// Clenshaw–Curtis weights of degree `m` (on [0, 1]), cached: the fine grids recur.
@@ -263,6 +268,40 @@ mod tests {
             let m2 = 0.5 * m0 + 0.5 * (za * phi(za) - zb * phi(zb));
             let exact = s * s * m0 + 2.0 * s * r * m1 + r * r * m2;
             assert!((kf[i] - exact).abs() < 1e-13, "s={s}: {} vs {exact}", kf[i]);
+        }
+    }
+
+    #[test]
+    fn fine_grid_convolution_agrees_with_the_product_rule() {
+        // W below the node spacing: the matrix comes from product integration, the
+        // convolution from Clenshaw–Curtis on a finer grid: two independent quadratures.
+        for (n, w) in [(32, 0.01), (64, 0.004), (48, 0.03)] {
+            let g = Grid::new(n);
+            assert!(kernel_quadrature_error(&g, w) > 1e-10, "N = {n}, W = {w}");
+            let f: Vec<f64> = g
+                .nodes()
+                .iter()
+                .map(|&s| libm::exp(s) * libm::cos(3.0 * s))
+                .collect();
+            let ones = vec![1.0; g.len()];
+            let m = MULTIPLIERS
+                .into_iter()
+                .filter(|&m| m > 1 && (m * n) as f64 * w >= 1.5)
+                .find(|&m| fine_clenshaw_curtis(&g, m, w, &[&f]).is_some())
+                .unwrap();
+            let (fine, err) = fine_clenshaw_curtis(&g, m, w, &[&f, &ones]).unwrap();
+            assert!(err <= CC_ACCEPT);
+            let (k, _) = kernel_matrix(&g, w);
+            let kf = crate::spectral::mat_vec(&k, &f);
+            for i in 0..g.len() {
+                assert!(
+                    (fine[0][i] - kf[i]).abs() < 1e-13,
+                    "N = {n}, W = {w}, i = {i}"
+                );
+                assert!((fine[1][i] - exact_mass(g.nodes()[i], w)).abs() < 1e-14);
+            }
+            // and `convolve` takes this path (no silent fallback to the matrix)
+            assert_eq!(convolve(&g, w, &[&f]).0[0], fine[0]);
         }
     }
 

@@ -210,7 +210,12 @@ impl Column {
     /// factorisation already in `ws` (same size: same grid, G and tip in a landscape) is
     /// used as a chord while it contracts by at least 0.2 per step; otherwise, and after
     /// a step that grew, the Jacobian is refactored at the current iterate.
-    fn newton(&self, k: f64, theta0: Option<&[f64]>, ws: &mut Workspace) -> (Vec<f64>, bool, usize) {
+    fn newton(
+        &self,
+        k: f64,
+        theta0: Option<&[f64]>,
+        ws: &mut Workspace,
+    ) -> (Vec<f64>, bool, usize) {
         let dim = self.grid.len();
         let mut theta = theta0.map_or_else(|| self.theta_sensed.clone(), <[f64]>::to_vec);
         theta[0] = 0.0;
@@ -270,7 +275,12 @@ impl Column {
     }
 
     /// [`Column::solve`] reusing the factorisation kept in `ws` (see `newton`).
-    pub fn solve_in(self: &Arc<Self>, k: f64, guess: Option<&[f64]>, ws: &mut Workspace) -> MorphSolution {
+    pub fn solve_in(
+        self: &Arc<Self>,
+        k: f64,
+        guess: Option<&[f64]>,
+        ws: &mut Workspace,
+    ) -> MorphSolution {
         let (mut theta, mut converged, mut iterations) = self.newton(k, guess, ws);
         if !converged {
             ws.lu = None;
@@ -295,7 +305,13 @@ impl Column {
         self.finish(k, theta, converged, iterations)
     }
 
-    fn finish(self: &Arc<Self>, k: f64, theta: Vec<f64>, converged: bool, iterations: usize) -> MorphSolution {
+    fn finish(
+        self: &Arc<Self>,
+        k: f64,
+        theta: Vec<f64>,
+        converged: bool,
+        iterations: usize,
+    ) -> MorphSolution {
         let grid = &self.grid;
         let residual = crate::solver::inf_norm(&self.residual(k, &theta));
         let (x, y) = centreline(grid, &theta);
@@ -373,7 +389,13 @@ impl MorphSolution {
         let mut out = String::from("s,x,y,x_t,y_t,theta,theta_t,m_a\n");
         for (i, s) in c.grid.nodes().iter().enumerate() {
             let row = [
-                *s, self.x[i], self.y[i], c.x_t[i], c.y_t[i], self.theta[i], c.theta_t[i],
+                *s,
+                self.x[i],
+                self.y[i],
+                c.x_t[i],
+                c.y_t[i],
+                self.theta[i],
+                c.theta_t[i],
                 self.moment[i],
             ];
             let row: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
@@ -394,7 +416,10 @@ impl MorphSolution {
                 })
                 .collect()
         };
-        ([at(&self.x, &self.y), at(&self.column.x_t, &self.column.y_t)], self.error)
+        (
+            [at(&self.x, &self.y), at(&self.column.x_t, &self.column.y_t)],
+            self.error,
+        )
     }
 }
 

@@ -166,7 +166,9 @@ mod tests {
         let ws: Vec<f64> = ks
             .iter()
             .enumerate()
-            .map(|(i, k)| 0.21 * (k - 0.83f64).sqrt() * (1.0 + 0.01 * ((i * 7919) % 13) as f64 / 6.0 - 0.01))
+            .map(|(i, k)| {
+                0.21 * (k - 0.83f64).sqrt() * (1.0 + 0.01 * ((i * 7919) % 13) as f64 / 6.0 - 0.01)
+            })
             .collect();
         let fit = fit_power_law(&ks, &ws).unwrap();
         assert!((fit.zeta - 0.5).abs() < 0.05, "{fit:?}");
@@ -176,6 +178,9 @@ mod tests {
         // exact data: exact recovery
         let exact: Vec<f64> = ks.iter().map(|k| 0.4 * (k - 0.6f64).powf(0.7)).collect();
         let fit = fit_power_law(&ks, &exact).unwrap();
-        assert!((fit.zeta - 0.7).abs() < 1e-6 && (fit.k_star - 0.6).abs() < 1e-6, "{fit:?}");
+        assert!(
+            (fit.zeta - 0.7).abs() < 1e-6 && (fit.k_star - 0.6).abs() < 1e-6,
+            "{fit:?}"
+        );
     }
 }

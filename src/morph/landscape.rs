@@ -131,10 +131,7 @@ impl LandscapeSpec {
 
     /// Checks every value the landscape will use.
     pub fn validate(&self) -> Result<(), MorphError> {
-        let corners = [
-            (self.k.start, self.w.start),
-            (self.k.end, self.w.end),
-        ];
+        let corners = [(self.k.start, self.w.start), (self.k.end, self.w.end)];
         for (k, w) in corners {
             self.params(k, w).validate()?;
         }
@@ -245,10 +242,8 @@ pub fn optimal_widths(
                 return Ok(None);
             };
             let k = row[best].k;
-            let interior = best > 0
-                && best + 1 < nw
-                && row[best - 1].converged
-                && row[best + 1].converged;
+            let interior =
+                best > 0 && best + 1 < nw && row[best - 1].converged && row[best + 1].converged;
             if !interior {
                 return Ok(Some(WStar {
                     k,
@@ -269,7 +264,19 @@ pub fn optimal_widths(
                     Ok(_) => morpher.solve_from(&p, Some(&base), from),
                     Err(e) => Err(e),
                 };
-                if std::env::var("MORPH_DEBUG").is_ok() { if let Ok(s) = &sol { eprintln!("k={k:.3} w={w:.5} n={} base={} conv={} res={} it={} E={:.6e}", s.n(), base.n(), s.converged, s.resolved(), s.iterations, s.error); } }
+                if std::env::var("MORPH_DEBUG").is_ok() {
+                    if let Ok(s) = &sol {
+                        eprintln!(
+                            "k={k:.3} w={w:.5} n={} base={} conv={} res={} it={} E={:.6e}",
+                            s.n(),
+                            base.n(),
+                            s.converged,
+                            s.resolved(),
+                            s.iterations,
+                            s.error
+                        );
+                    }
+                }
                 match sol {
                     Ok(s) if s.converged && s.resolved() => s.error,
                     _ => f64::INFINITY,

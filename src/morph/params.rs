@@ -75,7 +75,12 @@ impl MorphParams {
 
     /// Finite values and widths in [0, 1]; errors name the field and the value.
     pub fn validate(&self) -> Result<(), MorphError> {
-        for (field, value) in [("G", self.g), ("K", self.k), ("W", self.w), ("Wa", self.wa())] {
+        for (field, value) in [
+            ("G", self.g),
+            ("K", self.k),
+            ("W", self.w),
+            ("Wa", self.wa()),
+        ] {
             if !value.is_finite() {
                 return Err(MorphError::NotFinite { field, value });
             }
@@ -109,8 +114,13 @@ pub enum MorphError {
     #[error("unknown tip condition {0:?}; valid: free, pinned")]
     UnknownTip(String),
     #[error("axis {field}: {message}")]
-    Axis { field: &'static str, message: String },
-    #[error("Newton did not converge at G = {g}, K = {k}, W = {w} (N = {n}, residual {residual:.2e})")]
+    Axis {
+        field: &'static str,
+        message: String,
+    },
+    #[error(
+        "Newton did not converge at G = {g}, K = {k}, W = {w} (N = {n}, residual {residual:.2e})"
+    )]
     NotConverged {
         g: f64,
         k: f64,

@@ -80,7 +80,8 @@ impl Morpher {
                 .into_iter()
                 .filter(|&w| w > 0.0)
                 .fold(f64::INFINITY, f64::min);
-            if layer.is_finite() && (n as f64) * layer.sqrt() < 7.0 && n != *ladder.last().unwrap() {
+            if layer.is_finite() && (n as f64) * layer.sqrt() < 7.0 && n != *ladder.last().unwrap()
+            {
                 continue;
             }
             // far from the tolerance: skip rungs (the cost is in the last ones)
@@ -162,5 +163,7 @@ pub(crate) fn onto(f: &[f64], from: &[f64], to: &[f64]) -> Vec<f64> {
     if from.len() == to.len() {
         return f.to_vec();
     }
-    to.iter().map(|&t| lobatto_interpolate(from, f, t)).collect()
+    to.iter()
+        .map(|&t| lobatto_interpolate(from, f, t))
+        .collect()
 }

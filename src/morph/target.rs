@@ -342,7 +342,10 @@ mod tests {
     #[test]
     fn not_finite_target_is_an_error() {
         let t = Target::expression("1/s").unwrap();
-        assert!(matches!(t.eval(0.0), Err(MorphError::TargetNotFinite { .. })));
+        assert!(matches!(
+            t.eval(0.0),
+            Err(MorphError::TargetNotFinite { .. })
+        ));
     }
 
     #[test]

@@ -5,5 +5,5 @@ mod chebyshev;
 mod grid;
 
 pub use chebyshev::{evaluate_series, tail_size};
-pub(crate) use grid::{clenshaw_curtis_weights, mat_vec};
 pub use grid::{Grid, lobatto_interpolate};
+pub(crate) use grid::{clenshaw_curtis_weights, mat_vec};

@@ -1,6 +1,7 @@
 //! Independent reference methods used by the integration tests.
 #![allow(dead_code)]
 
+pub mod morph_shooting;
 pub mod nystrom;
 pub mod pixels;
 pub mod quadrature;
