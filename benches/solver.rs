@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the solver's hot paths: a warm-started Newton solve, the
-//! operator (kernel) build, and the dense LU it rests on.
+//! operator (kernel) build, the dense LU it rests on, and shape morphing (one chord-warm
+//! point, one column build with the fine-grid kernel).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use elastica::solver::{Lu, Operator};
@@ -43,5 +44,25 @@ fn dense_lu(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, warm_solve, operator_build, dense_lu);
+fn morph(c: &mut Criterion) {
+    use elastica::morph::{MorphParams, Morpher, Target, Workspace};
+    let morpher = Morpher::new(Target::default(), Resolution::Fixed(64));
+    let p = MorphParams {
+        w: 0.1,
+        ..MorphParams::default()
+    };
+    let column = morpher.column(64, &p).unwrap();
+    let start = column.solve(1.5, None);
+    let mut ws = Workspace::default();
+    c.bench_function("morph_point_N64", |b| {
+        b.iter(|| column.solve_in(black_box(1.51), Some(&start.theta), &mut ws))
+    });
+    let grid = Arc::new(Grid::new(160));
+    let f: Vec<f64> = grid.nodes().iter().map(|s| s.cos()).collect();
+    c.bench_function("convolve_fine_N160_W0.01", |b| {
+        b.iter(|| elastica::model::convolve(&grid, black_box(0.01), &[&f]))
+    });
+}
+
+criterion_group!(benches, warm_solve, operator_build, dense_lu, morph);
 criterion_main!(benches);

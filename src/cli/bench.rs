@@ -188,6 +188,60 @@ fn render_frames() -> Result<()> {
     Ok(())
 }
 
+/// One warm-started morphing point at N = 64: a line of 161 gains at W = 0.1, G = 1,
+/// each started from the last shape and factorisation (as a landscape line runs).
+fn morph_point(repeats: usize) -> Result<()> {
+    use crate::morph::{MorphParams, Morpher, Target, Workspace};
+    let morpher = Morpher::new(Target::default(), Resolution::Fixed(64));
+    let p = MorphParams {
+        g: 1.0,
+        k: 0.5,
+        w: 0.1,
+        ..MorphParams::default()
+    };
+    let column = morpher.column(64, &p)?;
+    timed("morph_point", 64, repeats, || {
+        let mut ws = Workspace::default();
+        let mut warm: Option<Vec<f64>> = None;
+        for i in 0..STEPS {
+            let k = 0.5 + 2.0 * i as f64 / (STEPS - 1) as f64;
+            let sol = column.solve_in(k, warm.as_deref(), &mut ws);
+            anyhow::ensure!(sol.converged, "morph_point: K = {k} did not converge");
+            warm = Some(sol.theta);
+        }
+        Ok(STEPS)
+    })
+}
+
+/// The morphing landscape of the paper's Fig. 4 at 40 × 40: G = 1, K ∈ [0.5, 2.5],
+/// W ∈ [0, 0.5], automatic N, W*(K) refined and fitted, on all cores.
+fn morph_landscape(repeats: usize) -> Result<()> {
+    use crate::morph::{Axis, LandscapeSpec, MorphTip, Morpher, Target, landscape};
+    let spec = LandscapeSpec {
+        g: 1.0,
+        k: Axis::new(0.5, 2.5, 40),
+        w: Axis::new(0.0, 0.5, 40),
+        wa: None,
+        tip: MorphTip::Free,
+    };
+    let mut totals = Vec::new();
+    for _ in 0..repeats.min(7) {
+        // a fresh solver each time: nothing cached between repeats
+        let morpher = Morpher::new(Target::default(), Resolution::Auto);
+        let t = Instant::now();
+        let l = landscape(&morpher, &spec, &|_, _| {}, None)?;
+        totals.push(t.elapsed().as_secs_f64());
+        anyhow::ensure!(l.points.iter().all(|p| p.converged), "morph_landscape: a point failed");
+    }
+    let total = median(totals);
+    let line = serde_json::json!({
+        "case": "morph_landscape", "N": "auto", "solves": 1600,
+        "us_per_solve": total * 1e6 / 1600.0, "seconds": total, "grid": "40x40",
+    });
+    say!("{line}");
+    Ok(())
+}
+
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
     // The solver cases first, in a quiet process: rayon's pool (phase_small) and the
@@ -238,11 +292,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             Ok(b.points.len())
         })?;
     }
+    if wanted(args, "morph_point") {
+        morph_point(repeats)?;
+    }
     if wanted(args, "ui_roundtrip") {
         ui_roundtrip()?;
     }
     if wanted(args, "render_frames") {
         render_frames()?;
+    }
+    if wanted(args, "morph_landscape") {
+        morph_landscape(repeats)?;
     }
     if wanted(args, "phase_small") {
         // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.
