@@ -1,56 +1,27 @@
 use elastica::morph::*;
 use std::time::Instant;
 fn main() {
-    let m = Morpher::new(Target::default(), elastica::Resolution::Auto);
-    for &(n, w) in &[(64usize, 0.1), (320, 0.0128)] {
+    let text = std::fs::read_to_string("assets/scenarios/si-video-4.toml").unwrap();
+    let sc = elastica::render::MorphScenario::parse("x", &text).unwrap();
+    let m = Morpher::new(sc.target.clone(), sc.resolution);
+    let mut last: Option<MorphSolution> = None;
+    let t0 = Instant::now();
+    let mut worst = (0.0, [0.0, 0.0], 0);
+    for &[k, w] in &sc.path {
         let p = MorphParams {
+            g: 1.0,
+            k,
             w,
-            k: 1.5,
-            ..Default::default()
+            wa: None,
+            tip: MorphTip::Free,
         };
-        let c = m.column(n, &p).unwrap();
-        let s = c.solve(1.5, None);
-        let reps = if n == 64 { 20000 } else { 200 };
-        let mut ws = Workspace::default();
         let t = Instant::now();
-        let mut th = s.theta.clone();
-        let mut maxdiff = 0.0f64;
-        for i in 0..reps {
-            let k = 1.5 + 0.01 * (i % 7) as f64;
-            let s2 = c.solve_in(k, Some(&th), &mut ws);
-            th = s2.theta.clone();
-            if i < 7 {
-                let full = c.solve(k, None);
-                maxdiff = maxdiff.max((full.error - s2.error).abs());
-            }
+        let sol = m.solve(&p, last.as_ref()).unwrap();
+        let dt = t.elapsed().as_secs_f64();
+        if dt > worst.0 {
+            worst = (dt, [k, w], sol.n());
         }
-        println!(
-            "N={n}: warm chord {:?}, {} factorisations / {reps}, max |ΔE| vs Newton {maxdiff:.1e}",
-            t.elapsed() / reps,
-            ws.factorisations
-        );
+        last = Some(sol);
     }
-    let spec = LandscapeSpec {
-        g: 1.0,
-        k: Axis::new(0.5, 2.5, 40),
-        w: Axis::new(0.0, 0.5, 40),
-        wa: None,
-        tip: MorphTip::Free,
-    };
-    let t = Instant::now();
-    let pts: Vec<_> = spec
-        .w
-        .values()
-        .iter()
-        .flat_map(|&w| width_line(&m, &spec, w, None).unwrap())
-        .collect();
-    let grid_t = t.elapsed();
-    let t = Instant::now();
-    let ws = optimal_widths(&m, &spec, &pts, None).unwrap();
-    println!(
-        "grid {:?} (serial), W* {:?} ({} rows)",
-        grid_t,
-        t.elapsed(),
-        ws.len()
-    );
+    println!("path {:?}, worst {:?}", t0.elapsed(), worst);
 }

@@ -231,7 +231,10 @@ fn morph_landscape(repeats: usize) -> Result<()> {
         let t = Instant::now();
         let l = landscape(&morpher, &spec, &|_, _| {}, None)?;
         totals.push(t.elapsed().as_secs_f64());
-        anyhow::ensure!(l.points.iter().all(|p| p.converged), "morph_landscape: a point failed");
+        anyhow::ensure!(
+            l.points.iter().all(|p| p.converged),
+            "morph_landscape: a point failed"
+        );
     }
     let total = median(totals);
     let line = serde_json::json!({

@@ -2,7 +2,10 @@
 //! error landscape E(K, W), W*(K) and its power-law fit; the paper's Fig. 4).
 
 use crate::model::Resolution;
-use crate::morph::{Axis, Landscape, LandscapeSpec, MorphParams, MorphTip, Morpher, Target};
+use crate::morph::{
+    Axis, Landscape, LandscapeSpec, MorphParams, MorphTip, Morpher, Target, fit_json,
+    landscape_csv, wstar_csv,
+};
 use crate::output::write_atomic;
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -36,11 +39,11 @@ impl TargetArgs {
     }
 
     pub fn tip(&self) -> Result<MorphTip> {
-        Ok(self.tip.parse().context("--tip")?)
+        self.tip.parse().context("--tip")
     }
 
     pub fn resolution(&self) -> Result<Resolution> {
-        Ok(self.n.parse().context("--N")?)
+        self.n.parse().context("--N")
     }
 }
 
@@ -105,6 +108,11 @@ pub fn run(args: &MorphArgs) -> Result<()> {
                 "UNDER-RESOLVED"
             }
         );
+        if s.self_intersecting {
+            say!(
+                "shape       PASSES THROUGH ITSELF (this model has no contact: not a physical state)"
+            );
+        }
         if let Some(path) = &args.shape {
             say!("profiles    {}", path.display());
         }
@@ -190,45 +198,31 @@ pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
 }
 
 fn write_outputs(args: &LandscapeArgs, morpher: &Morpher, results: &[Landscape]) -> Result<()> {
-    let header = format!(
-        "# shape error E = ∫|r − r_t|² ds of the rod morphed towards κ_t(s) = {} (tip {}); \
-         E is empty where Newton did not converge\n",
-        morpher.target(),
-        results[0].spec.tip
-    );
-    let mut land = header.clone() + "G,K,W,E,converged,resolved,N\n";
-    let mut wstar = header
-        + "# W* = argmin_W E at each K, refined by Brent between grid neighbours; at_edge: the minimum is at the end of the W axis\nG,K,W_star,E_min,at_edge\n";
-    let mut fits = Vec::new();
-    for l in results {
-        let g = l.spec.g;
-        for p in &l.points {
-            let e = if p.converged {
-                format!("{:e}", p.error)
-            } else {
-                String::new()
-            };
-            land += &format!(
-                "{g},{},{},{e},{},{},{}\n",
-                p.k, p.w, p.converged, p.resolved, p.n
-            );
-        }
-        for w in &l.wstar {
-            wstar += &format!("{g},{},{:e},{:e},{}\n", w.k, w.w_star, w.e_min, w.at_edge);
-        }
-        fits.push(serde_json::json!({ "G": g, "fit": l.fit, "model": "W* = c (K - K_star)^zeta" }));
-    }
-    write_atomic(&args.out.join("landscape.csv"), land.as_bytes())?;
-    write_atomic(&args.out.join("wstar.csv"), wstar.as_bytes())?;
-    let json = if fits.len() == 1 {
-        fits.pop().unwrap()
-    } else {
-        serde_json::Value::Array(fits)
-    };
+    let target = morpher.target();
+    write_atomic(
+        &args.out.join("landscape.csv"),
+        landscape_csv(target, results).as_bytes(),
+    )?;
+    write_atomic(
+        &args.out.join("wstar.csv"),
+        wstar_csv(target, results).as_bytes(),
+    )?;
     write_atomic(
         &args.out.join("fit.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
+        serde_json::to_string_pretty(&fit_json(results))?.as_bytes(),
     )?;
+    if !args.no_png {
+        for l in results {
+            let name = if results.len() == 1 {
+                "landscape.png".to_string()
+            } else {
+                format!("landscape_G{}.png", l.spec.g)
+            };
+            let png = crate::render::landscape_png(l, &format!("κ_t(s) = {target}"), 1200, 800)
+                .context("drawing the landscape (use --no-png without a GPU adapter)")?;
+            write_atomic(&args.out.join(name), &png)?;
+        }
+    }
     for l in results {
         match &l.fit {
             Some(f) => say!(

@@ -1,7 +1,9 @@
 //! `elastica render`: PNG frames (and data.csv, optionally a GIF) from a scenario file.
 
-use crate::render::{RenderSettings, Scenario, render};
-use anyhow::Result;
+use crate::render::{
+    MorphScenario, RenderSettings, Scenario, is_morph_scenario, render, render_morph,
+};
+use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -29,6 +31,11 @@ pub struct RenderArgs {
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
+    let text = std::fs::read_to_string(&args.scenario)
+        .with_context(|| format!("cannot read {}", args.scenario.display()))?;
+    if is_morph_scenario(&text) {
+        return run_morph(args, &text);
+    }
     let scenario = Scenario::load(&args.scenario)?;
     let settings = RenderSettings {
         out: args.out.clone(),
@@ -64,6 +71,49 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let Some(gif) = &settings.gif {
         say!("GIF: {}", gif.display());
     }
+    say!(
+        "MP4: ffmpeg -framerate {} -i {}/frame_%05d.png -c:v libx264 -pix_fmt yuv420p out.mp4",
+        settings.fps,
+        settings.out.display()
+    );
+    Ok(())
+}
+
+fn stop_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    stop
+}
+
+/// A morphing scenario (`kind = "morph"`): the landscape, then one frame per path point.
+fn run_morph(args: &RenderArgs, text: &str) -> Result<()> {
+    let scenario = MorphScenario::parse(&args.scenario.display().to_string(), text)?;
+    let settings = RenderSettings {
+        out: args.out.clone(),
+        width: args.width.unwrap_or(scenario.width),
+        height: args.height.unwrap_or(scenario.height),
+        fps: args.fps.unwrap_or(scenario.fps),
+        gif: args.gif.clone(),
+        force: args.force,
+        progress: true,
+    };
+    if !(1..=240).contains(&settings.fps) {
+        anyhow::bail!("--fps must be between 1 and 240, got {}", settings.fps);
+    }
+    let report = render_morph(&scenario, &settings, Some(stop_flag()))?;
+    say!(
+        "{} frames written to {} in {:.1} s ({}){}",
+        report.frames,
+        settings.out.display(),
+        report.seconds,
+        report.adapter,
+        if report.interrupted {
+            " — interrupted"
+        } else {
+            ""
+        }
+    );
     say!(
         "MP4: ffmpeg -framerate {} -i {}/frame_%05d.png -c:v libx264 -pix_fmt yuv420p out.mp4",
         settings.fps,

@@ -152,7 +152,13 @@ fn fine_clenshaw_curtis(
                 o[i] += k * memo[j];
             }
         }
-        err = err.max((mass - exact_mass(si, w)).abs());
+        // the exact mass from the node's angle: 1 − s_i = cos²(πi/2N) keeps its relative
+        // precision near the tip, as the sine-product differences do
+        let a = half * centre as f64;
+        let (lo_end, hi_end) = (libm::sin(a).powi(2), libm::cos(a).powi(2));
+        let r = std::f64::consts::SQRT_2 * w;
+        let exact = 0.5 * (libm::erf(hi_end / r) + libm::erf(lo_end / r));
+        err = err.max((mass - exact).abs());
         if err > CC_ACCEPT {
             return None;
         }

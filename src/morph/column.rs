@@ -10,7 +10,7 @@
 
 use super::params::{MorphParams, MorphTip};
 use crate::model::convolve;
-use crate::solver::{AUTO_KERNEL_TOL, AUTO_TAIL_TOL, Lu};
+use crate::solver::{AUTO_KERNEL_TOL, AUTO_TAIL_TOL, Crossing, Lu, SAMPLES, can_cross, crossing};
 use crate::spectral::{Grid, tail_size};
 use faer::Mat;
 use serde::Serialize;
@@ -99,6 +99,8 @@ pub struct MorphSummary {
     pub residual: f64,
     pub tail: f64,
     pub kernel_error: f64,
+    /// The achieved centreline passes through itself (no contact in this model).
+    pub self_intersecting: bool,
 }
 
 impl Column {
@@ -380,7 +382,21 @@ impl MorphSolution {
             residual: self.residual,
             tail: self.tail,
             kernel_error: self.column.kernel_error,
+            self_intersecting: self.crossing().is_some(),
         }
+    }
+
+    /// Where the achieved centreline first crosses itself (this model has no contact, so
+    /// such a shape is not physical); cheap when θ spans less than π.
+    pub fn crossing(&self) -> Option<Crossing> {
+        if !can_cross(&self.theta) {
+            return None;
+        }
+        let m = SAMPLES;
+        let grid = &self.column.grid;
+        let s: Vec<f64> = (0..m).map(|i| i as f64 / (m - 1) as f64).collect();
+        let at = |v: &[f64]| -> Vec<f64> { s.iter().map(|&t| grid.interpolate(v, t)).collect() };
+        crossing(&s, &at(&self.x), &at(&self.y), &at(&self.theta))
     }
 
     /// CSV of the nodal profiles: s, x, y, x_t, y_t, θ, θ_t, m_a.

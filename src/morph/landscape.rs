@@ -264,19 +264,6 @@ pub fn optimal_widths(
                     Ok(_) => morpher.solve_from(&p, Some(&base), from),
                     Err(e) => Err(e),
                 };
-                if std::env::var("MORPH_DEBUG").is_ok() {
-                    if let Ok(s) = &sol {
-                        eprintln!(
-                            "k={k:.3} w={w:.5} n={} base={} conv={} res={} it={} E={:.6e}",
-                            s.n(),
-                            base.n(),
-                            s.converged,
-                            s.resolved(),
-                            s.iterations,
-                            s.error
-                        );
-                    }
-                }
                 match sol {
                     Ok(s) if s.converged && s.resolved() => s.error,
                     _ => f64::INFINITY,

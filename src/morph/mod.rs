@@ -7,6 +7,7 @@
 mod column;
 mod fit;
 mod landscape;
+mod output;
 mod params;
 mod solve;
 mod target;
@@ -16,6 +17,7 @@ pub use fit::{PowerLawFit, fit_power_law, minimise_bracketed};
 pub use landscape::{
     Axis, Landscape, LandscapePoint, LandscapeSpec, WStar, landscape, optimal_widths, width_line,
 };
+pub use output::{fit_json, landscape_csv, wstar_csv};
 pub use params::{MorphError, MorphParams, MorphTip};
 pub use solve::Morpher;
 pub use target::{DEFAULT_TARGET, Target};

@@ -22,7 +22,10 @@ const CONSTANTS: [&str; 4] = ["PI", "π", "E", "TAU"];
 #[derive(Clone)]
 pub enum Target {
     /// κ_t as an expression in `s`.
-    Expression { text: String, expr: FlatEx<f64> },
+    Expression {
+        text: String,
+        expr: Box<FlatEx<f64>>,
+    },
     /// κ_t from samples (s ascending, covering [0, 1]).
     Samples { s: Vec<f64>, kappa: Vec<f64> },
 }
@@ -78,7 +81,7 @@ impl Target {
         }
         Ok(Target::Expression {
             text: text.to_string(),
-            expr,
+            expr: Box::new(expr),
         })
     }
 

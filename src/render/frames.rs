@@ -208,7 +208,7 @@ pub fn encode_png(image: &RgbaImage) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-fn encode_gif(frames: &[RgbaImage], fps: u32) -> Result<Vec<u8>> {
+pub(crate) fn encode_gif(frames: &[RgbaImage], fps: u32) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     {
         let mut enc = image::codecs::gif::GifEncoder::new_with_speed(&mut bytes, 10);

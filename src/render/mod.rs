@@ -2,9 +2,13 @@
 //! sequences that stand in for the paper's SI videos.
 
 mod frames;
+mod morph_frames;
+mod morph_scenario;
 mod offscreen;
 mod scenario;
 
 pub use frames::{RenderReport, RenderSettings, data_csv, encode_png, prepare_dir, render};
+pub use morph_frames::{MorphReport, landscape_png, render_morph};
+pub use morph_scenario::{MorphScenario, is_morph_scenario};
 pub use offscreen::{Offscreen, RenderError};
 pub use scenario::{MAX_FRAMES, Scenario, ScenarioError};

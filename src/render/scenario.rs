@@ -78,6 +78,8 @@ struct FrameSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScenarioSpec {
+    /// "branch" (the default); morphing scenarios say "morph" and are read elsewhere.
+    kind: Option<String>,
     title: Option<String>,
     regime: Option<String>,
     bc: Option<String>,
@@ -138,6 +140,12 @@ impl Scenario {
             key: key.to_string(),
             message,
         };
+        if let Some(kind) = spec.kind.as_deref().filter(|k| *k != "branch") {
+            return Err(bad(
+                "kind",
+                format!("must be \"branch\" or \"morph\", got {kind:?}"),
+            ));
+        }
         let bc: TipBc = match spec.bc.as_deref() {
             None => TipBc::Paper,
             Some(s) => s
@@ -325,7 +333,7 @@ fn path(waypoints: &[f64], frames: usize) -> Option<Vec<f64>> {
 }
 
 /// Line number (1-based) of the first line assigning `key`, or 0.
-fn line_of(text: &str, key: &str) -> usize {
+pub(crate) fn line_of(text: &str, key: &str) -> usize {
     text.lines()
         .position(|l| {
             let t = l.trim_start();

@@ -13,7 +13,7 @@ mod stability;
 
 pub use dense::Lu;
 pub use error::SolveError;
-pub use geometry::{Crossing, GAP_SEPARATION, SelfCheck, can_cross, crossing, self_check};
+pub use geometry::{Crossing, GAP_SEPARATION, SAMPLES, SelfCheck, can_cross, crossing, self_check};
 pub use homotopy::HomotopyReport;
 pub(crate) use newton::inf_norm;
 pub use newton::{NewtonOptions, NewtonRun, System};

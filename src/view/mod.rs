@@ -3,12 +3,16 @@
 
 mod colors;
 mod frame;
+mod morph;
 mod plots;
 mod rod;
 mod shape;
 
 pub use colors::{Palette, diverging};
 pub use frame::{VideoFrame, video_frame};
+pub use morph::{
+    HeatMap, LandscapeView, MorphFrame, MorphView, heat_map, morph_frame, morph_shapes, viridis,
+};
 pub use plots::{BranchPlot, Observable, branch_plot, profiles_plot};
 pub use rod::{ColorBy, RodStyle, draw_rod};
 pub use shape::ShapeView;
