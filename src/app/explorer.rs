@@ -15,6 +15,16 @@ use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Which problem the window shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// The rod under its own weight with proportional feedback (Figs. 2–3).
+    #[default]
+    SelfWeight,
+    /// Morphing into a target shape (Fig. 4).
+    Morphing,
+}
+
 /// Which plots the lower part of the window shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Tab {
@@ -34,6 +44,8 @@ pub struct Autopilot {
 pub struct Explorer {
     pub settings: Settings,
     worker: Worker,
+    pub mode: Mode,
+    pub morph: super::morph_panel::MorphPanel,
     next_id: u64,
     sent_solve: Option<(Params, Resolution)>,
     sent_branch: Option<(Params, SweepParam, f64, f64, usize, Resolution)>,
@@ -66,11 +78,13 @@ pub struct Explorer {
 
 impl Explorer {
     /// A new explorer; `waker` is called by the solver thread after every answer.
-    pub fn new(settings: Settings, waker: impl Fn() + Send + 'static) -> Self {
+    pub fn new(settings: Settings, waker: impl Fn() + Send + Sync + Clone + 'static) -> Self {
         let mut settings = settings;
         settings.enforce_regime();
         Self {
             settings,
+            mode: Mode::SelfWeight,
+            morph: super::morph_panel::MorphPanel::new(waker.clone()),
             worker: Worker::spawn(waker),
             next_id: 1,
             sent_solve: None,
@@ -266,6 +280,24 @@ impl Explorer {
             ui.ctx().request_repaint();
         }
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
+        if self.mode == Mode::Morphing {
+            self.morph.poll();
+            egui::Panel::bottom("status").show(ui, |ui| {
+                ui.horizontal(|ui| self.morph.status(ui));
+            });
+            egui::Panel::left("controls")
+                .resizable(false)
+                .default_size(300.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical()
+                        .show(ui, |ui| self.morph.controls(ui, &mut self.settings.morph));
+                });
+            egui::CentralPanel::default_margins()
+                .show(ui, |ui| self.morph.central(ui, &mut self.settings.morph));
+            self.morph.sync(&self.settings.morph);
+            self.run_autopilot(ui);
+            return;
+        }
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
         egui::Panel::left("controls")
             .resizable(false)
@@ -323,6 +355,11 @@ impl Explorer {
     fn menu_bar(&mut self, ui: &mut Ui) {
         ui.horizontal(|ui| {
             ui.strong("elastica explorer");
+            ui.separator();
+            ui.selectable_value(&mut self.mode, Mode::SelfWeight, "Self-weight")
+                .on_hover_text("the sagging rod with proportional feedback (paper Figs. 2–3)");
+            ui.selectable_value(&mut self.mode, Mode::Morphing, "Morphing")
+                .on_hover_text("morphing into a target shape (paper Fig. 4)");
             ui.separator();
             let mut chosen = None;
             egui::ComboBox::from_id_salt("presets")
@@ -728,7 +765,11 @@ impl Explorer {
             return;
         };
         ui.ctx().request_repaint();
-        if self.shape.is_some() && self.branch_finished {
+        let ready = match self.mode {
+            Mode::SelfWeight => self.shape.is_some() && self.branch_finished,
+            Mode::Morphing => self.morph.view.is_some() && self.morph.landscape_done,
+        };
+        if ready {
             self.frames_with_shape += 1;
         }
         if self
@@ -782,7 +823,7 @@ impl eframe::App for App {
 }
 
 /// Opens the window (blocks until it closes).
-pub fn run_window(autopilot: Option<Autopilot>, fresh: bool) -> anyhow::Result<()> {
+pub fn run_window(autopilot: Option<Autopilot>, fresh: bool, mode: Mode) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Wgpu,
         viewport: egui::ViewportBuilder::default()
@@ -802,7 +843,8 @@ pub fn run_window(autopilot: Option<Autopilot>, fresh: bool) -> anyhow::Result<(
                 cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY)).unwrap_or_default()
             };
             let ctx = cc.egui_ctx.clone();
-            let explorer = Explorer::new(settings, move || ctx.request_repaint()).with_autopilot(autopilot);
+            let mut explorer = Explorer::new(settings, move || ctx.request_repaint()).with_autopilot(autopilot);
+            explorer.mode = mode;
             Ok(Box::new(App(explorer)))
         }),
     )

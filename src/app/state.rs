@@ -38,6 +38,8 @@ pub struct Settings {
     pub dark: bool,
     pub play_speed: f64,
     pub branch_steps: usize,
+    /// The morphing mode's sliders.
+    pub morph: super::morph_panel::MorphSettings,
 }
 
 impl Default for Settings {
@@ -73,6 +75,7 @@ impl Default for Settings {
             dark: false,
             play_speed: 0.2,
             branch_steps: 121,
+            morph: Default::default(),
         }
     }
 }

@@ -41,6 +41,9 @@ pub struct Cli {
     /// (window) Start from the default settings instead of the saved ones.
     #[arg(long)]
     pub fresh: bool,
+    /// (window) Open in the shape-morphing mode (paper Fig. 4).
+    #[arg(long)]
+    pub morphing: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -156,7 +159,12 @@ pub fn run(cli: Cli) -> Result<()> {
                 frames,
                 screenshot: cli.screenshot.clone(),
             });
-            crate::app::run_window(autopilot, cli.fresh)
+            let mode = if cli.morphing {
+                crate::app::Mode::Morphing
+            } else {
+                crate::app::Mode::SelfWeight
+            };
+            crate::app::run_window(autopilot, cli.fresh, mode)
         }
     }
 }

@@ -93,6 +93,8 @@ pub struct LandscapePoint {
     pub resolved: bool,
     #[serde(rename = "N")]
     pub n: usize,
+    /// The achieved centreline passes through itself (no contact in this model).
+    pub self_intersecting: bool,
 }
 
 /// The optimal width at one gain.
@@ -176,6 +178,7 @@ pub fn width_line(
             converged: sol.converged,
             resolved: sol.resolved(),
             n: sol.n(),
+            self_intersecting: sol.converged && sol.crossing().is_some(),
         });
         if sol.converged {
             last = Some(sol);

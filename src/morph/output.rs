@@ -16,7 +16,7 @@ pub fn landscape_csv(target: &Target, results: &[Landscape]) -> String {
     let Some(first) = results.first() else {
         return String::new();
     };
-    let mut out = header(target, first) + "G,K,W,E,converged,resolved,N\n";
+    let mut out = header(target, first) + "G,K,W,E,converged,resolved,N,self_intersecting\n";
     for l in results {
         for p in &l.points {
             let e = if p.converged {
@@ -25,8 +25,8 @@ pub fn landscape_csv(target: &Target, results: &[Landscape]) -> String {
                 String::new()
             };
             out += &format!(
-                "{},{},{},{e},{},{},{}\n",
-                l.spec.g, p.k, p.w, p.converged, p.resolved, p.n
+                "{},{},{},{e},{},{},{},{}\n",
+                l.spec.g, p.k, p.w, p.converged, p.resolved, p.n, p.self_intersecting
             );
         }
     }

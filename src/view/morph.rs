@@ -81,6 +81,8 @@ pub struct LandscapeView {
     pub error: Vec<f64>,
     /// Known points (a NaN that is known is an unconverged point).
     pub known: Vec<bool>,
+    /// Points whose achieved shape passes through itself.
+    pub crossing: Vec<[f64; 2]>,
     pub wstar: Vec<[f64; 2]>,
     pub fit: Option<String>,
     /// Changes whenever the values do (the texture is rebuilt then).
@@ -95,6 +97,7 @@ impl LandscapeView {
             w,
             error: vec![f64::NAN; n],
             known: vec![false; n],
+            crossing: Vec::new(),
             wstar: Vec::new(),
             fit: None,
             version: 0,
@@ -107,6 +110,9 @@ impl LandscapeView {
         for (ik, p) in line.iter().enumerate().take(nk) {
             self.error[iw * nk + ik] = if p.converged { p.error } else { f64::NAN };
             self.known[iw * nk + ik] = true;
+            if p.self_intersecting {
+                self.crossing.push([p.k, p.w]);
+            }
         }
         self.version += 1;
     }
@@ -276,6 +282,17 @@ pub fn heat_map(ui: &mut Ui, h: &HeatMap<'_>) -> Option<[f64; 2]> {
                             .color(Color32::from_rgb(255, 255, 255))
                             .style(LineStyle::Dashed { length: 6.0 })
                             .width(1.5),
+                    );
+                }
+                if !view.crossing.is_empty() {
+                    pu.points(
+                        Points::new(
+                            "passes through itself",
+                            PlotPoints::from(view.crossing.clone()),
+                        )
+                        .shape(MarkerShape::Cross)
+                        .radius(2.5)
+                        .color(Color32::from_rgba_unmultiplied(255, 255, 255, 150)),
                     );
                 }
                 if view.wstar.len() >= 2 {
