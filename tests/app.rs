@@ -336,3 +336,53 @@ fn the_window_follows_the_rods_history_through_a_hysteresis_loop() {
     settle(&mut h);
     assert!(h.query_by_label_contains("passes through itself").is_some());
 }
+
+#[test]
+fn morphing_mode_answers_with_the_library_numbers() {
+    use elastica::app::Mode;
+    use elastica::morph::{MorphParams, MorphTip, Morpher, Target};
+    let mut h = harness(Settings::default());
+    h.state_mut().mode = Mode::Morphing;
+    h.run_steps(2);
+    assert!(h.state_mut().morph.settle(Duration::from_secs(60)), "no answer");
+    h.run_steps(2);
+    let direct = |k: f64, w: f64| {
+        Morpher::new(Target::default(), Resolution::Auto)
+            .solve(
+                &MorphParams {
+                    g: 1.0,
+                    k,
+                    w,
+                    wa: None,
+                    tip: MorphTip::Free,
+                },
+                None,
+            )
+            .unwrap()
+            .error
+    };
+    let v = h.state().morph.view.clone().expect("a morphing answer");
+    assert!((v.error - direct(1.5, 0.05)).abs() < 1e-12, "{}", v.error);
+    // the landscape is complete and its values are the library's
+    let l = &h.state().morph.landscape;
+    assert_eq!(l.progress(), 1.0);
+    let nk = l.k.len();
+    let (ik, iw) = (7, 5);
+    assert!((l.error[iw * nk + ik] - direct(l.k[ik], l.w[iw])).abs() < 1e-12);
+    assert!(l.wstar.len() >= 30 && l.fit.is_some());
+    // the K slider moves the point
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "K (gain)")
+        .set_value_accesskit(2.0);
+    h.run_steps(2);
+    assert!(h.state_mut().morph.settle(Duration::from_secs(60)));
+    h.run_steps(2);
+    let v = h.state().morph.view.clone().unwrap();
+    assert_eq!(v.k, 2.0);
+    assert!((v.error - direct(2.0, 0.05)).abs() < 1e-12);
+    // a bad target is reported with its position and nothing is solved for it
+    h.state_mut().settings.morph.target = "3*(s+".into();
+    h.run_steps(2);
+    let e = h.state().morph.target_error.clone().expect("an error");
+    assert!(e.contains("position 5"), "{e}");
+    assert_eq!(h.state().morph.view.as_ref().unwrap().k, 2.0);
+}

@@ -278,9 +278,6 @@ fn check_syntax(text: &str) -> Result<String, MorphError> {
             ));
         }
     }
-    if let Some(&at) = open.last() {
-        return Err(err(at, "'(' is never closed".into()));
-    }
     if want_operand {
         let message = if text.trim().is_empty() {
             "the expression is empty"
@@ -288,6 +285,9 @@ fn check_syntax(text: &str) -> Result<String, MorphError> {
             "the expression ends where a value is expected"
         };
         return Err(err(chars.len(), message.into()));
+    }
+    if let Some(&at) = open.last() {
+        return Err(err(at, "'(' is never closed".into()));
     }
     Ok(out)
 }
