@@ -344,7 +344,10 @@ fn morphing_mode_answers_with_the_library_numbers() {
     let mut h = harness(Settings::default());
     h.state_mut().mode = Mode::Morphing;
     h.run_steps(2);
-    assert!(h.state_mut().morph.settle(Duration::from_secs(60)), "no answer");
+    assert!(
+        h.state_mut().morph.settle(Duration::from_secs(60)),
+        "no answer"
+    );
     h.run_steps(2);
     let direct = |k: f64, w: f64| {
         Morpher::new(Target::default(), Resolution::Auto)

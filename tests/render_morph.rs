@@ -72,7 +72,11 @@ fn morph_frames_match_direct_solves_and_show_the_landscape() {
                 None,
             )
             .unwrap();
-        assert!((e - direct.error).abs() < 1e-10, "K = {k}, W = {w}: {e} vs {}", direct.error);
+        assert!(
+            (e - direct.error).abs() < 1e-10,
+            "K = {k}, W = {w}: {e} vs {}",
+            direct.error
+        );
         assert_eq!(row[4], "true");
     }
     assert!(out.join("landscape.csv").exists());
@@ -83,19 +87,29 @@ fn morph_frames_match_direct_solves_and_show_the_landscape() {
     let left = 0..w / 2;
     let right = w / 2 + 20..w;
     let heat = count(&img, left.clone(), |p| viridis_distance(p) <= 3.0);
-    assert!(heat as f64 > 0.2 * (w / 2 * h) as f64, "heat-map pixels {heat}");
+    assert!(
+        heat as f64 > 0.2 * (w / 2 * h) as f64,
+        "heat-map pixels {heat}"
+    );
     let red = count(&img, left, |[r, g, b, _]| r > 200 && g < 60 && b < 60);
     assert!(red > 20, "marker pixels {red}");
-    let orange = count(&img, right.clone(), |[r, g, b, _]| r > 230 && (110..150).contains(&g) && b < 40);
+    let orange = count(&img, right.clone(), |[r, g, b, _]| {
+        r > 230 && (110..150).contains(&g) && b < 40
+    });
     assert!(orange > 100, "target pixels {orange}");
-    let grey = count(&img, right, |[r, g, b, _]| r == g && g == b && (60..=80).contains(&r));
+    let grey = count(&img, right, |[r, g, b, _]| {
+        r == g && g == b && (60..=80).contains(&r)
+    });
     assert!(grey > 100, "achieved-shape pixels {grey}");
     let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
 fn shipped_si_video_4_parses() {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/si-video-4.toml"));
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/si-video-4.toml"
+    ));
     let text = std::fs::read_to_string(path).unwrap();
     assert!(is_morph_scenario(&text));
     let s = MorphScenario::parse("si-video-4.toml", &text).unwrap();
