@@ -135,9 +135,19 @@ impl MorphScenario {
             wa: spec.params.wa,
             tip,
         };
-        landscape
-            .validate()
-            .map_err(|e| bad("landscape", e.to_string()))?;
+        if landscape.w.start < 0.0 || landscape.w.end > 1.0 {
+            return Err(bad(
+                "W",
+                format!(
+                    "widths must lie in [0, 1], got [{}, {}]",
+                    landscape.w.start, landscape.w.end
+                ),
+            ));
+        }
+        if let Some(wa) = landscape.wa.filter(|w| !(0.0..=1.0).contains(w)) {
+            return Err(bad("Wa", format!("must lie in [0, 1], got {wa}")));
+        }
+        landscape.validate().map_err(|e| bad("G", e.to_string()))?;
         let p = &spec.path;
         if p.waypoints.len() < 2 {
             return Err(bad("waypoints", "needs at least two (K, W) points".into()));
