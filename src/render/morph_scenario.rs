@@ -271,6 +271,6 @@ mod tests {
         let e = MorphScenario::parse("m.toml", &OK.replace("frames = 11", "frames = 1"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("line 10") && e.contains("frames"), "{e}");
+        assert!(e.contains("line 9") && e.contains("frames"), "{e}");
     }
 }
