@@ -83,25 +83,87 @@ fn weightless_local_rod_takes_k_times_the_target_curvature() {
 #[test]
 fn agrees_with_independent_shooting() {
     let morpher = Morpher::new(Target::default(), Resolution::Auto);
-    for (g, k, w) in [(1.0, 1.5, 0.1), (1.0, 2.0, 0.05), (5.0, 1.2, 0.2)] {
-        let sol = morpher.solve_converged(&params(g, k, w), None).unwrap();
+    // (G, K, W, W_a): one width, and sensing and actuation widths that differ both ways
+    for (g, k, w, wa) in [
+        (1.0, 1.5, 0.1, None),
+        (1.0, 2.0, 0.05, None),
+        (5.0, 1.2, 0.2, None),
+        (1.0, 1.4, 0.05, Some(0.2)),
+        (2.0, 0.9, 0.15, Some(0.08)),
+    ] {
+        let p = MorphParams {
+            wa,
+            ..params(g, k, w)
+        };
+        let sol = morpher.solve_converged(&p, None).unwrap();
         assert!(sol.resolved());
-        let r = morph_reference(&kappa_default, &theta_default, g, k, w);
+        let r = morph_reference(
+            &kappa_default,
+            &theta_default,
+            g,
+            k,
+            w,
+            wa.unwrap_or(w),
+            false,
+        );
         eprintln!(
-            "G = {g}, K = {k}, W = {w}: E = {:.12e} (shooting {:.12e}), N = {}",
+            "G = {g}, K = {k}, W = {w}, Wa = {wa:?}: E = {:.12e} (shooting {:.12e}), N = {}",
             sol.error,
             r.error,
             sol.n()
         );
         assert!(
-            (sol.error - r.error).abs() < 1e-8,
+            (sol.error - r.error).abs() < 1e-11,
             "E {} vs {}",
             sol.error,
             r.error
         );
-        assert!((sol.x1 - r.x1).abs() < 1e-8 && (sol.y1 - r.y1).abs() < 1e-8);
+        assert!((sol.x1 - r.x1).abs() < 1e-10 && (sol.y1 - r.y1).abs() < 1e-10);
         // a real comparison: the point is far from the target
         assert!(sol.error > 1e-4);
+    }
+}
+
+#[test]
+fn pinned_tip_matches_its_closed_form_without_gravity() {
+    // G = 0, W = 0, tip held at θ(1) = θ_t(1): θ'' = K κ_t' gives θ = K θ_t + (1 − K) θ_t(1) s
+    let morpher = Morpher::new(Target::default(), Resolution::Auto);
+    for k in [0.6, 1.7] {
+        let p = MorphParams {
+            tip: MorphTip::Pinned,
+            ..params(0.0, k, 0.0)
+        };
+        let sol = morpher.solve_converged(&p, None).unwrap();
+        for (s, t) in sol.column.grid.nodes().iter().zip(&sol.theta) {
+            let exact = k * theta_default(*s) + (1.0 - k) * theta_default(1.0) * s;
+            assert!(
+                (t - exact).abs() < 1e-10,
+                "K = {k}, s = {s}: {t} vs {exact}"
+            );
+        }
+        // and it differs from the free tip, whose θ(1) is K θ_t(1)
+        let free = morpher.solve_converged(&params(0.0, k, 0.0), None).unwrap();
+        assert!((free.theta.last().unwrap() - sol.theta.last().unwrap()).abs() > 0.5);
+    }
+    // with gravity and a kernel, against shooting with θ(1) = θ̃(1)
+    for (g, k, w) in [(1.0, 1.5, 0.1), (3.0, 0.8, 0.25)] {
+        let p = MorphParams {
+            tip: MorphTip::Pinned,
+            ..params(g, k, w)
+        };
+        let sol = morpher.solve_converged(&p, None).unwrap();
+        let r = morph_reference(&kappa_default, &theta_default, g, k, w, w, true);
+        assert!(
+            (sol.error - r.error).abs() < 1e-11,
+            "E {} vs {}",
+            sol.error,
+            r.error
+        );
+        let free = morph_reference(&kappa_default, &theta_default, g, k, w, w, false);
+        assert!(
+            (free.error - r.error).abs() > 1e-4,
+            "the tips must differ here"
+        );
     }
 }
 
@@ -219,7 +281,8 @@ fn landscape_is_nonnegative_continuous_and_deterministic() {
         .num_threads(1)
         .build()
         .unwrap();
-    let b = one.install(|| landscape(&morpher, &spec, &|_, _| {}, None).unwrap());
+    let fresh = Morpher::new(Target::default(), Resolution::Auto);
+    let b = one.install(|| landscape(&fresh, &spec, &|_, _| {}, None).unwrap());
     assert_eq!(a.points, b.points);
     assert_eq!(a.wstar, b.wstar);
 }

@@ -89,6 +89,8 @@ pub struct MorphPanel {
     sent_landscape: Option<(LandscapeSpec, String)>,
     pub view: Option<MorphView>,
     pub failure: Option<String>,
+    /// Bad slider values or a failed landscape (not a failed solve).
+    pub notice: Option<String>,
     pub target_error: Option<String>,
     pub landscape: LandscapeView,
     pub landscape_done: bool,
@@ -107,6 +109,7 @@ impl MorphPanel {
             sent_landscape: None,
             view: None,
             failure: None,
+            notice: None,
             target_error: None,
             landscape: LandscapeView::empty(spec.k.values(), spec.w.values()),
             landscape_done: false,
@@ -129,8 +132,15 @@ impl MorphPanel {
         };
         let params = s.params();
         if let Err(e) = params.validate() {
-            self.failure = Some(e.to_string());
+            self.notice = Some(e.to_string());
             return;
+        }
+        if self
+            .notice
+            .as_deref()
+            .is_some_and(|n| !n.starts_with("landscape"))
+        {
+            self.notice = None;
         }
         if self.sent_solve.as_ref() != Some(&(params, s.target.clone())) {
             self.solve_id = self.next_id;
@@ -182,7 +192,7 @@ impl MorphPanel {
                 self.landscape_done = true;
             }
             MorphReply::LandscapeFailed { id, message } if id == self.landscape_id => {
-                self.failure = Some(format!("landscape: {message}"));
+                self.notice = Some(format!("landscape: {message}"));
                 self.landscape_done = true;
             }
             _ => {}
@@ -305,6 +315,10 @@ impl MorphPanel {
     /// The status bar's text.
     pub fn status(&self, ui: &mut Ui) {
         let red = egui::Color32::from_rgb(200, 40, 40);
+        if let Some(n) = &self.notice {
+            ui.colored_label(egui::Color32::from_rgb(220, 130, 0), n);
+            ui.separator();
+        }
         match (&self.failure, &self.view) {
             (Some(msg), _) => {
                 ui.colored_label(red, format!("NOT CONVERGED: {msg}"));

@@ -281,7 +281,7 @@ mod tests {
     fn fine_grid_convolution_agrees_with_the_product_rule() {
         // W below the node spacing: the matrix comes from product integration, the
         // convolution from Clenshaw–Curtis on a finer grid: two independent quadratures.
-        for (n, w) in [(32, 0.01), (64, 0.004), (48, 0.03)] {
+        for (n, w) in [(32, 0.01), (64, 0.004), (48, 0.03), (33, 0.012)] {
             let g = Grid::new(n);
             assert!(kernel_quadrature_error(&g, w) > 1e-10, "N = {n}, W = {w}");
             let f: Vec<f64> = g

@@ -108,6 +108,9 @@ pub struct WStar {
     pub e_min: f64,
     /// The minimum lies at the edge of the W axis (not refined, not fitted).
     pub at_edge: bool,
+    /// Refined by Brent between the grid neighbours (false: the grid value, because a
+    /// cold solve at the grid minimum found another state than the landscape's).
+    pub refined: bool,
 }
 
 /// The landscape, its W*(K) line and the fit.
@@ -239,26 +242,33 @@ pub fn optimal_widths(
             }
             let row: Vec<&LandscapePoint> = (0..nw).map(|iw| &points[iw * nk + ik]).collect();
             let Some(best) = (0..nw)
-                .filter(|&i| row[i].converged)
+                .filter(|&i| row[i].converged && row[i].resolved)
                 .min_by(|&a, &b| row[a].error.total_cmp(&row[b].error))
             else {
                 return Ok(None);
             };
             let k = row[best].k;
-            let interior =
-                best > 0 && best + 1 < nw && row[best - 1].converged && row[best + 1].converged;
+            let ok = |i: usize| row[i].converged && row[i].resolved;
+            let interior = best > 0 && best + 1 < nw && ok(best - 1) && ok(best + 1);
+            let grid_value = |at_edge: bool| WStar {
+                k,
+                w_star: ws[best],
+                e_min: row[best].error,
+                at_edge,
+                refined: false,
+            };
             if !interior {
-                return Ok(Some(WStar {
-                    k,
-                    w_star: ws[best],
-                    e_min: row[best].error,
-                    at_edge: true,
-                }));
+                return Ok(Some(grid_value(true)));
             }
             // every width in the bracket is resolved from the smallest neighbour's N up;
             // the best grid point's shape and factorisation start each solve (chord)
             let from = (best - 1..=best + 1).map(|i| row[i].n).min().unwrap_or(0);
             let base = morpher.solve_from(&spec.params(k, ws[best]), None, from)?;
+            // the same state up to the resolution of E (another branch differs by far more)
+            let same = (base.error - row[best].error).abs() <= 1e-8 * row[best].error + 1e-12;
+            if !base.converged || !base.resolved() || !same {
+                return Ok(Some(grid_value(false)));
+            }
             let mut work = Workspace::default();
             let e = |w: f64| {
                 let p = spec.params(k, w);
@@ -274,16 +284,15 @@ pub fn optimal_widths(
             };
             let tol = 1e-4 * (ws[best + 1] - ws[best - 1]);
             let (w_star, e_min) = minimise_bracketed(e, ws[best - 1], ws[best + 1], tol);
-            let (w_star, e_min) = if e_min <= row[best].error {
-                (w_star, e_min)
-            } else {
-                (ws[best], row[best].error)
-            };
+            if e_min > row[best].error {
+                return Ok(Some(grid_value(false)));
+            }
             Ok(Some(WStar {
                 k,
                 w_star,
                 e_min,
                 at_edge: false,
+                refined: true,
             }))
         })
         .collect::<Result<_, MorphError>>()?;

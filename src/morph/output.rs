@@ -40,13 +40,14 @@ pub fn wstar_csv(target: &Target, results: &[Landscape]) -> String {
     };
     let mut out = header(target, first)
         + "# W* = argmin_W E at each K, refined by Brent between grid neighbours; \
-           at_edge: the minimum is at an end of the W axis (not refined, not fitted)\n\
-           G,K,W_star,E_min,at_edge\n";
+           at_edge: the minimum is at an end of the W axis (not refined, not fitted); \
+           refined: false where the grid value is kept\n\
+           G,K,W_star,E_min,at_edge,refined\n";
     for l in results {
         for w in &l.wstar {
             out += &format!(
-                "{},{},{:e},{:e},{}\n",
-                l.spec.g, w.k, w.w_star, w.e_min, w.at_edge
+                "{},{},{:e},{:e},{},{}\n",
+                l.spec.g, w.k, w.w_star, w.e_min, w.at_edge, w.refined
             );
         }
     }

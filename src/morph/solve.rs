@@ -124,15 +124,33 @@ impl Morpher {
         from: usize,
     ) -> Result<MorphSolution, MorphError> {
         let mut column = self.column_for(p, from)?;
+        // each finer rung starts from the coarser rung's answer (the same equilibrium),
+        // or from the guess while none has converged
+        let mut prev: Option<MorphSolution> = None;
+        let mut failures = 0;
         loop {
-            let warm = guess.map(|g| onto(&g.theta, g.column.grid.nodes(), column.grid.nodes()));
+            let from_sol = prev.as_ref().or(guess);
+            let warm = from_sol.map(|g| onto(&g.theta, g.column.grid.nodes(), column.grid.nodes()));
             let sol = column.solve(p.k, warm.as_deref());
             let next = AUTO_LADDER.iter().copied().find(|&m| m > column.n());
-            match (self.resolution, next) {
-                (Resolution::Auto, Some(m)) if sol.converged && !sol.resolved() => {
+            let auto = self.resolution == Resolution::Auto;
+            match next {
+                Some(m) if auto && sol.converged && !sol.resolved() => {
+                    prev = Some(sol);
                     column = self.column(m, p)?;
                 }
-                _ => return Ok(sol),
+                // Newton may fail on a grid too coarse for the shape: two finer tries
+                Some(m) if auto && !sol.converged && prev.is_none() && failures < 2 => {
+                    failures += 1;
+                    column = self.column(m, p)?;
+                }
+                _ => {
+                    return Ok(if sol.converged {
+                        sol
+                    } else {
+                        prev.unwrap_or(sol)
+                    });
+                }
             }
         }
     }

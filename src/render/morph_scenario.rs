@@ -112,7 +112,7 @@ impl MorphScenario {
         };
         let resolution = match &spec.resolution {
             None => Resolution::Auto,
-            Some(toml::Value::Integer(n)) => Resolution::Fixed(*n as usize)
+            Some(toml::Value::Integer(n)) => Resolution::Fixed(usize::try_from(*n).unwrap_or(0))
                 .validated()
                 .map_err(|e| bad("resolution", e.to_string()))?,
             Some(toml::Value::String(s)) => s

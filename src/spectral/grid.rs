@@ -224,6 +224,48 @@ mod tests {
     use super::*;
 
     #[test]
+    fn weights_agree_with_the_direct_cosine_sums() {
+        // the table/symmetry version against the textbook double sum with cos calls
+        let direct = |n: usize| -> Vec<f64> {
+            let nf = n as f64;
+            let mut w = vec![0.0; n + 1];
+            let ends = if n % 2 == 0 {
+                1.0 / (nf * nf - 1.0)
+            } else {
+                1.0 / (nf * nf)
+            };
+            w[0] = ends;
+            w[n] = ends;
+            for (j, wj) in w.iter_mut().enumerate().take(n).skip(1) {
+                let th = PI * j as f64 / nf;
+                let mut v = 1.0;
+                if n % 2 == 0 {
+                    v -= (nf * th).cos() / (nf * nf - 1.0);
+                    for k in 1..n / 2 {
+                        v -= 2.0 * (2.0 * k as f64 * th).cos() / (4.0 * (k * k) as f64 - 1.0);
+                    }
+                } else {
+                    for k in 1..=n / 2 {
+                        v -= 2.0 * (2.0 * k as f64 * th).cos() / (4.0 * (k * k) as f64 - 1.0);
+                    }
+                }
+                *wj = 2.0 * v / nf;
+            }
+            w.iter().map(|v| 0.5 * v).collect()
+        };
+        for n in [2, 3, 4, 7, 64, 99, 300, 1023, 1024] {
+            let (a, b) = (clenshaw_curtis_weights(n), direct(n));
+            let worst = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-15, "n = {n}: {worst:e}");
+            assert!((a.iter().sum::<f64>() - 1.0).abs() < 1e-13, "n = {n}");
+        }
+    }
+
+    #[test]
     fn weights_integrate_polynomials_exactly() {
         for n in [8, 9, 32, 33] {
             let g = Grid::new(n);

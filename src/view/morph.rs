@@ -89,6 +89,13 @@ pub struct LandscapeView {
     pub version: u64,
 }
 
+/// Versions unique across every landscape view of the process (the texture cache keys
+/// on them, so a new view never shows an older one's image).
+fn next_version() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 impl LandscapeView {
     pub fn empty(k: Vec<f64>, w: Vec<f64>) -> Self {
         let n = k.len() * w.len();
@@ -100,7 +107,7 @@ impl LandscapeView {
             crossing: Vec::new(),
             wstar: Vec::new(),
             fit: None,
-            version: 0,
+            version: next_version(),
         }
     }
 
@@ -114,7 +121,7 @@ impl LandscapeView {
                 self.crossing.push([p.k, p.w]);
             }
         }
-        self.version += 1;
+        self.version = next_version();
     }
 
     pub fn from_landscape(l: &Landscape) -> Self {
@@ -136,7 +143,7 @@ impl LandscapeView {
                 f.c, f.k_star, f.zeta, f.residual
             )
         });
-        self.version += 1;
+        self.version = next_version();
     }
 
     /// Fraction of the grid computed.

@@ -34,13 +34,16 @@ pub struct Reference {
 }
 
 /// E, x(1), y(1) for target curvature `kappa` with antiderivative `theta_t` (θ_t(0) = 0),
-/// gravity `g`, gain `k` and one width `w > 0` for both kernels.
+/// gravity `g`, gain `k`, sensing width `w > 0` and actuation width `wa > 0`; `pinned`
+/// holds θ(1) = θ̃(1) instead of M(1) = 0 (an external tip moment).
 pub fn morph_reference(
     kappa: &dyn Fn(f64) -> f64,
     theta_t: &dyn Fn(f64) -> f64,
     g: f64,
     k: f64,
     w: f64,
+    wa: f64,
+    pinned: bool,
 ) -> Reference {
     let (u, wu) = panels(160, 10);
     let kt: Vec<f64> = u.iter().map(|&x| kappa(x)).collect();
@@ -66,12 +69,13 @@ pub fn morph_reference(
         .zip(&theta_s)
         .map(|(&x, &t)| g * (1.0 - x) * t.cos())
         .collect();
-    // m̃_a(s) = −K ∫ [P(u)(Φ(s/w) − Φ((s − u)/w)) + g_w(s − u) κ̃(u)] du
+    // m̃_a(s) = −K ∫ [P(u)(Φ(s/w_a) − Φ((s − u)/w_a)) + g_{w_a}(s − u) κ̃(u)] du
     let moment = |s: f64| -> f64 {
-        let cs = cdf(s / w);
+        let cs = cdf(s / wa);
         -k * (0..u.len())
             .map(|j| {
-                wu[j] * (p[j] * (cs - cdf((s - u[j]) / w)) + gauss_kernel(s - u[j], w) * sensed[j])
+                wu[j]
+                    * (p[j] * (cs - cdf((s - u[j]) / wa)) + gauss_kernel(s - u[j], wa) * sensed[j])
             })
             .sum::<f64>()
     };
@@ -111,10 +115,15 @@ pub fn morph_reference(
         }
         v
     };
-    // secant on M(1) = 0, starting from the sensed shape's gravity moment at the clamp
+    // θ̃(1) for the pinned tip
+    let theta_s1: f64 = (0..u.len())
+        .map(|j| wu[j] * kt[j] * (cdf((1.0 - u[j]) / w) - cdf(-u[j] / w)))
+        .sum();
+    let miss = |v: [f64; 7]| if pinned { v[0] - theta_s1 } else { v[1] };
+    // secant on the tip condition, starting from the sensed shape's gravity moment
     let mut a = (0..u.len()).map(|j| wu[j] * p[j]).sum::<f64>();
     let mut b = a + 0.01;
-    let (mut fa, mut fb) = (run(a)[1], run(b)[1]);
+    let (mut fa, mut fb) = (miss(run(a)), miss(run(b)));
     for _ in 0..60 {
         if fb.abs() < 1e-14 || fb == fa {
             break;
@@ -122,9 +131,9 @@ pub fn morph_reference(
         let c = b - fb * (b - a) / (fb - fa);
         (a, fa) = (b, fb);
         b = c;
-        fb = run(b)[1];
+        fb = miss(run(b));
     }
-    assert!(fb.abs() < 1e-12, "shooting did not converge: M(1) = {fb}");
+    assert!(fb.abs() < 1e-12, "shooting did not converge: tip miss {fb}");
     let v = run(b);
     Reference {
         error: v[6],
