@@ -229,7 +229,7 @@ mod tests {
         let direct = |n: usize| -> Vec<f64> {
             let nf = n as f64;
             let mut w = vec![0.0; n + 1];
-            let ends = if n % 2 == 0 {
+            let ends = if n.is_multiple_of(2) {
                 1.0 / (nf * nf - 1.0)
             } else {
                 1.0 / (nf * nf)
@@ -239,7 +239,7 @@ mod tests {
             for (j, wj) in w.iter_mut().enumerate().take(n).skip(1) {
                 let th = PI * j as f64 / nf;
                 let mut v = 1.0;
-                if n % 2 == 0 {
+                if n.is_multiple_of(2) {
                     v -= (nf * th).cos() / (nf * nf - 1.0);
                     for k in 1..n / 2 {
                         v -= 2.0 * (2.0 * k as f64 * th).cos() / (4.0 * (k * k) as f64 - 1.0);
