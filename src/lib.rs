@@ -12,7 +12,7 @@ pub mod solver;
 pub mod spectral;
 pub mod view;
 
-pub use model::{Params, Regime, Resolution, TipBc};
+pub use model::{Convention, Params, Regime, Resolution, TipBc};
 pub use solver::{Solution, SolveError, Solver};
 pub mod app;
 pub mod cli;

@@ -4,7 +4,7 @@
 use super::state::{Preset, Settings, builtin_presets};
 use super::worker::{Reply, Request, Worker};
 use crate::continuation::{BranchPoint, SweepParam};
-use crate::model::{Params, Regime, Resolution, TipBc};
+use crate::model::{Convention, Params, Regime, Resolution, TipBc};
 use crate::output::write_atomic;
 use crate::view::{
     BranchPlot, ColorBy, Observable, Palette, RodStyle, ShapeView, VideoFrame, branch_plot,
@@ -419,11 +419,12 @@ impl Explorer {
                         None => "stability not computed",
                     };
                     let text = format!(
-                        "converged · residual {:.1e} · {} Newton iterations · N = {} · {:.2} ms · {stab}",
+                        "converged · residual {:.1e} · {} Newton iterations · N = {} · {:.2} ms · {stab} · kernels: {}",
                         s.residual,
                         s.iterations,
                         s.n,
-                        self.solve_micros / 1e3
+                        self.solve_micros / 1e3,
+                        s.params.convention
                     );
                     if s.stable == Some(false) {
                         ui.colored_label(red, text);
@@ -536,6 +537,15 @@ impl Explorer {
                     .on_hover_text("the paper's condition");
                 ui.radio_value(&mut s.bc, TipBc::Moment, "moment-free")
                     .on_hover_text("θ'(1) + m_a(1) = 0");
+            });
+            ui.horizontal(|ui| {
+                ui.label("kernels");
+                ui.radio_value(&mut s.convention, Convention::Stated, "stated")
+                    .on_hover_text("the model as written: each Gaussian integrates to 1");
+                ui.radio_value(&mut s.convention, Convention::Paper, "paper ×2√(2π)W")
+                    .on_hover_text(
+                        "the normalisation the published curves were computed with: every kernel 2√(2π)·W times stronger",
+                    );
             });
         }
         ui.horizontal(|ui| {

@@ -2,7 +2,7 @@
 //! from preset files. Plain data; converts to model `Params`.
 
 use crate::continuation::SweepParam;
-use crate::model::{Params, Regime, Resolution, TipBc};
+use crate::model::{Convention, Params, Regime, Resolution, TipBc};
 use crate::view::ColorBy;
 use serde::{Deserialize, Serialize};
 
@@ -40,6 +40,8 @@ pub struct Settings {
     pub branch_steps: usize,
     /// The morphing mode's sliders.
     pub morph: super::morph_panel::MorphSettings,
+    /// Kernel strength: the stated model or the published computation's convention.
+    pub convention: Convention,
 }
 
 impl Default for Settings {
@@ -76,6 +78,7 @@ impl Default for Settings {
             play_speed: 0.2,
             branch_steps: 121,
             morph: Default::default(),
+            convention: Convention::Stated,
         }
     }
 }
@@ -171,6 +174,7 @@ impl Settings {
             alpha: self.alpha,
             global: self.regime == Regime::Global,
             bc: self.bc,
+            convention: self.convention,
         }
     }
 

@@ -93,6 +93,10 @@ pub struct ModelArgs {
     /// Chebyshev degree N in [8, 2048], or auto (every point passes the resolution test).
     #[arg(long = "N", default_value = "auto")]
     pub n: String,
+    /// Kernel strength: stated (the model as written) or paper (every kernel × 2√(2π)W,
+    /// the published computation's normalisation).
+    #[arg(long, default_value = "stated")]
+    pub convention: String,
 }
 
 impl ModelArgs {
@@ -108,6 +112,7 @@ impl ModelArgs {
             alpha: self.alpha,
             global: false,
             bc,
+            convention: self.convention.parse()?,
         };
         if regime == Some(Regime::Global) {
             p.global = true;

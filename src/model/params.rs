@@ -95,6 +95,60 @@ impl FromStr for TipBc {
     }
 }
 
+/// How strong a kernel of width W is. `Stated` is the model as written (the full-line
+/// normalised Gaussian, ∫ g_W = 1); `Paper` multiplies every kernel by 2√(2π)·W, the
+/// normalisation the published curves were computed with (no 1/(√(2π)W) prefactor, and
+/// the Clenshaw–Curtis weights of [−1, 1] used on [0, 1]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Convention {
+    #[default]
+    Stated,
+    Paper,
+}
+
+impl Convention {
+    pub fn name(self) -> &'static str {
+        match self {
+            Convention::Stated => "stated",
+            Convention::Paper => "paper",
+        }
+    }
+
+    /// The factor every kernel of width `w` is multiplied by (1 for the stated model).
+    pub fn scale(self, w: f64) -> f64 {
+        match self {
+            Convention::Stated => 1.0,
+            Convention::Paper => 2.0 * (2.0 * std::f64::consts::PI).sqrt() * w,
+        }
+    }
+
+    /// d(scale)/dw.
+    pub fn scale_dw(self) -> f64 {
+        match self {
+            Convention::Stated => 0.0,
+            Convention::Paper => 2.0 * (2.0 * std::f64::consts::PI).sqrt(),
+        }
+    }
+}
+
+impl fmt::Display for Convention {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Convention {
+    type Err = ParamError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "stated" => Ok(Convention::Stated),
+            "paper" => Ok(Convention::Paper),
+            _ => Err(ParamError::UnknownConvention(s.to_string())),
+        }
+    }
+}
+
 /// Grid resolution: a fixed Chebyshev degree or automatic (grow until resolved).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -154,6 +208,8 @@ pub enum ParamError {
     SingularLocalGain,
     #[error("unknown regime {0:?}; valid: local, mixed, nonlocal, global")]
     UnknownRegime(String),
+    #[error("unknown kernel convention {0:?}; valid: stated, paper")]
+    UnknownConvention(String),
     #[error("unknown tip boundary condition {0:?}; valid: paper, moment")]
     UnknownBc(String),
     #[error(
@@ -189,6 +245,9 @@ pub struct Params {
     pub global: bool,
     /// Tip boundary condition (ignored in the global regime, which has θ'(1) = α).
     pub bc: TipBc,
+    /// Kernel strength convention (stated model or the published computation's).
+    #[serde(default)]
+    pub convention: Convention,
 }
 
 impl Default for Params {
@@ -201,6 +260,7 @@ impl Default for Params {
             alpha: 0.0,
             global: false,
             bc: TipBc::Paper,
+            convention: Convention::Stated,
         }
     }
 }
@@ -229,6 +289,11 @@ impl Params {
 
     pub fn with_bc(mut self, bc: TipBc) -> Self {
         self.bc = bc;
+        self
+    }
+
+    pub fn with_convention(mut self, c: Convention) -> Self {
+        self.convention = c;
         self
     }
 

@@ -80,6 +80,8 @@ struct FrameSpec {
 struct ScenarioSpec {
     /// "branch" (the default); morphing scenarios say "morph" and are read elsewhere.
     kind: Option<String>,
+    /// "stated" (default) or "paper": the kernel strength convention.
+    convention: Option<String>,
     title: Option<String>,
     regime: Option<String>,
     bc: Option<String>,
@@ -169,6 +171,12 @@ impl Scenario {
             alpha: p.alpha,
             global: regime == Some(Regime::Global),
             bc,
+            convention: match spec.convention.as_deref() {
+                None => crate::model::Convention::Stated,
+                Some(c) => c
+                    .parse()
+                    .map_err(|e: crate::model::ParamError| bad("convention", e.to_string()))?,
+            },
         };
         for (key, v) in [
             ("G", p.g),

@@ -1,7 +1,7 @@
 //! The linear part of the discretised equation for one (N, W_s, W_a), cached so that a
 //! change of G or A costs no kernel rebuild: L(A) = D² + A·D·K_a·K_s·D.
 
-use crate::model::{kernel_matrix, kernel_matrix_dw};
+use crate::model::{Convention, kernel_matrix, kernel_matrix_dw};
 use crate::spectral::Grid;
 use faer::Mat;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -12,6 +12,8 @@ pub struct Operator {
     pub grid: Arc<Grid>,
     pub ws: f64,
     pub wa: f64,
+    /// Kernel strength convention (every kernel of width w scaled by `convention.scale(w)`).
+    pub convention: Convention,
     /// S = K_s D θ, the sensed curvature.
     pub sensing: Mat<f64>,
     /// m_a / A = K_a K_s D θ, the actuation moment per unit gain.
@@ -30,8 +32,19 @@ pub struct Operator {
 
 impl Operator {
     pub fn new(grid: Arc<Grid>, ws: f64, wa: f64) -> Self {
+        Self::with_convention(grid, ws, wa, Convention::Stated)
+    }
+
+    /// The operators with every kernel of width w scaled by `convention.scale(w)`.
+    pub fn with_convention(grid: Arc<Grid>, ws: f64, wa: f64, convention: Convention) -> Self {
         let d = grid.d1();
-        let kernel = |w: f64| (w > 0.0).then(|| kernel_matrix(&grid, w));
+        let kernel = |w: f64| {
+            (w > 0.0).then(|| {
+                let (k, err) = kernel_matrix(&grid, w);
+                let c = convention.scale(w);
+                (if c == 1.0 { k } else { faer::Scale(c) * &k }, err)
+            })
+        };
         let (ks, ka) = (kernel(ws), kernel(wa));
         let kernel_error = [&ks, &ka]
             .iter()
@@ -55,6 +68,7 @@ impl Operator {
             grid,
             ws,
             wa,
+            convention,
             sensing,
             moment,
             feedback,
@@ -79,7 +93,19 @@ impl Operator {
         } else {
             (self.wa, &self.actuation_dw)
         };
-        (w > 0.0).then(|| cell.get_or_init(|| kernel_matrix_dw(&self.grid, w)))
+        (w > 0.0).then(|| {
+            cell.get_or_init(|| {
+                // d/dw [c(w) K(w)] = c K′ + c′ K
+                let dk = kernel_matrix_dw(&self.grid, w);
+                match self.convention {
+                    Convention::Stated => dk,
+                    c => {
+                        faer::Scale(c.scale(w)) * &dk
+                            + faer::Scale(c.scale_dw()) * &kernel_matrix(&self.grid, w).0
+                    }
+                }
+            })
+        })
     }
 
     pub fn matches(&self, n: usize, ws: f64, wa: f64) -> bool {

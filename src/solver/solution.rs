@@ -54,6 +54,8 @@ pub struct ShapePoint {
 pub struct Summary {
     pub regime: String,
     pub bc: String,
+    /// Kernel strength convention: "stated" (the model as written) or "paper".
+    pub convention: String,
     #[serde(rename = "G")]
     pub g: f64,
     #[serde(rename = "A")]
@@ -213,6 +215,7 @@ impl Solution {
         let check = self.self_check();
         Summary {
             regime: p.regime().to_string(),
+            convention: p.convention.to_string(),
             bc: if p.regime() == Regime::Global {
                 "alpha".into()
             } else {

@@ -57,13 +57,18 @@ impl Solver {
     /// The cached operator for (N, W_s, W_a), built on first use.
     pub fn operator(&mut self, n: usize, p: &Params) -> Arc<Operator> {
         let (ws, wa) = if p.global { (0.0, 0.0) } else { (p.ws, p.wa) };
-        if let Some(pos) = self.operators.iter().position(|o| o.matches(n, ws, wa)) {
+        let conv = p.convention;
+        if let Some(pos) = self
+            .operators
+            .iter()
+            .position(|o| o.matches(n, ws, wa) && o.convention == conv)
+        {
             let op = self.operators.remove(pos);
             self.operators.push(op.clone());
             return op;
         }
         let grid = self.grid(n);
-        let op = Arc::new(Operator::new(grid, ws, wa));
+        let op = Arc::new(Operator::with_convention(grid, ws, wa, conv));
         if self.operators.len() >= CACHE_OPERATORS {
             self.operators.remove(0);
         }

@@ -3,6 +3,7 @@
 
 mod colors;
 mod frame;
+mod heat;
 mod morph;
 mod plots;
 mod rod;
@@ -10,8 +11,9 @@ mod shape;
 
 pub use colors::{Palette, diverging};
 pub use frame::{VideoFrame, video_frame};
+pub use heat::{cached_texture, colour_bar, viridis};
 pub use morph::{
-    HeatMap, LandscapeView, MorphFrame, MorphView, heat_map, morph_frame, morph_shapes, viridis,
+    HeatMap, LandscapeView, MorphFrame, MorphView, heat_map, morph_frame, morph_shapes,
 };
 pub use plots::{BranchPlot, Observable, branch_plot, profiles_plot};
 pub use rod::{ColorBy, RodStyle, draw_rod};

@@ -3,10 +3,9 @@
 //! shapes in equal aspect, and the two side by side as in the paper's SI video 4.
 
 use super::colors::Palette;
+use super::heat::{colour_bar, viridis};
 use crate::morph::{Landscape, LandscapePoint, MorphSolution};
-use egui::{
-    Align2, Color32, ColorImage, FontId, Sense, TextureHandle, TextureOptions, Ui, Vec2, pos2, vec2,
-};
+use egui::{Color32, ColorImage, Ui, Vec2, vec2};
 use egui_plot::{
     Legend, Line, LineStyle, MarkerShape, Plot, PlotBounds, PlotImage, PlotPoint, PlotPoints,
     Points,
@@ -209,22 +208,6 @@ impl LandscapeView {
     }
 }
 
-/// Viridis through five of its anchor colours, t in [0, 1] (clamped).
-pub fn viridis(t: f64) -> Color32 {
-    const ANCHORS: [[f32; 3]; 5] = [
-        [68.0, 1.0, 84.0],
-        [59.0, 82.0, 139.0],
-        [33.0, 145.0, 140.0],
-        [94.0, 201.0, 98.0],
-        [253.0, 231.0, 37.0],
-    ];
-    let t = (t.clamp(0.0, 1.0) * 4.0) as f32;
-    let i = (t.floor() as usize).min(3);
-    let u = t - i as f32;
-    let c = |j: usize| (ANCHORS[i][j] + (ANCHORS[i + 1][j] - ANCHORS[i][j]) * u).round() as u8;
-    Color32::from_rgb(c(0), c(1), c(2))
-}
-
 /// What the heat map shows.
 pub struct HeatMap<'a> {
     pub id: &'a str,
@@ -238,27 +221,13 @@ pub struct HeatMap<'a> {
     pub palette: Palette,
 }
 
-#[derive(Clone)]
-struct CachedTexture(u64, TextureHandle);
-
 /// Draws the heat map with its colour bar; returns (K, W) under a click or drag.
 pub fn heat_map(ui: &mut Ui, h: &HeatMap<'_>) -> Option<[f64; 2]> {
     let view = h.view;
     if view.k.is_empty() || view.w.is_empty() {
         return None;
     }
-    let key = egui::Id::unique(("heat_map_texture", h.id));
-    let texture = match ui.ctx().data(|d| d.get_temp::<CachedTexture>(key)) {
-        Some(CachedTexture(v, t)) if v == view.version => t,
-        _ => {
-            let t = ui
-                .ctx()
-                .load_texture(h.id, view.image(), TextureOptions::NEAREST);
-            ui.ctx()
-                .data_mut(|d| d.insert_temp(key, CachedTexture(view.version, t.clone())));
-            t
-        }
-    };
+    let texture = super::heat::cached_texture(ui, h.id, view.version, || view.image());
     let bar_w = 64.0;
     let plot_size = vec2((h.size.x - bar_w).max(80.0), h.size.y);
     let (lo, hi) = view.bounds();
@@ -330,61 +299,9 @@ pub fn heat_map(ui: &mut Ui, h: &HeatMap<'_>) -> Option<[f64; 2]> {
                 [k, w]
             });
         }
-        colour_bar(ui, view, vec2(bar_w, plot_size.y));
+        colour_bar(ui, "E", view.log_range(), true, vec2(bar_w, plot_size.y));
     });
     picked
-}
-
-/// The log colour scale of E as a vertical bar with decade labels.
-fn colour_bar(ui: &mut Ui, view: &LandscapeView, size: Vec2) {
-    let (response, painter) = ui.allocate_painter(size, Sense::hover());
-    let rect = response.rect;
-    let bar = egui::Rect::from_min_max(
-        pos2(rect.min.x + 6.0, rect.min.y + 24.0),
-        pos2(rect.min.x + 20.0, rect.max.y - 40.0),
-    );
-    let text = ui.visuals().text_color();
-    painter.text(
-        pos2(rect.min.x + 4.0, rect.min.y + 4.0),
-        Align2::LEFT_TOP,
-        "E",
-        FontId::proportional(14.0),
-        text,
-    );
-    let Some((lo, hi)) = view.log_range() else {
-        painter.text(
-            bar.center(),
-            Align2::CENTER_CENTER,
-            "…",
-            FontId::proportional(14.0),
-            text,
-        );
-        return;
-    };
-    let steps = 64;
-    for i in 0..steps {
-        let t0 = i as f32 / steps as f32;
-        let t1 = (i + 1) as f32 / steps as f32;
-        let cell = egui::Rect::from_min_max(
-            pos2(bar.min.x, bar.max.y - t1 * bar.height()),
-            pos2(bar.max.x, bar.max.y - t0 * bar.height()),
-        );
-        painter.rect_filled(cell, 0.0, viridis((t0 + t1) as f64 / 2.0));
-    }
-    let y_of = |v: f64| bar.max.y - ((v - lo) / (hi - lo)) as f32 * bar.height();
-    let mut d = lo.ceil() as i32;
-    while d as f64 <= hi {
-        let y = y_of(d as f64);
-        painter.line_segment([pos2(bar.max.x, y), pos2(bar.max.x + 4.0, y)], (1.0, text));
-        painter.text(
-            pos2(bar.max.x + 6.0, y),
-            Align2::LEFT_CENTER,
-            format!("1e{d}"),
-            FontId::proportional(11.0),
-            text,
-        );
-        d += 1;
-    }
 }
 
 /// The achieved and target centrelines in equal aspect, with a legend and the caption.
