@@ -380,6 +380,7 @@ fn bad_sweeps_are_named_errors() {
         along: Along::G,
         bc: TipBc::Paper,
         resolution: Resolution::Fixed(32),
+        convention: elastica::Convention::Stated,
     };
     assert!(big.validate().unwrap_err().to_string().contains("grid"));
     let wide = PhaseSpec {
@@ -400,6 +401,7 @@ fn phase_grid_is_deterministic_and_finds_the_negative_gain_transitions() {
         along: Along::G,
         bc: TipBc::Paper,
         resolution: Resolution::Fixed(48),
+        convention: elastica::Convention::Stated,
     };
     let a = spec.run(&|| {}).unwrap();
     let b = spec.run(&|| {}).unwrap();

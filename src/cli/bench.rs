@@ -329,6 +329,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             along: Along::G,
             bc: TipBc::Paper,
             resolution: Resolution::Auto,
+            convention: crate::model::Convention::Stated,
         };
         timed("phase_small", 0, repeats.min(5), || {
             let lines = spec.run(&|| {})?;

@@ -12,6 +12,7 @@ macro_rules! say_raw {
 
 mod bench;
 mod equilibria;
+mod figure;
 mod morph;
 mod phase;
 mod render;
@@ -58,6 +59,8 @@ pub enum Command {
     Phase(phase::PhaseArgs),
     /// PNG frame sequences from a scenario file, in place of the paper's videos.
     Render(render::RenderArgs),
+    /// The paper's figures from this model's solvers: PNG and CSV per figure.
+    Figure(figure::FigureArgs),
     /// Shape morphing at one (K, W): the shape error and the achieved shape (paper Fig. 4).
     Morph(morph::MorphArgs),
     /// The morphing error landscape E(K, W), W*(K) and its power-law fit.
@@ -153,6 +156,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Equilibria(args)) => equilibria::run(&args),
         Some(Command::Phase(args)) => phase::run(&args),
         Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Figure(args)) => figure::run(&args),
         Some(Command::Morph(args)) => morph::run(&args),
         Some(Command::MorphLandscape(args)) => morph::run_landscape(&args),
         Some(Command::Bench(args)) => bench::run(&args),

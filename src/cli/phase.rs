@@ -43,6 +43,9 @@ pub struct PhaseArgs {
     /// Chebyshev degree or auto.
     #[arg(long = "N", default_value = "auto")]
     pub n: String,
+    /// Kernel strength: stated or paper (every kernel × 2√(2π)W).
+    #[arg(long, default_value = "stated")]
+    pub convention: String,
     /// Transition points are written here; the per-line summary beside it (.lines.csv).
     #[arg(long, default_value = "phase.csv")]
     pub out: PathBuf,
@@ -77,6 +80,7 @@ pub fn spec(args: &PhaseArgs) -> Result<PhaseSpec> {
         along,
         bc,
         resolution,
+        convention: args.convention.parse()?,
     };
     spec.validate()?;
     Ok(spec)

@@ -5,7 +5,7 @@
 use super::branch::{Branch, EventKind};
 use super::natural::{SweepOptions, natural};
 use super::param::{Range, RangeError, SweepParam};
-use crate::model::{Params, Resolution, TipBc};
+use crate::model::{Convention, Params, Resolution, TipBc};
 use crate::solver::Solver;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -42,6 +42,8 @@ pub struct PhaseSpec {
     pub along: Along,
     pub bc: TipBc,
     pub resolution: Resolution,
+    /// Kernel strength convention of every point.
+    pub convention: Convention,
 }
 
 /// A change of morphology along one line.
@@ -123,7 +125,7 @@ impl PhaseSpec {
             PhaseKind::Mixed => Params::kernel(g, gain * w, w, 0.0),
             PhaseKind::Nonlocal { ws } => Params::kernel(g, gain * ws * w, ws, w),
         };
-        p.with_bc(self.bc)
+        p.with_bc(self.bc).with_convention(self.convention)
     }
 
     /// The lines: (fixed values, parameters at each step, continued SweepParam).

@@ -146,3 +146,39 @@ pub const COLOURS: [[u8; 3]; 8] = [
     [23, 190, 207],
 ];
 pub const BLACK: [u8; 3] = [20, 20, 20];
+
+/// Contour lines of z on the grid (x, y) at `levels` evenly spaced values between its
+/// extremes, by marching squares (the `contour` crate), as (level, polyline) pairs.
+pub fn contours(x: &[f64], y: &[f64], z: &[f64], levels: usize) -> Vec<(f64, Vec<[f64; 2]>)> {
+    let finite: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
+    let (lo, hi) = finite
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    if x.len() < 2 || y.len() < 2 || !(hi > lo) || finite.len() != z.len() {
+        return Vec::new();
+    }
+    let (dx, dy) = (x[1] - x[0], y[1] - y[0]);
+    // the crate puts value i at the centre of cell [i, i + 1]
+    let builder = contour::ContourBuilder::new(x.len(), y.len(), true)
+        .x_origin(x[0] - 0.5 * dx)
+        .y_origin(y[0] - 0.5 * dy)
+        .x_step(dx)
+        .y_step(dy);
+    let thresholds: Vec<f64> = (1..=levels)
+        .map(|i| lo + (hi - lo) * i as f64 / (levels + 1) as f64)
+        .collect();
+    let Ok(lines) = builder.lines(z, &thresholds) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for line in lines {
+        let level = line.threshold();
+        for ls in line.geometry().0.iter() {
+            let pts: Vec<[f64; 2]> = ls.0.iter().map(|c| [c.x, c.y]).collect();
+            if pts.len() >= 2 {
+                out.push((level, pts));
+            }
+        }
+    }
+    out
+}

@@ -34,14 +34,20 @@ impl SineSeries {
 
     /// Solves the Galerkin system for M terms with kernel width `w` (0: local).
     pub fn solve(g: f64, a: f64, w: f64, terms: usize) -> Self {
+        Self::solve_gains(g, w, &[a], terms).pop().expect("one gain")
+    }
+
+    /// The series for several gains at one width (the feedback projection, which costs
+    /// most, is built once).
+    pub fn solve_gains(g: f64, w: f64, gains: &[f64], terms: usize) -> Vec<Self> {
         let m = terms.max(1);
+        let b = (w > 0.0).then(|| feedback_projection(w, m));
+        gains.iter().map(|&a| Self::galerkin(g, a, b.as_ref(), m)).collect()
+    }
+
+    fn galerkin(g: f64, a: f64, b: Option<&Mat<f64>>, m: usize) -> Self {
         let mut lhs = Mat::<f64>::zeros(m, m);
         let mut rhs = Mat::<f64>::zeros(m, 1);
-        let b = if w > 0.0 {
-            Some(feedback_projection(w, m))
-        } else {
-            None
-        };
         for i in 0..m {
             let ki = Self::k(i);
             let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
@@ -49,7 +55,7 @@ impl SineSeries {
             rhs[(i, 0)] = g * 2.0 * (1.0 / ki - sign / (ki * ki));
             lhs[(i, i)] = -ki * ki;
             for j in 0..m {
-                lhs[(i, j)] += match &b {
+                lhs[(i, j)] += match b {
                     Some(b) => a * b[(i, j)],
                     None if i == j => -a * ki * ki,
                     None => 0.0,

@@ -8,7 +8,7 @@ mod offscreen;
 mod scenario;
 
 pub use frames::{RenderReport, RenderSettings, data_csv, encode_png, prepare_dir, render};
-pub use morph_frames::{MorphReport, landscape_png, render_morph};
+pub use morph_frames::{MorphReport, figure_png, landscape_png, render_morph};
 pub use morph_scenario::{MorphScenario, is_morph_scenario};
 pub use offscreen::{Offscreen, RenderError};
 pub use scenario::{MAX_FRAMES, Scenario, ScenarioError};

@@ -103,18 +103,17 @@ struct Cached(u64, TextureHandle);
 
 /// The texture for `key`, rebuilt by `make` only when `version` changes.
 pub fn cached_texture(
-    ui: &Ui,
+    ctx: &egui::Context,
     key: &str,
     version: u64,
     make: impl FnOnce() -> ColorImage,
 ) -> TextureHandle {
     let id = egui::Id::unique(("heat_texture", key));
-    match ui.ctx().data(|d| d.get_temp::<Cached>(id)) {
+    match ctx.data(|d| d.get_temp::<Cached>(id)) {
         Some(Cached(v, t)) if v == version => t,
         _ => {
-            let t = ui.ctx().load_texture(key, make(), TextureOptions::NEAREST);
-            ui.ctx()
-                .data_mut(|d| d.insert_temp(id, Cached(version, t.clone())));
+            let t = ctx.load_texture(key, make(), TextureOptions::NEAREST);
+            ctx.data_mut(|d| d.insert_temp(id, Cached(version, t.clone())));
             t
         }
     }

@@ -2,6 +2,7 @@
 //! branch plots and the profiles, all from plain data (no solver, no matrices).
 
 mod colors;
+mod figure;
 mod frame;
 mod heat;
 mod morph;
@@ -10,6 +11,7 @@ mod rod;
 mod shape;
 
 pub use colors::{Palette, diverging};
+pub use figure::draw_figure;
 pub use frame::{VideoFrame, video_frame};
 pub use heat::{cached_texture, colour_bar, viridis};
 pub use morph::{

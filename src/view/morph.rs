@@ -227,7 +227,7 @@ pub fn heat_map(ui: &mut Ui, h: &HeatMap<'_>) -> Option<[f64; 2]> {
     if view.k.is_empty() || view.w.is_empty() {
         return None;
     }
-    let texture = super::heat::cached_texture(ui, h.id, view.version, || view.image());
+    let texture = super::heat::cached_texture(ui.ctx(), h.id, view.version, || view.image());
     let bar_w = 64.0;
     let plot_size = vec2((h.size.x - bar_w).max(80.0), h.size.y);
     let (lo, hi) = view.bounds();

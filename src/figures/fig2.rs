@@ -1,0 +1,114 @@
+//! Figure 2: branches in G at fixed gain for four widths (2a), at fixed width for four
+//! gains with shapes (2b), and the mixed-regime transitions over (G, A/W) (2c).
+
+use super::FigureOptions;
+use super::branches::{add_branch, branch};
+use super::data::{BLACK, COLOURS, Figure, Panel, Style};
+use crate::continuation::{Along, PhaseKind, PhaseSpec, Range, SweepParam};
+use crate::model::{Params, Resolution, TipBc};
+use crate::solver::Solver;
+use anyhow::Result;
+
+const G_MAX: f64 = 30.0;
+
+/// κ0 and ỹ(1) panels for branches at the given (A, W) pairs, the local limit in black.
+fn g_branches(opts: &FigureOptions, cases: &[(f64, f64)], label: &dyn Fn(f64, f64) -> String, a_local: f64) -> Result<(Panel, Panel)> {
+    use rayon::prelude::*;
+    let mut kappa = Panel::new("κ0 against G", "G", "κ0");
+    let mut tip = Panel::new("ỹ(1) against G", "G", "ỹ(1)");
+    let branches: Vec<_> = cases
+        .par_iter()
+        .map(|&(a, w)| branch(&Params::kernel(0.0, a, w, 0.0).with_convention(opts.convention), SweepParam::G, 0.0, G_MAX, 121))
+        .collect::<Result<_>>()?;
+    for (i, (b, &(a, w))) in branches.iter().zip(cases).enumerate() {
+        let name = label(a, w);
+        let meaning = format!("A = {a}, W = {w} (mixed: W_s = W, W_a = 0), arclength in G");
+        add_branch(&mut kappa, b, false, &name, &format!("κ0, {meaning}"), COLOURS[i]);
+        add_branch(&mut tip, b, true, &name, &format!("ỹ(1), {meaning}"), COLOURS[i]);
+    }
+    // the local limit: the passive rod at G_eff = G/(1 + A), plotted against G
+    let local = branch(&Params::kernel(0.0, a_local, 0.0, 0.0), SweepParam::G, 0.0, G_MAX, 121)?;
+    let m = format!("local limit W → 0 (the passive rod at G_eff = G/(1 + {a_local}))");
+    add_branch(&mut kappa, &local, false, "local limit", &format!("κ0, {m}"), BLACK);
+    add_branch(&mut tip, &local, true, "local limit", &format!("ỹ(1), {m}"), BLACK);
+    Ok((kappa, tip))
+}
+
+pub fn fig2a(opts: &FigureOptions) -> Result<Figure> {
+    let cases: Vec<(f64, f64)> = [0.25, 0.44, 0.67, 1.0].iter().map(|&w| (1.0, w)).collect();
+    let (k, t) = g_branches(opts, &cases, &|_, w| format!("W = {w}"), 1.0)?;
+    Ok(Figure {
+        name: "fig2a".into(),
+        title: "Fig. 2A: κ0 and ỹ(1) against G at A = 1 for four widths".into(),
+        notes: vec![format!("chosen: G ∈ [0, {G_MAX}], tip θ′(1) = 0; stable solid, unstable dashed, folds as diamonds")],
+        panels: vec![k, t],
+        columns: 2,
+    })
+}
+
+pub fn fig2b(opts: &FigureOptions) -> Result<Figure> {
+    let w = 0.23;
+    let gains = [0.09, 0.32, 0.63, 0.92];
+    let cases: Vec<(f64, f64)> = gains.iter().map(|&a| (a, w)).collect();
+    // the local limit of the strongest gain, as in the paper's black curve
+    let (k, t) = g_branches(opts, &cases, &|a, _| format!("A = {a}"), 0.92)?;
+    let mut shapes = Panel::new("shapes at A = 0.92, W = 0.23", "x/L", "y/L");
+    shapes.equal_aspect = true;
+    let mut solver = Solver::new(Resolution::Auto);
+    for (i, g) in [2.0, 8.0, 15.0, 30.0].iter().enumerate() {
+        let p = Params::kernel(*g, 0.92, w, 0.0).with_convention(opts.convention);
+        let (sol, _) = solver.reach(&p)?;
+        let pts = (0..=200)
+            .map(|j| {
+                let s = j as f64 / 200.0;
+                let at = |v: &[f64]| crate::spectral::lobatto_interpolate(&sol.s, v, s);
+                [at(&sol.x), at(&sol.y)]
+            })
+            .collect();
+        shapes.add(format!("G = {g}"), format!("centreline at G = {g}, A = 0.92, W = 0.23 (reached from rest)"), pts, Style::Solid, COLOURS[i]);
+    }
+    Ok(Figure {
+        name: "fig2b".into(),
+        title: "Fig. 2B: κ0 and ỹ(1) against G at W = 0.23 for four gains".into(),
+        notes: vec![format!("chosen: G ∈ [0, {G_MAX}], tip θ′(1) = 0, shapes at G = 2, 8, 15, 30")],
+        panels: vec![k, t, shapes],
+        columns: 3,
+    })
+}
+
+pub fn fig2c(opts: &FigureOptions) -> Result<Figure> {
+    let slices = [0.1, 0.3, 0.6];
+    let mut panels = Vec::new();
+    let mut notes = vec!["transitions found by natural continuation in G (jumps and branch points), A/W ∈ [−5, 5], G ∈ [0.1, 20]".to_string()];
+    for (i, &w) in slices.iter().enumerate() {
+        let spec = PhaseSpec {
+            kind: PhaseKind::Mixed,
+            g: Range { from: 0.1, to: 20.0, count: 100 },
+            w: Range { from: w, to: w, count: 1 },
+            gain: Range { from: -5.0, to: 5.0, count: 41 },
+            along: Along::G,
+            bc: TipBc::Paper,
+            resolution: Resolution::Auto,
+            convention: opts.convention,
+        };
+        let lines = spec.run(&|| {})?;
+        let pts: Vec<[f64; 2]> = lines
+            .iter()
+            .flat_map(|l| l.transitions.iter().map(move |t| [t.at, l.fixed[1]]))
+            .collect();
+        let mut p = Panel::new(&format!("W = {w}"), "G", "A/W");
+        if pts.is_empty() {
+            notes.push(format!("W = {w}: no transition on this slice"));
+            p.title = format!("W = {w}: no transition on this slice");
+        }
+        p.add("transitions", format!("(G, A/W) where the morphology changes along G at W = {w}"), pts, Style::Markers, COLOURS[i]);
+        panels.push(p);
+    }
+    Ok(Figure {
+        name: "fig2c".into(),
+        title: "Fig. 2C: mixed-regime transitions over (G, A/W), slices at W = 0.1, 0.3, 0.6".into(),
+        notes,
+        panels,
+        columns: 3,
+    })
+}
