@@ -48,9 +48,11 @@ pub fn run(args: &FigureArgs) -> Result<()> {
             build(n, &opts)?;
         }
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
     let bar = ProgressBar::new(wanted.len() as u64).with_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} figures {elapsed} {msg}").expect("valid template"),
+        ProgressStyle::with_template("{bar:40} {pos}/{len} figures {elapsed} {msg}")
+            .expect("valid template"),
     );
     let started = std::time::Instant::now();
     let figures: Vec<_> = wanted
@@ -65,14 +67,24 @@ pub fn run(args: &FigureArgs) -> Result<()> {
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
     for (fig, secs) in &figures {
-        write_atomic(&args.out.join(format!("{}.csv", fig.name)), fig.csv().as_bytes())?;
+        write_atomic(
+            &args.out.join(format!("{}.csv", fig.name)),
+            fig.csv().as_bytes(),
+        )?;
         if !args.no_png {
-            let png = crate::render::figure_png(fig, args.width, args.height)
-                .with_context(|| format!("drawing {} (use --no-png without a GPU adapter)", fig.name))?;
+            let png =
+                crate::render::figure_png(fig, args.width, args.height).with_context(|| {
+                    format!("drawing {} (use --no-png without a GPU adapter)", fig.name)
+                })?;
             write_atomic(&args.out.join(format!("{}.png", fig.name)), &png)?;
         }
         say!("{}: {:.1} s — {}", fig.name, secs, fig.title);
     }
-    say!("wrote {} figure(s) to {} in {:.1} s", figures.len(), args.out.display(), started.elapsed().as_secs_f64());
+    say!(
+        "wrote {} figure(s) to {} in {:.1} s",
+        figures.len(),
+        args.out.display(),
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -16,7 +16,13 @@ pub fn observable(p: &BranchPoint, tip: bool) -> f64 {
 
 /// A branch in `param` from `from` to `to` by pseudo-arclength (folds followed), with
 /// stability, from rest at the first value.
-pub fn branch(base: &Params, param: SweepParam, from: f64, to: f64, steps: usize) -> Result<Branch> {
+pub fn branch(
+    base: &Params,
+    param: SweepParam,
+    from: f64,
+    to: f64,
+    steps: usize,
+) -> Result<Branch> {
     let mut solver = Solver::new(Resolution::Auto);
     let opts = SweepOptions {
         stability: true,
@@ -28,12 +34,27 @@ pub fn branch(base: &Params, param: SweepParam, from: f64, to: f64, steps: usize
         steps,
         max_points: 20 * steps,
     };
-    Ok(arclength(&mut solver, base, param, bounds, None, &opts, &mut |_, _| {})?)
+    Ok(arclength(
+        &mut solver,
+        base,
+        param,
+        bounds,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )?)
 }
 
 /// Adds the branch to the panel: runs of stable points solid, unstable dashed, folds as
 /// markers; `meaning` says what the series is.
-pub fn add_branch(panel: &mut Panel, b: &Branch, tip: bool, label: &str, meaning: &str, colour: [u8; 3]) {
+pub fn add_branch(
+    panel: &mut Panel,
+    b: &Branch,
+    tip: bool,
+    label: &str,
+    meaning: &str,
+    colour: [u8; 3],
+) {
     let mut runs: Vec<(bool, Vec<[f64; 2]>)> = Vec::new();
     let mut prev: Option<&BranchPoint> = None;
     for p in b.points.iter().filter(|p| p.converged) {
@@ -70,11 +91,32 @@ pub fn add_branch(panel: &mut Panel, b: &Branch, tip: bool, label: &str, meaning
         } else {
             label.to_string()
         };
-        let style = if unstable { Style::Dashed } else { Style::Solid };
-        panel.add(name, format!("{meaning}, {kind} equilibria"), pts, style, colour);
+        let style = if unstable {
+            Style::Dashed
+        } else {
+            Style::Solid
+        };
+        panel.add(
+            name,
+            format!("{meaning}, {kind} equilibria"),
+            pts,
+            style,
+            colour,
+        );
     }
-    let folds: Vec<[f64; 2]> = b.points.iter().filter(|p| p.fold).map(|p| [p.value, observable(p, tip)]).collect();
+    let folds: Vec<[f64; 2]> = b
+        .points
+        .iter()
+        .filter(|p| p.fold)
+        .map(|p| [p.value, observable(p, tip)])
+        .collect();
     if !folds.is_empty() {
-        panel.add(format!("{label} folds"), format!("{meaning}: folds (limit points)"), folds, Style::Markers, colour);
+        panel.add(
+            format!("{label} folds"),
+            format!("{meaning}: folds (limit points)"),
+            folds,
+            Style::Markers,
+            colour,
+        );
     }
 }

@@ -63,7 +63,14 @@ impl Panel {
         }
     }
 
-    pub fn add(&mut self, label: impl Into<String>, meaning: impl Into<String>, points: Vec<[f64; 2]>, style: Style, colour: [u8; 3]) {
+    pub fn add(
+        &mut self,
+        label: impl Into<String>,
+        meaning: impl Into<String>,
+        points: Vec<[f64; 2]>,
+        style: Style,
+        colour: [u8; 3],
+    ) {
         self.series.push(Series {
             label: label.into(),
             meaning: meaning.into(),
@@ -95,7 +102,10 @@ impl Figure {
             out += &format!("# {n}\n");
         }
         for (i, p) in self.panels.iter().enumerate() {
-            out += &format!("# panel {i}: {} (x: {}, y: {})\n", p.title, p.x_label, p.y_label);
+            out += &format!(
+                "# panel {i}: {} (x: {}, y: {})\n",
+                p.title, p.x_label, p.y_label
+            );
             for s in &p.series {
                 out += &format!("#   series {:?}: {}\n", s.label, s.meaning);
             }
@@ -116,7 +126,11 @@ impl Figure {
                 for (iy, y) in h.y.iter().enumerate() {
                     for (ix, x) in h.x.iter().enumerate() {
                         let z = h.z[iy * h.x.len() + ix];
-                        let z = if z.is_finite() { format!("{z:e}") } else { String::new() };
+                        let z = if z.is_finite() {
+                            format!("{z:e}")
+                        } else {
+                            String::new()
+                        };
                         out += &format!("{i},{label},{x:e},{y:e},{z}\n");
                     }
                 }
@@ -153,7 +167,9 @@ pub fn contours(x: &[f64], y: &[f64], z: &[f64], levels: usize) -> Vec<(f64, Vec
     let finite: Vec<f64> = z.iter().copied().filter(|v| v.is_finite()).collect();
     let (lo, hi) = finite
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     if x.len() < 2 || y.len() < 2 || !(hi > lo) || finite.len() != z.len() {
         return Vec::new();
     }

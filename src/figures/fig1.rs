@@ -14,7 +14,9 @@ use anyhow::Result;
 const SAMPLES: usize = 301;
 
 fn samples() -> Vec<f64> {
-    (0..SAMPLES).map(|i| i as f64 / (SAMPLES - 1) as f64).collect()
+    (0..SAMPLES)
+        .map(|i| i as f64 / (SAMPLES - 1) as f64)
+        .collect()
 }
 
 fn cdf(x: f64) -> f64 {
@@ -37,22 +39,60 @@ pub fn fig1a(opts: &FigureOptions) -> Result<Figure> {
     let widths = [0.02, 0.05, 0.1, 0.2, 0.4];
     let s = samples();
     let mut sensing = Panel::new("sensing S = K_s κ", "s", "S(s)");
-    sensing.add("κ(s)", "the two-step curvature κ = 1 on [0, ½), 2 on [½, 1]", s.iter().map(|&x| [x, step_kappa(x)]).collect(), Style::Solid, BLACK);
+    sensing.add(
+        "κ(s)",
+        "the two-step curvature κ = 1 on [0, ½), 2 on [½, 1]",
+        s.iter().map(|&x| [x, step_kappa(x)]).collect(),
+        Style::Solid,
+        BLACK,
+    );
     for (i, &w) in widths.iter().enumerate() {
-        let pts = s.iter().map(|&x| [x, c.scale(w) * sensed_step(x, w)]).collect();
-        sensing.add(format!("W_s = {w}"), format!("S = K_s κ for W_s = {w} (closed form through the normal CDF)"), pts, Style::Solid, COLOURS[i]);
+        let pts = s
+            .iter()
+            .map(|&x| [x, c.scale(w) * sensed_step(x, w)])
+            .collect();
+        sensing.add(
+            format!("W_s = {w}"),
+            format!("S = K_s κ for W_s = {w} (closed form through the normal CDF)"),
+            pts,
+            Style::Solid,
+            COLOURS[i],
+        );
     }
     // the feedback from W_s = 0.1 through K_a, by the library's kernel on a fine grid
     let ws = 0.1;
     let grid = Grid::new(256);
-    let sensed: Vec<f64> = grid.nodes().iter().map(|&x| c.scale(ws) * sensed_step(x, ws)).collect();
+    let sensed: Vec<f64> = grid
+        .nodes()
+        .iter()
+        .map(|&x| c.scale(ws) * sensed_step(x, ws))
+        .collect();
     let mut feedback = Panel::new("actuation K_a S (from W_s = 0.1)", "s", "K_a S(s)");
-    feedback.add("S (W_s = 0.1)", "the sensed curvature that is fed back", s.iter().map(|&x| [x, c.scale(ws) * sensed_step(x, ws)]).collect(), Style::Dashed, BLACK);
+    feedback.add(
+        "S (W_s = 0.1)",
+        "the sensed curvature that is fed back",
+        s.iter()
+            .map(|&x| [x, c.scale(ws) * sensed_step(x, ws)])
+            .collect(),
+        Style::Dashed,
+        BLACK,
+    );
     for (i, &wa) in widths.iter().enumerate() {
         let (mut out, _) = crate::model::convolve(&grid, wa, &[&sensed]);
-        let f: Vec<f64> = out.pop().unwrap_or_default().iter().map(|v| c.scale(wa) * v).collect();
+        let f: Vec<f64> = out
+            .pop()
+            .unwrap_or_default()
+            .iter()
+            .map(|v| c.scale(wa) * v)
+            .collect();
         let pts = s.iter().map(|&x| [x, grid.interpolate(&f, x)]).collect();
-        feedback.add(format!("W_a = {wa}"), format!("K_a S for W_a = {wa}, W_s = 0.1 (Chebyshev N = 256)"), pts, Style::Solid, COLOURS[i]);
+        feedback.add(
+            format!("W_a = {wa}"),
+            format!("K_a S for W_a = {wa}, W_s = 0.1 (Chebyshev N = 256)"),
+            pts,
+            Style::Solid,
+            COLOURS[i],
+        );
     }
     // inset: the shape of the two-step curvature and the shapes the sensors report
     let mut shapes = Panel::new("shapes from κ and from S", "x/L", "y/L");
@@ -73,9 +113,21 @@ pub fn fig1a(opts: &FigureOptions) -> Result<Figure> {
         }
         out
     };
-    shapes.add("from κ", "centreline of the two-step curvature (midpoint rule, 2000 steps)", shape_of(&step_kappa), Style::Solid, BLACK);
+    shapes.add(
+        "from κ",
+        "centreline of the two-step curvature (midpoint rule, 2000 steps)",
+        shape_of(&step_kappa),
+        Style::Solid,
+        BLACK,
+    );
     for (i, &w) in widths.iter().enumerate().step_by(2) {
-        shapes.add(format!("from S, W_s = {w}"), format!("centreline whose curvature is S for W_s = {w}"), shape_of(&|x| c.scale(w) * sensed_step(x, w)), Style::Solid, COLOURS[i]);
+        shapes.add(
+            format!("from S, W_s = {w}"),
+            format!("centreline whose curvature is S for W_s = {w}"),
+            shape_of(&|x| c.scale(w) * sensed_step(x, w)),
+            Style::Solid,
+            COLOURS[i],
+        );
     }
     Ok(Figure {
         name: "fig1a".into(),
@@ -101,11 +153,29 @@ pub fn fig1b(opts: &FigureOptions) -> Result<Figure> {
     let mut panel = Panel::new("θ(s)/G, G = 0.5, W = 0.2 (mixed)", "s", "θ(s)/G");
     for (i, &a) in [0.01, 0.1].iter().enumerate() {
         let p = Params::kernel(g, a, w, 0.0).with_convention(c);
-        let nonlinear: Vec<[f64; 2]> = theta_samples(&p)?.iter().map(|&[s, t]| [s, t / g]).collect();
-        panel.add(format!("nonlinear, A = {a}"), format!("θ/G of the converged equilibrium (Chebyshev, auto N), A = {a}"), nonlinear, Style::Solid, COLOURS[i]);
+        let nonlinear: Vec<[f64; 2]> = theta_samples(&p)?
+            .iter()
+            .map(|&[s, t]| [s, t / g])
+            .collect();
+        panel.add(
+            format!("nonlinear, A = {a}"),
+            format!("θ/G of the converged equilibrium (Chebyshev, auto N), A = {a}"),
+            nonlinear,
+            Style::Solid,
+            COLOURS[i],
+        );
         let series = SineSeries::solve(g, a * c.scale(w), w, 40);
-        let linear = samples().iter().map(|&s| [s, series.theta(s) / g]).collect();
-        panel.add(format!("linear, A = {a}"), format!("θ/G of the small-angle sine series (40 terms), A = {a}"), linear, Style::Dashed, COLOURS[i]);
+        let linear = samples()
+            .iter()
+            .map(|&s| [s, series.theta(s) / g])
+            .collect();
+        panel.add(
+            format!("linear, A = {a}"),
+            format!("θ/G of the small-angle sine series (40 terms), A = {a}"),
+            linear,
+            Style::Dashed,
+            COLOURS[i],
+        );
     }
     Ok(Figure {
         name: "fig1b".into(),
@@ -123,13 +193,28 @@ pub fn fig1c(opts: &FigureOptions) -> Result<Figure> {
     for (i, &a) in [0.01, 1.0].iter().enumerate() {
         let base = Params::kernel(0.0, a, w, 0.0).with_convention(c);
         let b = branch(&base, SweepParam::G, 0.0, 10.0, 81)?;
-        add_branch(&mut panel, &b, false, &format!("nonlinear, A = {a}"), &format!("κ0 by arclength continuation in G, A = {a}"), COLOURS[i]);
+        add_branch(
+            &mut panel,
+            &b,
+            false,
+            &format!("nonlinear, A = {a}"),
+            &format!("κ0 by arclength continuation in G, A = {a}"),
+            COLOURS[i],
+        );
         let k1 = SineSeries::solve(1.0, a * c.scale(w), w, 40).kappa0();
-        let linear = (0..=50).map(|j| {
-            let g = 10.0 * j as f64 / 50.0;
-            [g, g * k1]
-        }).collect();
-        panel.add(format!("linear, A = {a}"), format!("κ0 of the sine series (linear in G), A = {a}"), linear, Style::Dashed, COLOURS[i]);
+        let linear = (0..=50)
+            .map(|j| {
+                let g = 10.0 * j as f64 / 50.0;
+                [g, g * k1]
+            })
+            .collect();
+        panel.add(
+            format!("linear, A = {a}"),
+            format!("κ0 of the sine series (linear in G), A = {a}"),
+            linear,
+            Style::Dashed,
+            COLOURS[i],
+        );
     }
     Ok(Figure {
         name: "fig1c".into(),
@@ -143,7 +228,9 @@ pub fn fig1c(opts: &FigureOptions) -> Result<Figure> {
 pub fn fig1de(opts: &FigureOptions) -> Result<Figure> {
     let c = opts.convention;
     let (nw, na) = (24, 26);
-    let ws: Vec<f64> = (0..nw).map(|i| 0.05 + 0.95 * i as f64 / (nw - 1) as f64).collect();
+    let ws: Vec<f64> = (0..nw)
+        .map(|i| 0.05 + 0.95 * i as f64 / (nw - 1) as f64)
+        .collect();
     let gains: Vec<f64> = (0..na).map(|j| 5.0 * j as f64 / (na - 1) as f64).collect();
     use rayon::prelude::*;
     let columns: Vec<Vec<(f64, f64)>> = ws

@@ -12,25 +12,72 @@ use anyhow::Result;
 const G_MAX: f64 = 30.0;
 
 /// κ0 and ỹ(1) panels for branches at the given (A, W) pairs, the local limit in black.
-fn g_branches(opts: &FigureOptions, cases: &[(f64, f64)], label: &dyn Fn(f64, f64) -> String, a_local: f64) -> Result<(Panel, Panel)> {
+fn g_branches(
+    opts: &FigureOptions,
+    cases: &[(f64, f64)],
+    label: &dyn Fn(f64, f64) -> String,
+    a_local: f64,
+) -> Result<(Panel, Panel)> {
     use rayon::prelude::*;
     let mut kappa = Panel::new("κ0 against G", "G", "κ0");
     let mut tip = Panel::new("ỹ(1) against G", "G", "ỹ(1)");
     let branches: Vec<_> = cases
         .par_iter()
-        .map(|&(a, w)| branch(&Params::kernel(0.0, a, w, 0.0).with_convention(opts.convention), SweepParam::G, 0.0, G_MAX, 121))
+        .map(|&(a, w)| {
+            branch(
+                &Params::kernel(0.0, a, w, 0.0).with_convention(opts.convention),
+                SweepParam::G,
+                0.0,
+                G_MAX,
+                121,
+            )
+        })
         .collect::<Result<_>>()?;
     for (i, (b, &(a, w))) in branches.iter().zip(cases).enumerate() {
         let name = label(a, w);
         let meaning = format!("A = {a}, W = {w} (mixed: W_s = W, W_a = 0), arclength in G");
-        add_branch(&mut kappa, b, false, &name, &format!("κ0, {meaning}"), COLOURS[i]);
-        add_branch(&mut tip, b, true, &name, &format!("ỹ(1), {meaning}"), COLOURS[i]);
+        add_branch(
+            &mut kappa,
+            b,
+            false,
+            &name,
+            &format!("κ0, {meaning}"),
+            COLOURS[i],
+        );
+        add_branch(
+            &mut tip,
+            b,
+            true,
+            &name,
+            &format!("ỹ(1), {meaning}"),
+            COLOURS[i],
+        );
     }
     // the local limit: the passive rod at G_eff = G/(1 + A), plotted against G
-    let local = branch(&Params::kernel(0.0, a_local, 0.0, 0.0), SweepParam::G, 0.0, G_MAX, 121)?;
+    let local = branch(
+        &Params::kernel(0.0, a_local, 0.0, 0.0),
+        SweepParam::G,
+        0.0,
+        G_MAX,
+        121,
+    )?;
     let m = format!("local limit W → 0 (the passive rod at G_eff = G/(1 + {a_local}))");
-    add_branch(&mut kappa, &local, false, "local limit", &format!("κ0, {m}"), BLACK);
-    add_branch(&mut tip, &local, true, "local limit", &format!("ỹ(1), {m}"), BLACK);
+    add_branch(
+        &mut kappa,
+        &local,
+        false,
+        "local limit",
+        &format!("κ0, {m}"),
+        BLACK,
+    );
+    add_branch(
+        &mut tip,
+        &local,
+        true,
+        "local limit",
+        &format!("ỹ(1), {m}"),
+        BLACK,
+    );
     Ok((kappa, tip))
 }
 
@@ -40,7 +87,9 @@ pub fn fig2a(opts: &FigureOptions) -> Result<Figure> {
     Ok(Figure {
         name: "fig2a".into(),
         title: "Fig. 2A: κ0 and ỹ(1) against G at A = 1 for four widths".into(),
-        notes: vec![format!("chosen: G ∈ [0, {G_MAX}], tip θ′(1) = 0; stable solid, unstable dashed, folds as diamonds")],
+        notes: vec![format!(
+            "chosen: G ∈ [0, {G_MAX}], tip θ′(1) = 0; stable solid, unstable dashed, folds as diamonds"
+        )],
         panels: vec![k, t],
         columns: 2,
     })
@@ -65,12 +114,20 @@ pub fn fig2b(opts: &FigureOptions) -> Result<Figure> {
                 [at(&sol.x), at(&sol.y)]
             })
             .collect();
-        shapes.add(format!("G = {g}"), format!("centreline at G = {g}, A = 0.92, W = 0.23 (reached from rest)"), pts, Style::Solid, COLOURS[i]);
+        shapes.add(
+            format!("G = {g}"),
+            format!("centreline at G = {g}, A = 0.92, W = 0.23 (reached from rest)"),
+            pts,
+            Style::Solid,
+            COLOURS[i],
+        );
     }
     Ok(Figure {
         name: "fig2b".into(),
         title: "Fig. 2B: κ0 and ỹ(1) against G at W = 0.23 for four gains".into(),
-        notes: vec![format!("chosen: G ∈ [0, {G_MAX}], tip θ′(1) = 0, shapes at G = 2, 8, 15, 30")],
+        notes: vec![format!(
+            "chosen: G ∈ [0, {G_MAX}], tip θ′(1) = 0, shapes at G = 2, 8, 15, 30"
+        )],
         panels: vec![k, t, shapes],
         columns: 3,
     })
@@ -83,9 +140,21 @@ pub fn fig2c(opts: &FigureOptions) -> Result<Figure> {
     for (i, &w) in slices.iter().enumerate() {
         let spec = PhaseSpec {
             kind: PhaseKind::Mixed,
-            g: Range { from: 0.1, to: 20.0, count: 100 },
-            w: Range { from: w, to: w, count: 1 },
-            gain: Range { from: -5.0, to: 5.0, count: 41 },
+            g: Range {
+                from: 0.1,
+                to: 20.0,
+                count: 100,
+            },
+            w: Range {
+                from: w,
+                to: w,
+                count: 1,
+            },
+            gain: Range {
+                from: -5.0,
+                to: 5.0,
+                count: 41,
+            },
             along: Along::G,
             bc: TipBc::Paper,
             resolution: Resolution::Auto,
@@ -101,12 +170,19 @@ pub fn fig2c(opts: &FigureOptions) -> Result<Figure> {
             notes.push(format!("W = {w}: no transition on this slice"));
             p.title = format!("W = {w}: no transition on this slice");
         }
-        p.add("transitions", format!("(G, A/W) where the morphology changes along G at W = {w}"), pts, Style::Markers, COLOURS[i]);
+        p.add(
+            "transitions",
+            format!("(G, A/W) where the morphology changes along G at W = {w}"),
+            pts,
+            Style::Markers,
+            COLOURS[i],
+        );
         panels.push(p);
     }
     Ok(Figure {
         name: "fig2c".into(),
-        title: "Fig. 2C: mixed-regime transitions over (G, A/W), slices at W = 0.1, 0.3, 0.6".into(),
+        title: "Fig. 2C: mixed-regime transitions over (G, A/W), slices at W = 0.1, 0.3, 0.6"
+            .into(),
         notes,
         panels,
         columns: 3,

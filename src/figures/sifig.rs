@@ -14,16 +14,44 @@ pub fn sifig1(_opts: &FigureOptions) -> Result<Figure> {
     for (i, &alpha) in [0.1, 3.4, 6.7, 10.0].iter().enumerate() {
         let b = branch(&Params::global(0.0, alpha), SweepParam::G, 0.0, 10.0, 101)?;
         let m = format!("global regime, α = {alpha}, arclength in G");
-        add_branch(&mut kg, &b, false, &format!("α = {alpha}"), &format!("κ0, {m}"), COLOURS[i]);
-        add_branch(&mut yg, &b, true, &format!("α = {alpha}"), &format!("ỹ(1), {m}"), COLOURS[i]);
+        add_branch(
+            &mut kg,
+            &b,
+            false,
+            &format!("α = {alpha}"),
+            &format!("κ0, {m}"),
+            COLOURS[i],
+        );
+        add_branch(
+            &mut yg,
+            &b,
+            true,
+            &format!("α = {alpha}"),
+            &format!("ỹ(1), {m}"),
+            COLOURS[i],
+        );
     }
     let mut ka = Panel::new("κ0 against α", "α", "κ0");
     let mut ya = Panel::new("ỹ(1) against α", "α", "ỹ(1)");
     for (i, &g) in [0.5, 2.5, 5.0, 7.5].iter().enumerate() {
         let b = branch(&Params::global(g, 0.0), SweepParam::Alpha, 0.0, 10.0, 101)?;
         let m = format!("global regime, G = {g}, arclength in α");
-        add_branch(&mut ka, &b, false, &format!("G = {g}"), &format!("κ0, {m}"), COLOURS[i]);
-        add_branch(&mut ya, &b, true, &format!("G = {g}"), &format!("ỹ(1), {m}"), COLOURS[i]);
+        add_branch(
+            &mut ka,
+            &b,
+            false,
+            &format!("G = {g}"),
+            &format!("κ0, {m}"),
+            COLOURS[i],
+        );
+        add_branch(
+            &mut ya,
+            &b,
+            true,
+            &format!("G = {g}"),
+            &format!("ỹ(1), {m}"),
+            COLOURS[i],
+        );
     }
     Ok(Figure {
         name: "sifig1".into(),

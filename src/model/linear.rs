@@ -34,7 +34,9 @@ impl SineSeries {
 
     /// Solves the Galerkin system for M terms with kernel width `w` (0: local).
     pub fn solve(g: f64, a: f64, w: f64, terms: usize) -> Self {
-        Self::solve_gains(g, w, &[a], terms).pop().expect("one gain")
+        Self::solve_gains(g, w, &[a], terms)
+            .pop()
+            .expect("one gain")
     }
 
     /// The series for several gains at one width (the feedback projection, which costs
@@ -42,7 +44,10 @@ impl SineSeries {
     pub fn solve_gains(g: f64, w: f64, gains: &[f64], terms: usize) -> Vec<Self> {
         let m = terms.max(1);
         let b = (w > 0.0).then(|| feedback_projection(w, m));
-        gains.iter().map(|&a| Self::galerkin(g, a, b.as_ref(), m)).collect()
+        gains
+            .iter()
+            .map(|&a| Self::galerkin(g, a, b.as_ref(), m))
+            .collect()
     }
 
     fn galerkin(g: f64, a: f64, b: Option<&Mat<f64>>, m: usize) -> Self {

@@ -194,7 +194,11 @@ pub fn landscape_png(
 }
 
 /// A figure as a PNG, drawn offscreen by `view::draw_figure`.
-pub fn figure_png(fig: &crate::figures::Figure, width: u32, height: u32) -> Result<Vec<u8>, anyhow::Error> {
+pub fn figure_png(
+    fig: &crate::figures::Figure,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, anyhow::Error> {
     let mut target = Offscreen::new(width, height).map_err(|e: RenderError| anyhow::anyhow!(e))?;
     let image = target.render(|ui| crate::view::draw_figure(ui, fig))?;
     encode_png(&image).context("encoding the figure PNG")

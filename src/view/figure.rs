@@ -5,13 +5,26 @@
 use super::heat::{cached_texture, colour_bar, viridis};
 use crate::figures::{Figure, Heat, Panel, Style};
 use egui::{Color32, ColorImage, RichText, Ui, Vec2, vec2};
-use egui_plot::{Legend, Line, LineStyle, MarkerShape, Plot, PlotBounds, PlotImage, PlotPoint, PlotPoints, Points};
+use egui_plot::{
+    Legend, Line, LineStyle, MarkerShape, Plot, PlotBounds, PlotImage, PlotPoint, PlotPoints,
+    Points,
+};
+
+/// Text with the glyphs egui's default fonts lack replaced (the CSV keeps the originals).
+fn plain(s: &str) -> String {
+    s.replace("ỹ", "y")
+        .replace("x̃", "x")
+        .replace('∈', "in")
+        .replace('″', "''")
+        .replace('′', "'")
+        .replace('→', "->")
+}
 
 /// The whole figure in the space `ui` offers.
 pub fn draw_figure(ui: &mut Ui, fig: &Figure) {
-    ui.label(RichText::new(&fig.title).strong().size(16.0));
+    ui.label(RichText::new(plain(&fig.title)).strong().size(16.0));
     for n in &fig.notes {
-        ui.label(RichText::new(n).small());
+        ui.label(RichText::new(plain(n)).small());
     }
     let full = ui.available_size();
     let cols = fig.columns.max(1);
@@ -52,7 +65,7 @@ fn transform(p: &Panel, pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
 }
 
 fn panel(ui: &mut Ui, id: &str, p: &Panel, size: Vec2) {
-    ui.label(RichText::new(&p.title).strong());
+    ui.label(RichText::new(plain(&p.title)).strong());
     let bar_w = if p.heat.is_some() { 70.0 } else { 0.0 };
     let plot_size = vec2(size.x - bar_w, size.y - 22.0);
     ui.horizontal_top(|ui| {
@@ -67,8 +80,8 @@ fn panel(ui: &mut Ui, id: &str, p: &Panel, size: Vec2) {
         let mut plot = Plot::new(id)
             .width(plot_size.x)
             .height(plot_size.y)
-            .x_axis_label(p.x_label.as_str())
-            .y_axis_label(p.y_label.as_str())
+            .x_axis_label(plain(&p.x_label))
+            .y_axis_label(plain(&p.y_label))
             .allow_drag(false)
             .allow_zoom(false)
             .allow_scroll(false)
@@ -83,6 +96,9 @@ fn panel(ui: &mut Ui, id: &str, p: &Panel, size: Vec2) {
         if p.equal_aspect {
             plot = plot.data_aspect(1.0);
         }
+        if p.heat.is_some() {
+            plot = plot.show_grid(false);
+        }
         plot.show(ui, |pu| {
             if let Some(h) = &p.heat {
                 let (lo, hi) = heat_bounds(h);
@@ -93,7 +109,11 @@ fn panel(ui: &mut Ui, id: &str, p: &Panel, size: Vec2) {
                 let sz = vec2((hi[0] - lo[0]) as f32, (hi[1] - lo[1]) as f32);
                 pu.image(PlotImage::new("", tex.id(), centre, sz));
                 for (_, line) in &h.contours {
-                    pu.line(Line::new("", PlotPoints::from(line.clone())).color(Color32::from_gray(20)).width(1.0));
+                    pu.line(
+                        Line::new("", PlotPoints::from(line.clone()))
+                            .color(Color32::from_gray(20))
+                            .width(1.0),
+                    );
                 }
             }
             for s in &p.series {
@@ -101,7 +121,7 @@ fn panel(ui: &mut Ui, id: &str, p: &Panel, size: Vec2) {
                 let c = colour(s.colour);
                 match s.style {
                     Style::Markers => pu.points(
-                        Points::new(s.label.as_str(), PlotPoints::from(pts))
+                        Points::new(plain(&s.label), PlotPoints::from(pts))
                             .shape(MarkerShape::Diamond)
                             .radius(4.0)
                             .color(c)
@@ -113,19 +133,36 @@ fn panel(ui: &mut Ui, id: &str, p: &Panel, size: Vec2) {
                             Style::Dotted => LineStyle::Dotted { spacing: 5.0 },
                             _ => LineStyle::Solid,
                         };
-                        pu.line(Line::new(s.label.as_str(), PlotPoints::from(pts)).color(c).style(ls).width(2.0));
+                        pu.line(
+                            Line::new(plain(&s.label), PlotPoints::from(pts))
+                                .color(c)
+                                .style(ls)
+                                .width(2.0),
+                        );
                     }
                 }
             }
         });
         if let Some(h) = &p.heat {
-            colour_bar(ui, &h.label, z_range(h), false, vec2(bar_w, plot_size.y));
+            colour_bar(
+                ui,
+                &plain(&h.label),
+                z_range(h),
+                false,
+                vec2(bar_w, plot_size.y),
+            );
         }
     });
 }
 
 fn heat_bounds(h: &Heat) -> ([f64; 2], [f64; 2]) {
-    let step = |v: &[f64]| if v.len() > 1 { (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64 } else { 1.0 };
+    let step = |v: &[f64]| {
+        if v.len() > 1 {
+            (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64
+        } else {
+            1.0
+        }
+    };
     let (dx, dy) = (step(&h.x), step(&h.y));
     (
         [h.x[0] - 0.5 * dx, h.y[0] - 0.5 * dy],
@@ -134,11 +171,12 @@ fn heat_bounds(h: &Heat) -> ([f64; 2], [f64; 2]) {
 }
 
 fn z_range(h: &Heat) -> Option<(f64, f64)> {
-    let (lo, hi) = h
-        .z
-        .iter()
-        .filter(|z| z.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| (a.min(z), b.max(z)));
+    let (lo, hi) =
+        h.z.iter()
+            .filter(|z| z.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &z| {
+                (a.min(z), b.max(z))
+            });
     (hi > lo).then_some((lo, hi))
 }
 
