@@ -9,6 +9,7 @@ pub mod continuation;
 pub mod figures;
 pub mod model;
 pub mod morph;
+pub mod replay;
 pub mod solver;
 pub mod spectral;
 pub mod view;

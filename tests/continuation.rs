@@ -32,6 +32,7 @@ const HYSTERESIS: Params = Params {
     alpha: 0.0,
     global: false,
     bc: TipBc::Paper,
+    convention: elastica::Convention::Stated,
 };
 
 #[test]

@@ -45,6 +45,7 @@ fn solver_never_panics_and_mostly_succeeds() {
             alpha,
             global,
             bc,
+            convention: elastica::Convention::Stated,
         };
         let mut solver = Solver::new(Resolution::Fixed(n));
         match solver.reach(&p) {

@@ -16,6 +16,7 @@ mod figure;
 mod morph;
 mod phase;
 mod render;
+mod replay;
 mod solve;
 mod sweep;
 
@@ -65,6 +66,8 @@ pub enum Command {
     Morph(morph::MorphArgs),
     /// The morphing error landscape E(K, W), W*(K) and its power-law fit.
     MorphLandscape(morph::LandscapeArgs),
+    /// Replay the published fixed-point iteration beside the true equilibria.
+    Replay(replay::ReplayArgs),
     /// Time the standard cases; one JSON line per case.
     Bench(bench::BenchArgs),
 }
@@ -159,6 +162,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Figure(args)) => figure::run(&args),
         Some(Command::Morph(args)) => morph::run(&args),
         Some(Command::MorphLandscape(args)) => morph::run_landscape(&args),
+        Some(Command::Replay(args)) => replay::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         None => {
             if cli.screenshot.is_some() && cli.quit_after.is_none() {

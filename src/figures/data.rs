@@ -170,7 +170,7 @@ pub fn contours(x: &[f64], y: &[f64], z: &[f64], levels: usize) -> Vec<(f64, Vec
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
-    if x.len() < 2 || y.len() < 2 || !(hi > lo) || finite.len() != z.len() {
+    if x.len() < 2 || y.len() < 2 || hi <= lo || finite.len() != z.len() {
         return Vec::new();
     }
     let (dx, dy) = (x[1] - x[0], y[1] - y[0]);

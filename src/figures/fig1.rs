@@ -164,14 +164,14 @@ pub fn fig1b(opts: &FigureOptions) -> Result<Figure> {
             Style::Solid,
             COLOURS[i],
         );
-        let series = SineSeries::solve(g, a * c.scale(w), w, 40);
+        let series = SineSeries::solve(g, a * c.scale(w), w, 160);
         let linear = samples()
             .iter()
             .map(|&s| [s, series.theta(s) / g])
             .collect();
         panel.add(
             format!("linear, A = {a}"),
-            format!("θ/G of the small-angle sine series (40 terms), A = {a}"),
+            format!("θ/G of the small-angle sine series (160 terms), A = {a}"),
             linear,
             Style::Dashed,
             COLOURS[i],

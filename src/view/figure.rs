@@ -11,13 +11,18 @@ use egui_plot::{
 };
 
 /// Text with the glyphs egui's default fonts lack replaced (the CSV keeps the originals).
-fn plain(s: &str) -> String {
+pub fn plain(s: &str) -> String {
     s.replace("ỹ", "y")
         .replace("x̃", "x")
         .replace('∈', "in")
         .replace('″', "''")
         .replace('′', "'")
         .replace('→', "->")
+        .replace('←', "<-")
+        .replace("⁻¹", "^-1")
+        .replace('‖', "|")
+        .replace('∞', "inf")
+        .replace('₀', "0")
 }
 
 /// The whole figure in the space `ui` offers.
