@@ -245,6 +245,31 @@ fn morph_landscape(repeats: usize) -> Result<()> {
     Ok(())
 }
 
+/// Every figure of `elastica figure all`: computed in parallel, then drawn to PNG at
+/// 1600 × 900 on one offscreen target (one run: it takes seconds).
+fn figure_all() -> Result<()> {
+    use rayon::prelude::*;
+    let opts = crate::figures::FigureOptions {
+        convention: crate::model::Convention::Stated,
+    };
+    let t = Instant::now();
+    let figs: Vec<_> = crate::figures::names()
+        .par_iter()
+        .map(|n| crate::figures::build(n, &opts))
+        .collect::<Result<_, _>>()?;
+    let computed = t.elapsed().as_secs_f64();
+    for f in &figs {
+        crate::render::figure_png(f, 1600, 900)?;
+    }
+    let total = t.elapsed().as_secs_f64();
+    let line = serde_json::json!({
+        "case": "figure_all", "N": "auto", "solves": figs.len(),
+        "us_per_solve": total * 1e6 / figs.len() as f64, "seconds": total, "compute_seconds": computed,
+    });
+    say!("{line}");
+    Ok(())
+}
+
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
     // The solver cases first, in a quiet process: rayon's pool (phase_small) and the
@@ -306,6 +331,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     if wanted(args, "morph_landscape") {
         morph_landscape(repeats)?;
+    }
+    if wanted(args, "figure_all") {
+        figure_all()?;
     }
     if wanted(args, "phase_small") {
         // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.

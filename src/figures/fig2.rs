@@ -133,17 +133,52 @@ pub fn fig2b(opts: &FigureOptions) -> Result<Figure> {
     })
 }
 
+/// Transition points of phase lines along G as (G, scaled gain) markers, one panel.
+fn phase_panel(
+    spec: &PhaseSpec,
+    title: &str,
+    y: &str,
+    colour: [u8; 3],
+    notes: &mut Vec<String>,
+) -> Result<Panel> {
+    let lines = spec.run(&|| {})?;
+    let pts: Vec<[f64; 2]> = lines
+        .iter()
+        .flat_map(|l| l.transitions.iter().map(move |t| [t.at, l.fixed[1]]))
+        .collect();
+    let mut p = Panel::new(title, "G", y);
+    if pts.is_empty() {
+        notes.push(format!("{title}: no transition on this slice"));
+        p.title = format!("{title}: no transition on this slice");
+    }
+    p.add(
+        "transitions",
+        format!("(G, {y}) where the morphology changes along G, {title}"),
+        pts,
+        Style::Markers,
+        colour,
+    );
+    let (g0, g1, a0, a1) = (spec.g.from, spec.g.to, spec.gain.from, spec.gain.to);
+    p.add(
+        "searched region",
+        format!("the (G, {y}) rectangle searched"),
+        vec![[g0, a0], [g1, a0], [g1, a1], [g0, a1], [g0, a0]],
+        Style::Dashed,
+        super::data::BLACK,
+    );
+    Ok(p)
+}
+
 pub fn fig2c(opts: &FigureOptions) -> Result<Figure> {
-    let slices = [0.1, 0.3, 0.6];
+    let mut notes = vec!["transitions found by natural continuation in G (jumps and branch points), A/W ∈ [−20, 5], G ∈ [0.1, 30]".to_string()];
     let mut panels = Vec::new();
-    let mut notes = vec!["transitions found by natural continuation in G (jumps and branch points), A/W ∈ [−5, 5], G ∈ [0.1, 20]".to_string()];
-    for (i, &w) in slices.iter().enumerate() {
+    for (i, &w) in [0.1, 0.3, 0.6].iter().enumerate() {
         let spec = PhaseSpec {
             kind: PhaseKind::Mixed,
             g: Range {
                 from: 0.1,
-                to: 20.0,
-                count: 100,
+                to: 30.0,
+                count: 150,
             },
             w: Range {
                 from: w,
@@ -151,38 +186,70 @@ pub fn fig2c(opts: &FigureOptions) -> Result<Figure> {
                 count: 1,
             },
             gain: Range {
-                from: -5.0,
+                from: -20.0,
                 to: 5.0,
-                count: 41,
+                count: 51,
             },
             along: Along::G,
             bc: TipBc::Paper,
             resolution: Resolution::Auto,
             convention: opts.convention,
         };
-        let lines = spec.run(&|| {})?;
-        let pts: Vec<[f64; 2]> = lines
-            .iter()
-            .flat_map(|l| l.transitions.iter().map(move |t| [t.at, l.fixed[1]]))
-            .collect();
-        let mut p = Panel::new(&format!("W = {w}"), "G", "A/W");
-        if pts.is_empty() {
-            notes.push(format!("W = {w}: no transition on this slice"));
-            p.title = format!("W = {w}: no transition on this slice");
-        }
-        p.add(
-            "transitions",
-            format!("(G, A/W) where the morphology changes along G at W = {w}"),
-            pts,
-            Style::Markers,
+        panels.push(phase_panel(
+            &spec,
+            &format!("W = {w}"),
+            "A/W",
             COLOURS[i],
-        );
-        panels.push(p);
+            &mut notes,
+        )?);
     }
     Ok(Figure {
         name: "fig2c".into(),
         title: "Fig. 2C: mixed-regime transitions over (G, A/W), slices at W = 0.1, 0.3, 0.6"
             .into(),
+        notes,
+        panels,
+        columns: 3,
+    })
+}
+
+pub fn fig3(opts: &FigureOptions) -> Result<Figure> {
+    let mut notes = vec!["transitions by natural continuation in G at W_a = 0.3, A/(W_s W_a) ∈ [−200, 50], G ∈ [0.1, 30]".to_string()];
+    let mut panels = Vec::new();
+    for (i, &ws) in [0.02, 0.1, 0.5].iter().enumerate() {
+        let spec = PhaseSpec {
+            kind: PhaseKind::Nonlocal { ws },
+            g: Range {
+                from: 0.1,
+                to: 30.0,
+                count: 150,
+            },
+            w: Range {
+                from: 0.3,
+                to: 0.3,
+                count: 1,
+            },
+            gain: Range {
+                from: -200.0,
+                to: 50.0,
+                count: 51,
+            },
+            along: Along::G,
+            bc: TipBc::Paper,
+            resolution: Resolution::Auto,
+            convention: opts.convention,
+        };
+        panels.push(phase_panel(
+            &spec,
+            &format!("W_s = {ws}, W_a = 0.3"),
+            "A/(W_s W_a)",
+            COLOURS[i],
+            &mut notes,
+        )?);
+    }
+    Ok(Figure {
+        name: "fig3".into(),
+        title: "Fig. 3: nonlocal transitions over (G, A/(W_s W_a)) at W_s = 0.02, 0.1, 0.5".into(),
         notes,
         panels,
         columns: 3,

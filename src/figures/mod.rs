@@ -16,7 +16,7 @@ use crate::model::Convention;
 use thiserror::Error;
 
 /// Every figure `elastica figure` knows, in the paper's order, with what it shows.
-pub const FIGURES: [(&str, &str); 10] = [
+pub const FIGURES: [(&str, &str); 11] = [
     (
         "fig1a",
         "a two-step curvature, what sensors report for five widths, the feedback for five actuation widths",
@@ -44,6 +44,10 @@ pub const FIGURES: [(&str, &str); 10] = [
     (
         "fig2c",
         "mixed-regime transitions over (G, A/W), slices at a few W",
+    ),
+    (
+        "fig3",
+        "nonlocal transitions over (G, A/(W_s W_a)) at W_s = 0.02, 0.1, 0.5",
     ),
     ("fig4b", "the morphing error landscape E(K, W) with shapes"),
     (
@@ -84,6 +88,7 @@ pub fn build(name: &str, opts: &FigureOptions) -> Result<Figure, FigureError> {
         "fig2a" => fig2::fig2a(opts),
         "fig2b" => fig2::fig2b(opts),
         "fig2c" => fig2::fig2c(opts),
+        "fig3" => fig2::fig3(opts),
         "fig4b" => fig4::fig4b(),
         "fig4c" => fig4::fig4c(),
         "sifig1" => sifig::sifig1(opts),
