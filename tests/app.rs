@@ -389,3 +389,33 @@ fn morphing_mode_answers_with_the_library_numbers() {
     assert!(e.contains("position 5"), "{e}");
     assert_eq!(h.state().morph.view.as_ref().unwrap().k, 2.0);
 }
+
+#[test]
+fn the_published_iteration_is_overlaid_and_labelled_not_an_equilibrium() {
+    use elastica::Convention;
+    let mut s = Settings::default();
+    s.x_axis = "A".into();
+    s.ranges[1] = elastica::app::SliderRange { min: 0.0, max: 1.6 };
+    s.a = 1.0;
+    s.convention = Convention::Paper;
+    s.show_replay = true;
+    s.branch_steps = 33;
+    let mut h = harness(s);
+    settle(&mut h);
+    let end = std::time::Instant::now() + Duration::from_secs(60);
+    while h.state().replay.is_empty() && std::time::Instant::now() < end {
+        h.run_steps(1);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    h.run_steps(2);
+    let replay = &h.state().replay;
+    assert_eq!(replay.len(), 33);
+    let at = |a: f64| replay.iter().find(|p| (p.value - a).abs() < 1e-9).unwrap();
+    assert!(at(0.2).converged && (at(0.2).kappa0 - at(0.2).newton_kappa0).abs() < 1e-8);
+    assert!(!at(1.0).converged && at(1.0).residual > 1.0);
+    if let Some(dir) = std::env::var_os("ELASTICA_SAVE") {
+        let img = h.render().expect("render");
+        img.save(std::path::Path::new(&dir).join("replay_window.png"))
+            .unwrap();
+    }
+}

@@ -57,6 +57,10 @@ pub struct Explorer {
     /// Set when the latest solve failed (the last good shape stays, greyed).
     pub failure: Option<String>,
     pub branch: Vec<BranchPoint>,
+    /// The replayed published iteration along the branch's path (when shown).
+    pub replay: Vec<crate::replay::ReplayPoint>,
+    replay_id: u64,
+    sent_replay: Option<(Params, SweepParam, f64, f64, usize)>,
     pub branch_param: SweepParam,
     /// The branch is complete (every point computed).
     pub branch_done: bool,
@@ -95,6 +99,9 @@ impl Explorer {
             snap: None,
             failure: None,
             branch: Vec::new(),
+            replay: Vec::new(),
+            replay_id: 0,
+            sent_replay: None,
             branch_param: SweepParam::G,
             branch_done: false,
             branch_finished: false,
@@ -165,6 +172,25 @@ impl Explorer {
                 steps,
                 resolution: res,
             });
+        }
+        let replay_key = (key_params, x, r.min, r.max, steps);
+        if self.settings.show_replay && r.max > r.min && self.sent_replay != Some(replay_key) {
+            self.sent_replay = Some(replay_key);
+            self.replay.clear();
+            self.replay_id = self.bump();
+            let values = (0..steps)
+                .map(|i| r.min + (r.max - r.min) * i as f64 / (steps - 1) as f64)
+                .collect();
+            self.worker.send(Request::Replay {
+                id: self.replay_id,
+                base: key_params,
+                param: x,
+                values,
+            });
+        }
+        if !self.settings.show_replay {
+            self.sent_replay = None;
+            self.replay.clear();
         }
     }
 
@@ -252,6 +278,7 @@ impl Explorer {
                 self.branch_done = !partial;
                 self.branch_finished = true;
             }
+            Reply::Replayed { id, points } if id == self.replay_id => self.replay = points,
             _ => {}
         }
     }
@@ -454,6 +481,31 @@ impl Explorer {
                     ui.label("solving…");
                 }
             }
+            if self.settings.show_replay {
+                let v = self.settings.get(self.branch_param);
+                let near = self
+                    .replay
+                    .iter()
+                    .min_by(|a, b| (a.value - v).abs().total_cmp(&(b.value - v).abs()));
+                ui.separator();
+                match near {
+                    Some(r) if r.converged => {
+                        ui.label(format!("published iteration at {:.3}: converged (= equilibrium)", r.value));
+                    }
+                    Some(r) => {
+                        ui.colored_label(
+                            egui::Color32::from_rgb(200, 40, 40),
+                            format!(
+                                "published iteration at {:.3}: residual {:.1e}, NOT an equilibrium (κ0 {:.3} vs {:.3})",
+                                r.value, r.residual, r.kappa0, r.newton_kappa0
+                            ),
+                        );
+                    }
+                    None => {
+                        ui.label("published iteration: computing…");
+                    }
+                }
+            }
             ui.separator();
             ui.label(format!("{:.0} fps", self.fps()));
             if let Some(n) = &self.note {
@@ -570,6 +622,10 @@ impl Explorer {
                 }
             });
         ui.add(egui::Slider::new(&mut s.branch_steps, 11..=601).text("branch points"));
+        ui.checkbox(&mut s.show_replay, "show the published iteration")
+            .on_hover_text(
+                "the fixed-point iteration the published curves appear to come from (Jacobian D² and the boundary rows, 1000 iterations, N = 32): red crosses where it does not converge — those states are not equilibria",
+            );
         ui.horizontal(|ui| {
             ui.label("colour");
             ui.radio_value(&mut s.color_by, ColorBy::Curvature, "curvature");
@@ -640,6 +696,21 @@ impl Explorer {
                                 },
                             ]
                         });
+                        let stuck: Vec<[f64; 2]> = self
+                            .replay
+                            .iter()
+                            .filter(|p| !p.converged && p.residual.is_finite())
+                            .map(|p| {
+                                [
+                                    p.value,
+                                    if obs == Observable::Kappa0 {
+                                        p.kappa0
+                                    } else {
+                                        p.tip_y
+                                    },
+                                ]
+                            })
+                            .collect();
                         let plot = BranchPlot {
                             id,
                             points: &self.branch,
@@ -647,6 +718,10 @@ impl Explorer {
                             x_label: x.name(),
                             current,
                             reference: None,
+                            not_equilibria: self
+                                .settings
+                                .show_replay
+                                .then_some(("published iteration: NOT equilibria", stuck)),
                             x_range: None,
                             size: Some(egui::vec2(w, h)),
                             interactive: true,

@@ -42,6 +42,8 @@ pub struct Settings {
     pub morph: super::morph_panel::MorphSettings,
     /// Kernel strength: the stated model or the published computation's convention.
     pub convention: Convention,
+    /// Overlay the replayed published iteration on the branch plots.
+    pub show_replay: bool,
 }
 
 impl Default for Settings {
@@ -79,6 +81,7 @@ impl Default for Settings {
             branch_steps: 121,
             morph: Default::default(),
             convention: Convention::Stated,
+            show_replay: false,
         }
     }
 }

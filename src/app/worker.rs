@@ -33,6 +33,13 @@ pub enum Request {
         steps: usize,
         resolution: Resolution,
     },
+    /// The published fixed-point iteration replayed along the branch's path.
+    Replay {
+        id: u64,
+        base: Params,
+        param: SweepParam,
+        values: Vec<f64>,
+    },
     Shutdown,
 }
 
@@ -63,6 +70,12 @@ pub enum Reply {
     BranchDone {
         id: u64,
         partial: bool,
+    },
+    /// The replay of the published iteration (its states are equilibria only where they
+    /// converged).
+    Replayed {
+        id: u64,
+        points: Vec<crate::replay::ReplayPoint>,
     },
 }
 
@@ -142,6 +155,7 @@ struct State {
     branch_param: Option<(SweepParam, Params)>,
     pending_solve: Option<Request>,
     pending_branch: Option<Request>,
+    pending_replay: Option<Request>,
     shutdown: bool,
 }
 
@@ -161,6 +175,7 @@ impl State {
             branch_param: None,
             pending_solve: None,
             pending_branch: None,
+            pending_replay: None,
             shutdown: false,
         }
     }
@@ -169,6 +184,7 @@ impl State {
         match r {
             Request::Solve { .. } => self.pending_solve = Some(r),
             Request::Branch { .. } => self.pending_branch = Some(r),
+            Request::Replay { .. } => self.pending_replay = Some(r),
             Request::Shutdown => self.shutdown = true,
         }
     }
@@ -191,7 +207,10 @@ impl State {
 
     fn run(mut self) {
         loop {
-            if self.pending_solve.is_none() && self.pending_branch.is_none() {
+            if self.pending_solve.is_none()
+                && self.pending_branch.is_none()
+                && self.pending_replay.is_none()
+            {
                 match self.requests.recv() {
                     Ok(r) => self.absorb(r),
                     Err(_) => return,
@@ -214,6 +233,18 @@ impl State {
             }) = self.pending_branch.take()
             {
                 self.serve_branch(id, base, param, (from, to, steps), resolution);
+                continue;
+            }
+            if let Some(Request::Replay {
+                id,
+                base,
+                param,
+                values,
+            }) = self.pending_replay.take()
+            {
+                let opts = crate::replay::ReplayOptions::default();
+                let points = crate::replay::replay(&base, param, &values, &opts);
+                self.reply(Reply::Replayed { id, points });
             }
         }
     }

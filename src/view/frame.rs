@@ -53,6 +53,7 @@ pub fn video_frame(ui: &mut Ui, f: &VideoFrame<'_>) {
                         x_label: f.param,
                         current,
                         reference,
+                        not_equilibria: None,
                         x_range: Some(f.x_range),
                         size: Some(vec2(left_w - 8.0, plot_h)),
                         interactive: false,

@@ -41,6 +41,9 @@ pub struct BranchPlot<'a> {
     pub current: Option<[f64; 2]>,
     /// A reference curve drawn dashed (e.g. the linear prediction).
     pub reference: Option<(&'a str, Vec<[f64; 2]>)>,
+    /// Points drawn as red crosses that are not equilibria (the replayed published
+    /// iteration where it did not converge).
+    pub not_equilibria: Option<(&'a str, Vec<[f64; 2]>)>,
     /// Keep this x-range visible (the whole path of a video).
     pub x_range: Option<(f64, f64)>,
     pub size: Option<egui::Vec2>,
@@ -152,6 +155,16 @@ pub fn branch_plot(ui: &mut Ui, plot: &BranchPlot<'_>) -> Option<f64> {
                     .radius(5.0)
                     .color(pal.fold)
                     .filled(true),
+            );
+        }
+        if let Some((name, pts)) = &plot.not_equilibria
+            && !pts.is_empty()
+        {
+            pu.points(
+                Points::new(*name, PlotPoints::from(pts.clone()))
+                    .shape(MarkerShape::Cross)
+                    .radius(5.0)
+                    .color(pal.unstable),
             );
         }
         if let Some(c) = plot.current {
