@@ -393,13 +393,15 @@ fn morphing_mode_answers_with_the_library_numbers() {
 #[test]
 fn the_published_iteration_is_overlaid_and_labelled_not_an_equilibrium() {
     use elastica::Convention;
-    let mut s = Settings::default();
-    s.x_axis = "A".into();
+    let mut s = Settings {
+        x_axis: "A".into(),
+        a: 1.0,
+        convention: Convention::Paper,
+        show_replay: true,
+        branch_steps: 33,
+        ..Default::default()
+    };
     s.ranges[1] = elastica::app::SliderRange { min: 0.0, max: 1.6 };
-    s.a = 1.0;
-    s.convention = Convention::Paper;
-    s.show_replay = true;
-    s.branch_steps = 33;
     let mut h = harness(s);
     settle(&mut h);
     let end = std::time::Instant::now() + Duration::from_secs(60);
