@@ -3,7 +3,9 @@
 //! visible PNGs, the replay against Newton, and bad names.
 
 use elastica::continuation::SweepParam;
-use elastica::figures::{Figure, FigureOptions, build};
+mod common;
+
+use elastica::figures::{Figure, FigureOptions, build, names};
 use elastica::model::linear::SineSeries;
 use elastica::morph::{MorphParams, MorphTip, Morpher, Target};
 use elastica::replay::{ReplayOptions, replay};
@@ -63,6 +65,28 @@ fn branch_figures_hold_the_solvers_numbers() {
         let s = reach(Params::global(2.5, a));
         assert!((s.kappa0 - k).abs() < 1e-8, "sifig1 α = {a}");
     }
+}
+
+#[test]
+fn kernel_and_shape_figures_hold_independent_numbers() {
+    // fig1a: S = K_s κ against an adaptive quadrature of g_w · κ (split at the step)
+    let f = build("fig1a", &stated()).unwrap();
+    let step = |s: f64| if s < 0.5 { 1.0 } else { 2.0 };
+    for [s, v] in three(series(&f, 0, "W_s = 0.05")) {
+        let g = |u: f64| common::quadrature::gauss_kernel(s - u, 0.05) * step(u);
+        let q = common::quadrature::adaptive_gk_split(&g, 0.0, 1.0, 0.5, 1e-13);
+        assert!((q - v).abs() < 1e-8, "s = {s}: {v} vs {q}");
+    }
+    // fig2b: κ0 on the A = 0.63 branch against direct solves
+    let f = build("fig2b", &stated()).unwrap();
+    for [g, k] in three(series(&f, 0, "A = 0.63")) {
+        let s = reach(Params::kernel(g, 0.63, 0.23, 0.0));
+        assert!((s.kappa0 - k).abs() < 1e-8, "fig2b G = {g}");
+    }
+    // fig4c: the fitted lines are c x^ζ through the W* markers' range
+    let f = build("fig4c", &stated()).unwrap();
+    let pts = series(&f, 0, "G = 1");
+    assert!(pts.len() >= 30 && pts.iter().all(|p| p[0] > 0.0 && p[1] > 0.0));
 }
 
 #[test]
@@ -169,6 +193,21 @@ fn the_paper_convention_is_the_stated_model_with_rescaled_kernels() {
         // and it is a different model: the stated solution at A itself differs
         let plain = solver.reach(&Params::kernel(g, a, ws, wa)).unwrap().0;
         assert!((plain.kappa0 - p.kappa0).abs() > 1e-3);
+    }
+}
+
+#[test]
+fn every_figure_draws_a_png_with_content() {
+    for name in names() {
+        let f = build(name, &stated()).unwrap();
+        assert!(
+            f.csv().lines().filter(|l| !l.starts_with('#')).count() > 10,
+            "{name}"
+        );
+        let png = elastica::render::figure_png(&f, 800, 450).unwrap();
+        let img = image::load_from_memory(&png).unwrap().to_rgba8();
+        let colours: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+        assert!(colours.len() > 30, "{name}: {} colours", colours.len());
     }
 }
 

@@ -141,8 +141,10 @@ fn si_video_3_frames_show_what_the_solver_says() {
     assert!(!report.interrupted);
     // data.csv equals independent solves
     let csv = std::fs::read_to_string(dir.join("data.csv")).unwrap();
+    assert!(csv.starts_with("# kernel convention: stated\n"));
     let rows: Vec<Vec<String>> = csv
         .lines()
+        .filter(|l| !l.starts_with('#'))
         .skip(1)
         .map(|l| l.split(',').map(String::from).collect())
         .collect();

@@ -8,7 +8,7 @@ use crate::model::{Convention, Params, Regime, Resolution, TipBc};
 use crate::output::write_atomic;
 use crate::view::{
     BranchPlot, ColorBy, Observable, Palette, RodStyle, ShapeView, VideoFrame, branch_plot,
-    draw_rod, profiles_plot, video_frame,
+    draw_rod_with, profiles_plot, video_frame,
 };
 use egui::{Key, RichText, Ui};
 use std::collections::VecDeque;
@@ -659,11 +659,32 @@ impl Explorer {
             greyed: self.failure.is_some(),
             ..RodStyle::default()
         };
-        draw_rod(
+        // the replayed published state at the current value, where it is not an equilibrium
+        let v = self.settings.get(self.branch_param);
+        let replayed = self
+            .settings
+            .show_replay
+            .then(|| {
+                self.replay
+                    .iter()
+                    .min_by(|a, b| (a.value - v).abs().total_cmp(&(b.value - v).abs()))
+            })
+            .flatten()
+            .filter(|r| !r.converged && r.residual.is_finite());
+        let label = replayed.map(|r| {
+            format!(
+                "published iteration: not an equilibrium (residual {:.1e})",
+                r.residual
+            )
+        });
+        draw_rod_with(
             ui,
             Some(egui::vec2(total.x, rod_h)),
             self.shape.as_ref(),
             self.ghost.as_ref(),
+            replayed
+                .zip(label.as_deref())
+                .map(|(r, l)| (r.shape.as_slice(), l)),
             &style,
         );
         ui.horizontal(|ui| {

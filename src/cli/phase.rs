@@ -99,6 +99,8 @@ pub fn run(args: &PhaseArgs) -> Result<()> {
     let lines = spec.run(&|| bar.inc(1))?;
     bar.finish_and_clear();
     let (transitions, summary) = phase_csv(&spec, &lines);
+    let head = format!("# kernel convention: {}\n", spec.convention);
+    let (transitions, summary) = (head.clone() + &transitions, head + &summary);
     write_atomic(&args.out, transitions.as_bytes())?;
     write_atomic(&lines_path, summary.as_bytes())?;
     let count: usize = lines.iter().map(|l| l.transitions.len()).sum();

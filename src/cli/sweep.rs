@@ -100,8 +100,13 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             &mut |_, _| {},
         )?
     };
+    let csv = format!(
+        "# kernel convention: {}\n{}",
+        base.convention,
+        branch.to_csv()
+    );
     if let Some(path) = &args.csv {
-        write_atomic(path, branch.to_csv().as_bytes())?;
+        write_atomic(path, csv.as_bytes())?;
     }
     if args.json {
         say!("{}", serde_json::to_string(&branch)?);
@@ -162,7 +167,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if let Some(path) = &args.csv {
         say!("branch written to {}", path.display());
     } else {
-        say_raw!("{}", branch.to_csv());
+        say_raw!("{csv}");
     }
     Ok(())
 }

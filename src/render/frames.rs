@@ -224,8 +224,8 @@ pub(crate) fn encode_gif(frames: &[RgbaImage], fps: u32) -> Result<Vec<u8>> {
 /// One row per frame: the swept value and what the solver found there.
 pub fn data_csv(scenario: &Scenario, points: &[BranchPoint]) -> String {
     let mut out = format!(
-        "frame,{},kappa0,tip_y,tip_x,converged,jump,unstable,kind,N,resolved,self_intersecting\n",
-        scenario.label
+        "# kernel convention: {}\nframe,{},kappa0,tip_y,tip_x,converged,jump,unstable,kind,N,resolved,self_intersecting\n",
+        scenario.base.convention, scenario.label
     );
     for (i, p) in points.iter().enumerate() {
         let unstable = p

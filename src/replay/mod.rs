@@ -50,6 +50,9 @@ pub struct ReplayPoint {
     pub newton_tip_y: f64,
     pub newton_residual: f64,
     pub newton_converged: bool,
+    /// The replayed centreline (x, y) at 101 equal steps of s, for drawing.
+    #[serde(skip)]
+    pub shape: Vec<[f64; 2]>,
 }
 
 /// Replays the sweep of `param` through `values` from the straight rod.
@@ -119,7 +122,16 @@ pub fn replay(
         let grid = &op.grid;
         let kappa0 = grid.derivative(&state)[0];
         let sines: Vec<f64> = state.iter().map(|t| t.sin()).collect();
-        let tip_y = grid.cumulative(&sines)[n];
+        let cy = grid.cumulative(&sines);
+        let tip_y = cy[n];
+        let cosines: Vec<f64> = state.iter().map(|t| t.cos()).collect();
+        let cx = grid.cumulative(&cosines);
+        let shape = (0..=100)
+            .map(|i| {
+                let t = i as f64 / 100.0;
+                [grid.interpolate(&cx, t), grid.interpolate(&cy, t)]
+            })
+            .collect();
         let eq = match &last_newton {
             Some(prev) => newton.solve(&p, Some(prev)),
             None => newton.reach(&p).map(|(s, _)| s),
@@ -146,6 +158,7 @@ pub fn replay(
             newton_tip_y: ny,
             newton_residual: nr,
             newton_converged: nc,
+            shape,
         });
     }
     out

@@ -18,5 +18,5 @@ pub use morph::{
     HeatMap, LandscapeView, MorphFrame, MorphView, heat_map, morph_frame, morph_shapes,
 };
 pub use plots::{BranchPlot, Observable, branch_plot, profiles_plot};
-pub use rod::{ColorBy, RodStyle, draw_rod};
+pub use rod::{ColorBy, RodStyle, draw_rod, draw_rod_with};
 pub use shape::ShapeView;

@@ -54,6 +54,19 @@ pub fn draw_rod(
     ghost: Option<&ShapeView>,
     style: &RodStyle,
 ) {
+    draw_rod_with(ui, size, shape, ghost, None, style);
+}
+
+/// [`draw_rod`] with a labelled overlay centreline (x, y points) drawn dashed in red — a
+/// state that is not an equilibrium, such as the replayed published iteration.
+pub fn draw_rod_with(
+    ui: &mut Ui,
+    size: Option<Vec2>,
+    shape: Option<&ShapeView>,
+    ghost: Option<&ShapeView>,
+    overlay: Option<(&[[f64; 2]], &str)>,
+    style: &RodStyle,
+) {
     let size = size.unwrap_or_else(|| ui.available_size());
     let (response, painter) = ui.allocate_painter(size, Sense::hover());
     let rect = response.rect;
@@ -111,6 +124,21 @@ pub fn draw_rod(
             pts,
             Stroke::new(style.thickness * 0.6, faint.gamma_multiply(0.5)),
         ));
+    }
+    if let Some((pts, label)) = overlay
+        && pts.len() >= 2
+    {
+        let screen: Vec<Pos2> = pts.iter().map(|p| to_screen(p[0], p[1])).collect();
+        let red = style.palette.unstable;
+        painter.extend(Shape::dashed_line(&screen, Stroke::new(2.0, red), 8.0, 5.0));
+        let end = screen[screen.len() - 1];
+        painter.text(
+            end + vec2(8.0, 0.0),
+            Align2::LEFT_CENTER,
+            label,
+            FontId::proportional(13.0),
+            red,
+        );
     }
     let Some(shape) = shape else {
         painter.text(
