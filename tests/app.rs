@@ -421,3 +421,29 @@ fn the_published_iteration_is_overlaid_and_labelled_not_an_equilibrium() {
             .unwrap();
     }
 }
+
+#[test]
+fn switching_the_kernel_convention_changes_the_live_state() {
+    use elastica::Convention;
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    let stated = h.state().shape.as_ref().unwrap().kappa0;
+    h.state_mut().settings.convention = Convention::Paper;
+    settle(&mut h);
+    let shape = h.state().shape.clone().unwrap();
+    assert_eq!(shape.params.convention, Convention::Paper);
+    let expected = Solver::new(Resolution::Fixed(64))
+        .reach(&Params::kernel(8.0, 1.5, 0.22, 0.0).with_convention(Convention::Paper))
+        .unwrap()
+        .0;
+    assert!(
+        (shape.kappa0 - expected.kappa0).abs() < 1e-9,
+        "{} vs {}",
+        shape.kappa0,
+        expected.kappa0
+    );
+    assert!((shape.kappa0 - stated).abs() > 1e-3);
+    // the branch is the paper model's too
+    let b = &h.state().branch;
+    assert!(!b.is_empty());
+}

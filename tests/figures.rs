@@ -90,6 +90,28 @@ fn kernel_and_shape_figures_hold_independent_numbers() {
 }
 
 #[test]
+fn paper_convention_figures_hold_the_paper_solvers_numbers() {
+    let paper = FigureOptions {
+        convention: Convention::Paper,
+    };
+    let f = build("fig1c", &paper).unwrap();
+    for [g, k] in three(series(&f, 0, "nonlinear, A = 1")) {
+        let s = reach(Params::kernel(g, 1.0, 0.2, 0.0).with_convention(Convention::Paper));
+        assert!((s.kappa0 - k).abs() < 1e-8, "fig1c paper G = {g}");
+    }
+    let c = 2.0 * (2.0 * std::f64::consts::PI).sqrt() * 0.2;
+    let k1 = SineSeries::solve(1.0, c, 0.2, 40).kappa0();
+    for [g, k] in three(series(&f, 0, "linear, A = 1")) {
+        assert!((g * k1 - k).abs() < 1e-10);
+    }
+    assert!(
+        f.notes
+            .iter()
+            .any(|n| n.contains("kernel convention: paper"))
+    );
+}
+
+#[test]
 fn linear_figures_hold_the_series_numbers() {
     let f = build("fig1b", &stated()).unwrap();
     let nonlinear = series(&f, 0, "nonlinear, A = 0.01");
@@ -271,6 +293,16 @@ fn the_replay_converges_where_the_iteration_contracts_and_not_beyond() {
     assert!(!bad.converged && bad.residual > 1.0, "{}", bad.residual);
     assert!(bad.newton_converged && bad.newton_residual < 1e-9);
     assert!(bad.contraction.unwrap() > 1.0, "{:?}", bad.contraction);
+    assert_eq!(bad.iterations, ReplayOptions::default().iterations);
+    // at the equilibrium itself: below 1 where the iteration converges, above 1 (it cannot
+    // reach the equilibrium however long it runs) at A = 1
+    assert!(ok.contraction_at_equilibrium.unwrap() < 1.0);
+    assert!(bad.contraction_at_equilibrium.unwrap() > 1.0);
+    for p in &pts {
+        if p.contraction_at_equilibrium.unwrap() > 1.0 {
+            assert!(!p.converged, "A = {}", p.value);
+        }
+    }
     // the replayed state is far from the equilibrium (what was plotted)
     assert!((bad.kappa0 - bad.newton_kappa0).abs() > 0.5);
 }

@@ -624,7 +624,7 @@ impl Explorer {
         ui.add(egui::Slider::new(&mut s.branch_steps, 11..=601).text("branch points"));
         ui.checkbox(&mut s.show_replay, "show the published iteration")
             .on_hover_text(
-                "the fixed-point iteration the published curves appear to come from (Jacobian D² and the boundary rows, 1000 iterations, N = 32): red crosses where it does not converge — those states are not equilibria",
+                "the fixed-point iteration the published curves appear to come from (Jacobian D² and the boundary rows, 1000 iterations, N = 32, paper kernel convention whatever the switch above says): red crosses where it does not converge — those states are not equilibria",
             );
         ui.horizontal(|ui| {
             ui.label("colour");
@@ -797,13 +797,14 @@ impl Explorer {
             s.n.to_string()
         };
         format!(
-            "title = \"{} regime: {} from {} to {}\"\nregime = \"{}\"\nbc = \"{}\"\nresolution = {res}\n\n[params]\nG = {:?}\nA = {:?}\nWs = {:?}\nWa = {:?}\nalpha = {:?}\n\n[sweep]\nparam = \"{}\"\nfrom = {:?}\nto = {:?}\nframes = 100\n\n[frame]\ncolor_by = \"{}\"\n",
+            "title = \"{} regime: {} from {} to {}\"\nregime = \"{}\"\nbc = \"{}\"\nconvention = \"{}\"\nresolution = {res}\n\n[params]\nG = {:?}\nA = {:?}\nWs = {:?}\nWa = {:?}\nalpha = {:?}\n\n[sweep]\nparam = \"{}\"\nfrom = {:?}\nto = {:?}\nframes = 100\n\n[frame]\ncolor_by = \"{}\"\n",
             s.regime,
             x,
             r.min,
             r.max,
             s.regime,
             s.bc,
+            s.convention,
             p.g,
             p.a,
             p.ws,

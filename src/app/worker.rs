@@ -242,7 +242,9 @@ impl State {
                 values,
             }) = self.pending_replay.take()
             {
+                // the published iteration ran with the paper's kernel normalisation
                 let opts = crate::replay::ReplayOptions::default();
+                let base = base.with_convention(crate::model::Convention::Paper);
                 let points = crate::replay::replay(&base, param, &values, &opts);
                 self.reply(Reply::Replayed { id, points });
             }
@@ -334,7 +336,9 @@ impl State {
             .into_iter()
             .filter(|p| p.get(&from).to_bits() != p.get(params).to_bits())
             .collect();
-        let same_model = from.global == params.global && from.bc == params.bc;
+        let same_model = from.global == params.global
+            && from.bc == params.bc
+            && from.convention == params.convention;
         if !same_model || from.regime() != params.regime() {
             return None;
         }

@@ -42,9 +42,11 @@ pub struct ReplayPoint {
     pub residual: f64,
     pub converged: bool,
     pub iterations: usize,
-    /// Spectral radius of I − J₀⁻¹J at the replayed state (> 1: the iteration cannot
-    /// converge there).
+    /// Spectral radius of I − J₀⁻¹J at the replayed state.
     pub contraction: Option<f64>,
+    /// The same at the Newton equilibrium (on the replay grid): > 1 means the iteration
+    /// cannot converge to that equilibrium however long it runs.
+    pub contraction_at_equilibrium: Option<f64>,
     /// The Newton equilibrium at the same parameters (continued along the sweep).
     pub newton_kappa0: f64,
     pub newton_tip_y: f64,
@@ -103,9 +105,9 @@ pub fn replay(
         }
         let residual = inf_norm(&r);
         converged |= residual < opts.tol;
-        let contraction = residual.is_finite().then(|| {
+        let rho = |at: &[f64], lu: &mut Lu| -> Option<f64> {
             // M = I − J₀⁻¹ J, column by column
-            let j = sys.jacobian(&state);
+            let j = sys.jacobian(at);
             let dim = n + 1;
             let mut m = Mat::<f64>::zeros(dim, dim);
             for c in 0..dim {
@@ -118,7 +120,12 @@ pub fn replay(
             m.eigenvalues()
                 .ok()
                 .map(|e| e.iter().map(|z| z.re.hypot(z.im)).fold(0.0, f64::max))
-        });
+        };
+        let contraction = if residual.is_finite() {
+            rho(&state, &mut lu)
+        } else {
+            None
+        };
         let grid = &op.grid;
         let kappa0 = grid.derivative(&state)[0];
         let sines: Vec<f64> = state.iter().map(|t| t.sin()).collect();
@@ -140,6 +147,15 @@ pub fn replay(
             Ok(s) => (s.kappa0, s.tip_y, s.residual, true),
             Err(_) => (f64::NAN, f64::NAN, f64::NAN, false),
         };
+        let contraction_at_equilibrium = eq.as_ref().ok().and_then(|s| {
+            let on_grid: Vec<f64> = op
+                .grid
+                .nodes()
+                .iter()
+                .map(|&t| crate::spectral::lobatto_interpolate(&s.s, &s.theta, t))
+                .collect();
+            rho(&on_grid, &mut lu)
+        });
         if let Ok(s) = eq {
             last_newton = Some(s);
         }
@@ -153,7 +169,8 @@ pub fn replay(
             residual,
             converged,
             iterations: used,
-            contraction: contraction.flatten(),
+            contraction,
+            contraction_at_equilibrium,
             newton_kappa0: nk,
             newton_tip_y: ny,
             newton_residual: nr,
@@ -176,7 +193,7 @@ pub fn replay_csv(
          {} iterations on N = {}, warm-started from the last converged state; kernel convention {}\n\
          # replay_* columns are NOT equilibria unless replay_converged; newton_* are the equilibria\n\
          # G = {}, A = {}, Ws = {}, Wa = {} (the swept {} varies)\n\
-         {},replay_kappa0,replay_tip_y,replay_residual,replay_converged,replay_iterations,contraction,newton_kappa0,newton_tip_y,newton_residual,newton_converged\n",
+         {},replay_kappa0,replay_tip_y,replay_residual,replay_converged,replay_iterations,contraction,contraction_at_equilibrium,newton_kappa0,newton_tip_y,newton_residual,newton_converged\n",
         opts.iterations,
         opts.n,
         base.convention,
@@ -189,8 +206,12 @@ pub fn replay_csv(
     );
     for p in points {
         let c = p.contraction.map(|c| format!("{c:.6}")).unwrap_or_default();
+        let ce = p
+            .contraction_at_equilibrium
+            .map(|c| format!("{c:.6}"))
+            .unwrap_or_default();
         out += &format!(
-            "{},{:.12},{:.12},{:.6e},{},{},{c},{:.12},{:.12},{:.3e},{}\n",
+            "{},{:.12},{:.12},{:.6e},{},{},{c},{ce},{:.12},{:.12},{:.3e},{}\n",
             p.value,
             p.kappa0,
             p.tip_y,

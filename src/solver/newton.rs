@@ -229,8 +229,12 @@ impl<'a> System<'a> {
 }
 
 pub(crate) fn inf_norm(v: &[f64]) -> f64 {
-    v.iter().fold(
-        0.0f64,
-        |m, x| if x.is_nan() { f64::NAN } else { m.max(x.abs()) },
-    )
+    // NaN.max(x) is x: once a NaN is seen it must stay
+    v.iter().fold(0.0f64, |m, x| {
+        if m.is_nan() || x.is_nan() {
+            f64::NAN
+        } else {
+            m.max(x.abs())
+        }
+    })
 }
