@@ -447,3 +447,35 @@ fn switching_the_kernel_convention_changes_the_live_state() {
     let b = &h.state().branch;
     assert!(!b.is_empty());
 }
+
+#[test]
+fn presets_and_scenarios_open_the_window_where_they_say() {
+    let bin = env!("CARGO_BIN_EXE_elastica");
+    let out = std::process::Command::new(bin)
+        .arg("--list-presets")
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), elastica::app::builtin_presets().len());
+    assert!(lines.iter().all(|l| l.split('\t').count() == 2), "{text}");
+    assert!(lines.iter().any(|l| l.starts_with("snap-and-hysteresis\t")));
+    let bad = std::process::Command::new(bin)
+        .args(["--preset", "nope"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("si-video-3"), "{err}");
+    // a branch scenario sets the sliders, the x-axis and its range
+    let sc = elastica::render::Scenario::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/si-video-3.toml"
+    )))
+    .unwrap();
+    let s = Settings::from_scenario(&sc);
+    assert_eq!(s.x_axis, "A");
+    assert_eq!((s.ranges[1].min, s.ranges[1].max), (0.0, 1.6));
+    assert_eq!((s.g, s.ws, s.a), (8.0, 0.22, 0.0));
+    assert!(!s.auto_n && s.n == 64);
+    assert_eq!(s.params().regime(), Regime::Mixed);
+}

@@ -930,7 +930,12 @@ impl eframe::App for App {
 }
 
 /// Opens the window (blocks until it closes).
-pub fn run_window(autopilot: Option<Autopilot>, fresh: bool, mode: Mode) -> anyhow::Result<()> {
+pub fn run_window(
+    autopilot: Option<Autopilot>,
+    fresh: bool,
+    mode: Mode,
+    initial: Option<Settings>,
+) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Wgpu,
         viewport: egui::ViewportBuilder::default()
@@ -944,7 +949,9 @@ pub fn run_window(autopilot: Option<Autopilot>, fresh: bool, mode: Mode) -> anyh
         "elastica",
         options,
         Box::new(move |cc| {
-            let settings = if fresh || autopilot.is_some() {
+            let settings = if let Some(s) = initial {
+                s
+            } else if fresh || autopilot.is_some() {
                 Settings::default()
             } else {
                 cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY)).unwrap_or_default()

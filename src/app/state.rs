@@ -190,9 +190,53 @@ impl Settings {
     }
 }
 
+impl Settings {
+    /// The window's settings for a branch scenario: its regime, parameters, tip, kernel
+    /// convention and resolution, with the swept parameter on the x-axis over its path.
+    pub fn from_scenario(sc: &crate::render::Scenario) -> Self {
+        let p = &sc.base;
+        let mut s = Settings {
+            regime: p.regime(),
+            g: p.g,
+            a: p.a,
+            ws: p.ws,
+            wa: p.wa,
+            alpha: p.alpha,
+            bc: p.bc,
+            convention: p.convention,
+            x_axis: sc.param.name().to_string(),
+            color_by: sc.color_by,
+            ..Settings::default()
+        };
+        match sc.resolution {
+            Resolution::Auto => s.auto_n = true,
+            Resolution::Fixed(n) => {
+                s.auto_n = false;
+                s.n = n;
+            }
+        }
+        let (lo, hi) = sc
+            .values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let i = Self::range_index(sc.param);
+        if hi > lo {
+            s.ranges[i] = SliderRange { min: lo, max: hi };
+        }
+        s.set(sc.param, sc.values[0]);
+        s.enforce_regime();
+        s
+    }
+}
+
 /// A named starting point from `assets/presets/*.toml`.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Preset {
+    /// The file stem, what `elastica --preset` takes (e.g. `snap-and-hysteresis`).
+    #[serde(skip)]
+    pub id: String,
     pub name: String,
     #[serde(default)]
     pub description: String,
@@ -202,20 +246,33 @@ pub struct Preset {
 /// The presets shipped with the program (the files are compiled in, so the binary works
 /// from any folder).
 pub fn builtin_presets() -> Vec<Preset> {
+    macro_rules! preset {
+        ($stem:literal) => {
+            (
+                $stem,
+                include_str!(concat!("../../assets/presets/", $stem, ".toml")),
+            )
+        };
+    }
     let files = [
-        include_str!("../../assets/presets/passive-sag.toml"),
-        include_str!("../../assets/presets/straightened.toml"),
-        include_str!("../../assets/presets/curled-up.toml"),
-        include_str!("../../assets/presets/snap-and-hysteresis.toml"),
-        include_str!("../../assets/presets/fig2a.toml"),
-        include_str!("../../assets/presets/fig2b.toml"),
-        include_str!("../../assets/presets/si-video-1.toml"),
-        include_str!("../../assets/presets/si-video-2.toml"),
-        include_str!("../../assets/presets/si-video-3.toml"),
+        preset!("passive-sag"),
+        preset!("straightened"),
+        preset!("curled-up"),
+        preset!("snap-and-hysteresis"),
+        preset!("fig2a"),
+        preset!("fig2b"),
+        preset!("si-video-1"),
+        preset!("si-video-2"),
+        preset!("si-video-3"),
     ];
     files
         .iter()
-        .filter_map(|t| toml::from_str(t).ok())
+        .filter_map(|(stem, t)| {
+            toml::from_str::<Preset>(t).ok().map(|mut p| {
+                p.id = stem.to_string();
+                p
+            })
+        })
         .collect()
 }
 

@@ -46,6 +46,16 @@ pub struct Cli {
     /// (window) Open in the shape-morphing mode (paper Fig. 4).
     #[arg(long)]
     pub morphing: bool,
+    /// (window) Open on a preset (see --list-presets).
+    #[arg(long, conflicts_with = "scenario")]
+    pub preset: Option<String>,
+    /// (window) Open on a scenario file (a branch scenario sets the sliders and the
+    /// x-axis; a morphing scenario opens the morphing mode at its first point).
+    #[arg(long)]
+    pub scenario: Option<std::path::PathBuf>,
+    /// Print the presets, one per line: name, a tab, its description.
+    #[arg(long)]
+    pub list_presets: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -172,12 +182,57 @@ pub fn run(cli: Cli) -> Result<()> {
                 frames,
                 screenshot: cli.screenshot.clone(),
             });
-            let mode = if cli.morphing {
+            if cli.list_presets {
+                for p in crate::app::builtin_presets() {
+                    say!("{}\t{}: {}", p.id, p.name, p.description);
+                }
+                return Ok(());
+            }
+            let mut mode = if cli.morphing {
                 crate::app::Mode::Morphing
             } else {
                 crate::app::Mode::SelfWeight
             };
-            crate::app::run_window(autopilot, cli.fresh, mode)
+            let initial = window_start(&cli, &mut mode)?;
+            crate::app::run_window(autopilot, cli.fresh, mode, initial)
         }
     }
+}
+
+/// The settings `--preset` or `--scenario` open the window with (None: saved or default).
+fn window_start(cli: &Cli, mode: &mut crate::app::Mode) -> Result<Option<crate::app::Settings>> {
+    if let Some(name) = &cli.preset {
+        let presets = crate::app::builtin_presets();
+        let Some(p) = presets.iter().find(|p| &p.id == name || &p.name == name) else {
+            let valid: Vec<&str> = presets.iter().map(|p| p.id.as_str()).collect();
+            anyhow::bail!("unknown preset {name:?}; valid: {}", valid.join(", "));
+        };
+        let mut s = p.settings.clone();
+        s.enforce_regime();
+        return Ok(Some(s));
+    }
+    let Some(path) = &cli.scenario else {
+        return Ok(None);
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("cannot read scenario {}: {e}", path.display()))?;
+    let file = path.display().to_string();
+    if crate::render::is_morph_scenario(&text) {
+        let sc = crate::render::MorphScenario::parse(&file, &text)?;
+        let mut s = crate::app::Settings::default();
+        let [k, w] = sc.path[0];
+        s.morph.g = sc.landscape.g;
+        s.morph.k = k;
+        s.morph.w = w;
+        s.morph.target = sc.target.to_string();
+        s.morph.pinned = sc.landscape.tip == crate::morph::MorphTip::Pinned;
+        if let Some(wa) = sc.landscape.wa {
+            s.morph.link_wa = false;
+            s.morph.wa = wa;
+        }
+        *mode = crate::app::Mode::Morphing;
+        return Ok(Some(s));
+    }
+    let sc = crate::render::Scenario::parse(&file, &text)?;
+    Ok(Some(crate::app::Settings::from_scenario(&sc)))
 }
