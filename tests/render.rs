@@ -102,6 +102,7 @@ fn one_frame(rod: RodStyle) -> RgbaImage {
         ghost: None,
         tip_reference: None,
         x_range: (0.0, 1.6),
+        y_ranges: None,
         rod,
     };
     Offscreen::new(640, 360)
@@ -275,4 +276,60 @@ fn shipped_scenarios_parse_and_malformed_ones_name_key_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("bad.toml: line"), "{e}");
+}
+
+/// Pixels of the branch colour (tab10 blue) in the plots' half of a frame.
+fn branch_pixels(img: &RgbaImage) -> usize {
+    img.enumerate_pixels()
+        .filter(|(x, _, p)| {
+            let [r, g, b, _] = p.0;
+            *x < img.width() / 2
+                && (r as i32 - 31).abs() < 20
+                && (g as i32 - 119).abs() < 20
+                && (b as i32 - 180).abs() < 20
+        })
+        .count()
+}
+
+#[test]
+fn frames_show_the_whole_branch_on_fixed_axes_unless_progressive() {
+    let whole = scenario();
+    assert!(whole.whole_branch);
+    let dir = temp("whole");
+    render(&whole, &settings(&dir), None).unwrap();
+    let (f0, f32_) = (load(&dir, 0), load(&dir, 32));
+    let (a, b) = (branch_pixels(&f0) as f64, branch_pixels(&f32_) as f64);
+    assert!(
+        a > 200.0 && (a - b).abs() < 0.15 * b,
+        "whole branch in frame 0: {a} vs {b}"
+    );
+    // the marker still travels
+    assert!(marker(&f32_).unwrap().0 > marker(&f0).unwrap().0 + 50.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+    // progressive: the curve grows
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/si-video-3.toml"
+    ))
+    .unwrap()
+    .replace(
+        "frames = 33",
+        "frames = 33\n\n[frame]\nplot = \"progressive\"",
+    );
+    let prog = Scenario::parse("p.toml", &text).unwrap();
+    assert!(!prog.whole_branch);
+    let dir = temp("progressive");
+    render(&prog, &settings(&dir), None).unwrap();
+    let (p0, p32) = (
+        branch_pixels(&load(&dir, 0)),
+        branch_pixels(&load(&dir, 32)),
+    );
+    assert!(
+        (p0 as f64) < 0.3 * p32 as f64,
+        "progressive frame 0: {p0} vs {p32}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e =
+        Scenario::parse("p.toml", &text.replace("\"progressive\"", "\"sideways\"")).unwrap_err();
+    assert!(e.to_string().contains("plot"), "{e}");
 }

@@ -744,6 +744,7 @@ impl Explorer {
                                 .show_replay
                                 .then_some(("published iteration: NOT equilibria", stuck)),
                             x_range: None,
+                            y_range: None,
                             size: Some(egui::vec2(w, h)),
                             interactive: true,
                             palette: Palette::default(),
@@ -852,6 +853,7 @@ impl Explorer {
                 ghost: None,
                 tip_reference: None,
                 x_range: (r.min, r.max),
+                y_ranges: None,
                 rod: style,
             };
             let result = crate::render::Offscreen::new(1600, 900)

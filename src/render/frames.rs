@@ -122,7 +122,32 @@ pub fn render(
         ..RodStyle::default()
     };
     let mut interrupted = false;
-    for (index, (pt, shape)) in rx.iter().enumerate() {
+    // whole-branch mode: the branch first (the worker streams it), then the frames with a
+    // marker travelling along it on fixed axes
+    let all: Option<Vec<Item>> = scenario.whole_branch.then(|| rx.iter().collect());
+    let y_ranges = all.as_ref().map(|items| {
+        let range = |f: fn(&BranchPoint) -> f64| {
+            let (lo, hi) = items
+                .iter()
+                .filter(|(p, _)| p.converged)
+                .map(|(p, _)| f(p))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+            let pad = 0.05 * (hi - lo).max(1e-9);
+            (lo - pad, hi + pad)
+        };
+        [range(|p| p.kappa0), range(|p| p.tip_y)]
+    });
+    let whole: Vec<BranchPoint> = all
+        .as_ref()
+        .map(|items| items.iter().map(|(p, _)| p.clone()).collect())
+        .unwrap_or_default();
+    let stream: Box<dyn Iterator<Item = Item>> = match all {
+        Some(items) => Box::new(items.into_iter()),
+        None => Box::new(rx.iter()),
+    };
+    for (index, (pt, shape)) in stream.enumerate() {
         if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
             interrupted = true;
             break;
@@ -142,15 +167,21 @@ pub fn render(
             last_shape = Some(s);
         }
         points.push(pt);
+        let shown: &[BranchPoint] = if scenario.whole_branch {
+            &whole
+        } else {
+            &points
+        };
         let frame = VideoFrame {
             title: &scenario.title,
             param: &scenario.label,
-            points: &points,
+            points: shown,
             current: points.last(),
             shape: last_shape.as_ref(),
             ghost: ghost.as_ref().map(|(g, _)| g),
             tip_reference: reference.clone(),
             x_range,
+            y_ranges,
             rod: RodStyle { greyed, ..style },
         };
         let image = target.render(|ui| video_frame(ui, &frame))?;

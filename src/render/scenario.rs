@@ -73,6 +73,9 @@ struct FrameSpec {
     reference: Option<String>,
     /// Axis label for the swept parameter (e.g. "G_eff").
     label: Option<String>,
+    /// "whole" (default: the whole branch from the first frame, a marker travelling along
+    /// it, fixed axes) or "progressive" (the curve grows frame by frame).
+    plot: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -106,6 +109,8 @@ pub struct Scenario {
     pub color_by: ColorBy,
     pub linear_reference: bool,
     pub label: String,
+    /// Draw the whole branch from the first frame (else it grows frame by frame).
+    pub whole_branch: bool,
 }
 
 /// Most frames a scenario may ask for.
@@ -283,7 +288,18 @@ impl Scenario {
                 ));
             }
         };
+        let whole_branch = match frame.as_ref().and_then(|f| f.plot.as_deref()) {
+            None | Some("whole") => true,
+            Some("progressive") => false,
+            Some(other) => {
+                return Err(bad(
+                    "plot",
+                    format!("must be \"whole\" or \"progressive\", got {other:?}"),
+                ));
+            }
+        };
         Ok(Self {
+            whole_branch,
             title: spec
                 .title
                 .unwrap_or_else(|| format!("{} sweep in {}", base.regime(), param)),

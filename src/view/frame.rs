@@ -20,6 +20,8 @@ pub struct VideoFrame<'a> {
     /// Dashed reference for ỹ(1) (e.g. the linear prediction), if any.
     pub tip_reference: Option<Vec<[f64; 2]>>,
     pub x_range: (f64, f64),
+    /// Fixed y-ranges of the κ0 and ỹ(1) plots (the whole branch's), if any.
+    pub y_ranges: Option<[(f64, f64); 2]>,
     pub rod: RodStyle,
 }
 
@@ -32,10 +34,13 @@ pub fn video_frame(ui: &mut Ui, f: &VideoFrame<'_>) {
         ui.vertical(|ui| {
             ui.set_width(left_w);
             ui.label(egui::RichText::new(f.title).strong());
-            for (id, obs) in [
+            for (k, (id, obs)) in [
                 ("frame_kappa0", Observable::Kappa0),
                 ("frame_tip_y", Observable::TipY),
-            ] {
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 let current = f
                     .current
                     .filter(|p| p.converged)
@@ -55,6 +60,7 @@ pub fn video_frame(ui: &mut Ui, f: &VideoFrame<'_>) {
                         reference,
                         not_equilibria: None,
                         x_range: Some(f.x_range),
+                        y_range: f.y_ranges.map(|r| r[k]),
                         size: Some(vec2(left_w - 8.0, plot_h)),
                         interactive: false,
                         palette: f.rod.palette,

@@ -46,6 +46,8 @@ pub struct BranchPlot<'a> {
     pub not_equilibria: Option<(&'a str, Vec<[f64; 2]>)>,
     /// Keep this x-range visible (the whole path of a video).
     pub x_range: Option<(f64, f64)>,
+    /// Keep this y-range visible (fixed axes across the frames of a video).
+    pub y_range: Option<(f64, f64)>,
     pub size: Option<egui::Vec2>,
     pub interactive: bool,
     pub palette: Palette,
@@ -69,6 +71,60 @@ fn segment(prev: &BranchPoint, p: &BranchPoint) -> Segment {
     }
 }
 
+/// The corner of the plot whose quarter holds the fewest branch points (and not the
+/// current marker), so that the legend hides neither the curve nor the marker.
+fn emptiest_corner(plot: &BranchPlot<'_>) -> egui_plot::Corner {
+    use egui_plot::Corner;
+    let pts: Vec<[f64; 2]> = plot
+        .points
+        .iter()
+        .filter(|p| p.converged)
+        .map(|p| [p.value, plot.observable.of(p)])
+        .chain(plot.current)
+        .collect();
+    let bounds = |i: usize, fixed: Option<(f64, f64)>| {
+        let (lo, hi) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p[i]), b.max(p[i]))
+            });
+        match fixed {
+            Some((a, b)) => (lo.min(a), hi.max(b)),
+            None => (lo, hi),
+        }
+    };
+    let ((x0, x1), (y0, y1)) = (bounds(0, plot.x_range), bounds(1, plot.y_range));
+    if !(x1 > x0 && y1 > y0) {
+        return Corner::RightTop;
+    }
+    let count = |right: bool, top: bool| {
+        pts.iter()
+            .filter(|p| {
+                let u = (p[0] - x0) / (x1 - x0);
+                let v = (p[1] - y0) / (y1 - y0);
+                (if right { u > 0.6 } else { u < 0.4 }) && (if top { v > 0.6 } else { v < 0.4 })
+            })
+            .count()
+            + plot
+                .current
+                .filter(|c| {
+                    let u = (c[0] - x0) / (x1 - x0);
+                    let v = (c[1] - y0) / (y1 - y0);
+                    (if right { u > 0.5 } else { u < 0.5 }) && (if top { v > 0.5 } else { v < 0.5 })
+                })
+                .map_or(0, |_| 1000)
+    };
+    [
+        (Corner::RightTop, count(true, true)),
+        (Corner::LeftTop, count(false, true)),
+        (Corner::RightBottom, count(true, false)),
+        (Corner::LeftBottom, count(false, false)),
+    ]
+    .into_iter()
+    .min_by_key(|c| c.1)
+    .map_or(Corner::RightTop, |c| c.0)
+}
+
 /// Draws the plot; returns the parameter value clicked, if any.
 pub fn branch_plot(ui: &mut Ui, plot: &BranchPlot<'_>) -> Option<f64> {
     let obs = plot.observable;
@@ -79,12 +135,15 @@ pub fn branch_plot(ui: &mut Ui, plot: &BranchPlot<'_>) -> Option<f64> {
         .allow_zoom(plot.interactive)
         .allow_drag(plot.interactive)
         .allow_boxed_zoom(plot.interactive)
-        .legend(Legend::default());
+        .legend(Legend::default().position(emptiest_corner(plot)));
     if let Some(size) = plot.size {
         p = p.width(size.x).height(size.y);
     }
     if let Some((a, b)) = plot.x_range {
         p = p.include_x(a).include_x(b);
+    }
+    if let Some((a, b)) = plot.y_range {
+        p = p.include_y(a).include_y(b);
     }
     let pal = plot.palette;
     let response = p.show(ui, |pu| {
