@@ -479,3 +479,25 @@ fn presets_and_scenarios_open_the_window_where_they_say() {
     assert!(!s.auto_n && s.n == 64);
     assert_eq!(s.params().regime(), Regime::Mixed);
 }
+
+#[test]
+fn zooming_to_the_rod_draws_it_larger() {
+    let count = |fit: bool| {
+        let mut h = harness(Settings {
+            rod_fit: fit,
+            rod_axes: fit,
+            ..Settings::default()
+        });
+        settle(&mut h);
+        let img = h.render().expect("wgpu render");
+        // rod pixels: the curvature colours in the rod panel (upper half, right of the
+        // side panel, left of the colour bar)
+        img.enumerate_pixels()
+            .filter(|(x, y, p)| {
+                *y < img.height() / 2 && *x > 310 && *x < img.width() - 80 && on_colour_map(p.0)
+            })
+            .count()
+    };
+    let (fitted, whole) = (count(true), count(false));
+    assert!(fitted as f64 > 1.4 * whole as f64, "{fitted} vs {whole}");
+}

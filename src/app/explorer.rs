@@ -631,6 +631,10 @@ impl Explorer {
             ui.radio_value(&mut s.color_by, ColorBy::Curvature, "curvature");
             ui.radio_value(&mut s.color_by, ColorBy::Moment, "moment");
         });
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut s.rod_fit, "zoom to the rod");
+            ui.checkbox(&mut s.rod_axes, "axes in L");
+        });
         ui.separator();
         ui.heading("Play");
         ui.horizontal(|ui| {
@@ -657,6 +661,8 @@ impl Explorer {
         let style = RodStyle {
             color_by: self.settings.color_by,
             greyed: self.failure.is_some(),
+            fit: self.settings.rod_fit,
+            axes: self.settings.rod_axes,
             ..RodStyle::default()
         };
         // the replayed published state at the current value, where it is not an equilibrium

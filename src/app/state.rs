@@ -44,6 +44,9 @@ pub struct Settings {
     pub convention: Convention,
     /// Overlay the replayed published iteration on the branch plots.
     pub show_replay: bool,
+    /// Rod view: zoom to the shape, and axes in units of L.
+    pub rod_fit: bool,
+    pub rod_axes: bool,
 }
 
 impl Default for Settings {
@@ -82,6 +85,8 @@ impl Default for Settings {
             morph: Default::default(),
             convention: Convention::Stated,
             show_replay: false,
+            rod_fit: true,
+            rod_axes: true,
         }
     }
 }

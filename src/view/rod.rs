@@ -26,6 +26,10 @@ pub struct RodStyle {
     pub palette: Palette,
     /// Rod thickness in points.
     pub thickness: f32,
+    /// Zoom to the shapes drawn (with a margin) instead of the whole reach of the rod.
+    pub fit: bool,
+    /// Axes in units of L with a grid.
+    pub axes: bool,
 }
 
 impl Default for RodStyle {
@@ -36,8 +40,111 @@ impl Default for RodStyle {
             show_footprint: true,
             palette: Palette::default(),
             thickness: 6.0,
+            fit: false,
+            axes: false,
         }
     }
+}
+
+/// The world rectangle around the shapes drawn, the clamp wall included, with a margin
+/// and at least 0.6 L on a side.
+fn fitted_world(
+    shape: Option<&ShapeView>,
+    ghost: Option<&ShapeView>,
+    overlay: Option<(&[[f64; 2]], &str)>,
+) -> Rect {
+    let (mut lo, mut hi) = ([-0.05f64, -0.2f64], [0.05f64, 0.2f64]);
+    let mut take = |x: f64, y: f64| {
+        lo = [lo[0].min(x), lo[1].min(y)];
+        hi = [hi[0].max(x), hi[1].max(y)];
+    };
+    for s in shape.into_iter().chain(ghost) {
+        for (&x, &y) in s.x.iter().zip(&s.y) {
+            take(x, y);
+        }
+    }
+    if let Some((pts, _)) = overlay {
+        for p in pts {
+            take(p[0], p[1]);
+        }
+    }
+    let pad = 0.15 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(0.6);
+    let (mut w, mut h) = (hi[0] - lo[0] + 2.0 * pad, hi[1] - lo[1] + 2.0 * pad);
+    let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
+    w = w.max(0.6);
+    h = h.max(0.6);
+    Rect::from_center_size(pos2(cx as f32, cy as f32), vec2(w as f32, h as f32))
+}
+
+/// Grid lines and tick labels in units of L over the shown rectangle.
+fn axes(
+    painter: &egui::Painter,
+    plot: Rect,
+    scale: f32,
+    to_screen: &dyn Fn(f64, f64) -> Pos2,
+    grid: Color32,
+    ink: Color32,
+) {
+    let origin = to_screen(0.0, 0.0);
+    let x_of = |sx: f32| ((sx - origin.x) / scale) as f64;
+    let y_of = |sy: f32| ((origin.y - sy) / scale) as f64;
+    let (x0, x1) = (x_of(plot.min.x), x_of(plot.max.x));
+    let (y0, y1) = (y_of(plot.max.y), y_of(plot.min.y));
+    let span = (x1 - x0).max(y1 - y0);
+    let step = if span > 2.0 {
+        0.5
+    } else if span > 0.8 {
+        0.2
+    } else {
+        0.1
+    };
+    let faint = grid.gamma_multiply(0.35);
+    let mut v = (x0 / step).ceil() * step;
+    while v <= x1 {
+        let p = to_screen(v, 0.0);
+        painter.line_segment(
+            [pos2(p.x, plot.min.y), pos2(p.x, plot.max.y)],
+            Stroke::new(1.0, faint),
+        );
+        painter.text(
+            pos2(p.x, plot.max.y + 4.0),
+            Align2::CENTER_TOP,
+            format!("{v:.1}"),
+            FontId::proportional(11.0),
+            ink,
+        );
+        v += step;
+    }
+    let mut v = (y0 / step).ceil() * step;
+    while v <= y1 {
+        let p = to_screen(0.0, v);
+        painter.line_segment(
+            [pos2(plot.min.x, p.y), pos2(plot.max.x, p.y)],
+            Stroke::new(1.0, faint),
+        );
+        painter.text(
+            pos2(plot.min.x - 4.0, p.y),
+            Align2::RIGHT_CENTER,
+            format!("{v:.1}"),
+            FontId::proportional(11.0),
+            ink,
+        );
+        v += step;
+    }
+    painter.text(
+        pos2(plot.max.x - 4.0, plot.max.y + 16.0),
+        Align2::RIGHT_TOP,
+        "x/L",
+        FontId::proportional(12.0),
+        ink,
+    );
+    painter.text(
+        pos2(plot.min.x - 40.0, plot.min.y + 2.0),
+        Align2::LEFT_TOP,
+        "y/L",
+        FontId::proportional(12.0),
+        ink,
+    );
 }
 
 /// World window shown: the rod (length 1) stays inside whatever it does.
@@ -71,10 +178,20 @@ pub fn draw_rod_with(
     let (response, painter) = ui.allocate_painter(size, Sense::hover());
     let rect = response.rect;
     let bar_width = 56.0;
-    let plot_rect = Rect::from_min_max(rect.min, pos2(rect.max.x - bar_width, rect.max.y));
-    let scale = (plot_rect.width() / WORLD.width()).min(plot_rect.height() / WORLD.height());
+    let mut plot_rect = Rect::from_min_max(rect.min, pos2(rect.max.x - bar_width, rect.max.y));
+    if style.axes {
+        // room for the tick labels
+        plot_rect.min += vec2(44.0, 0.0);
+        plot_rect.max -= vec2(0.0, 30.0);
+    }
+    let world = if style.fit {
+        fitted_world(shape, ghost, overlay)
+    } else {
+        WORLD
+    };
+    let scale = (plot_rect.width() / world.width()).min(plot_rect.height() / world.height());
     let centre = plot_rect.center();
-    let world_centre = WORLD.center();
+    let world_centre = world.center();
     let to_screen = |x: f64, y: f64| -> Pos2 {
         pos2(
             centre.x + (x as f32 - world_centre.x) * scale,
@@ -84,6 +201,9 @@ pub fn draw_rod_with(
     let visuals = ui.visuals().clone();
     let ink = visuals.text_color();
     let faint = visuals.weak_text_color();
+    if style.axes {
+        axes(&painter, plot_rect, scale, &to_screen, faint, ink);
+    }
     // horizontal reference line y = 0
     painter.add(Shape::dashed_line(
         &[to_screen(0.0, 0.0), to_screen(1.1, 0.0)],
@@ -103,9 +223,26 @@ pub fn draw_rod_with(
         );
         y += hatch * 0.8;
     }
-    // gravity arrow
-    let a0 = to_screen(-0.85, 0.9);
-    let a1 = to_screen(-0.85, 0.55);
+    // gravity arrow, near the top-left corner of what is shown
+    let (ax, ay) = if style.fit {
+        let v = (
+            plot_rect.width() / scale * 0.5,
+            plot_rect.height() / scale * 0.5,
+        );
+        (
+            world_centre.x as f64 - v.0 as f64 * 0.85,
+            world_centre.y as f64 + v.1 as f64 * 0.8,
+        )
+    } else {
+        (-0.85, 0.9)
+    };
+    let len = if style.fit {
+        0.25 * (world.height() as f64).min(1.4)
+    } else {
+        0.35
+    };
+    let a0 = to_screen(ax, ay);
+    let a1 = to_screen(ax, ay - len);
     painter.arrow(a0, a1 - a0, Stroke::new(2.0, ink));
     painter.text(
         a0 + vec2(10.0, 8.0),
