@@ -13,6 +13,18 @@ use std::sync::{Arc, Mutex};
 const CACHE_COLUMNS: usize = 8;
 
 /// Solves morphing problems for one target; `Sync`, so a landscape shares it.
+///
+/// ```
+/// use elastica::Resolution;
+/// use elastica::morph::{MorphParams, Morpher, Target};
+/// let morpher = Morpher::new(Target::default(), Resolution::Auto);
+/// // local sensing and actuation at unit gain reproduce the target exactly
+/// let exact = MorphParams { k: 1.0, w: 0.0, ..MorphParams::default() };
+/// assert!(morpher.solve_converged(&exact, None).unwrap().error < 1e-18);
+/// // a kernel of width 0.1 with gain 1.5 does not
+/// let blurred = MorphParams { k: 1.5, w: 0.1, ..MorphParams::default() };
+/// assert!(morpher.solve_converged(&blurred, None).unwrap().error > 1e-3);
+/// ```
 #[derive(Debug)]
 pub struct Morpher {
     target: Target,

@@ -26,6 +26,14 @@ pub const AUTO_LADDER: [usize; 19] = [
 const CACHE_OPERATORS: usize = 8;
 
 /// Owns the cached grids and operators; cheap to keep alive across many solves.
+///
+/// ```
+/// use elastica::{Params, Resolution, Solver};
+/// // the passive rod at G = 1 (no feedback): the small-angle value is −G/2 = −0.5
+/// let (sol, _) = Solver::new(Resolution::Auto).reach(&Params::kernel(1.0, 0.0, 0.0, 0.0)).unwrap();
+/// assert!(sol.resolved());
+/// assert!((sol.kappa0 + 0.5).abs() < 0.02);
+/// ```
 #[derive(Debug, Default)]
 pub struct Solver {
     grids: HashMap<usize, Arc<Grid>>,
