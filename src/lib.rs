@@ -12,11 +12,15 @@ pub mod morph;
 pub mod replay;
 pub mod solver;
 pub mod spectral;
+#[cfg(feature = "render")]
 pub mod view;
 
 pub use model::{Convention, Params, Regime, Resolution, TipBc};
 pub use solver::{Solution, SolveError, Solver};
+#[cfg(feature = "window")]
 pub mod app;
+#[cfg(feature = "window")]
 pub mod cli;
 pub mod output;
+#[cfg(feature = "render")]
 pub mod render;
