@@ -501,3 +501,29 @@ fn zooming_to_the_rod_draws_it_larger() {
     let (fitted, whole) = (count(true), count(false));
     assert!(fitted as f64 > 1.4 * whole as f64, "{fitted} vs {whole}");
 }
+
+#[test]
+fn classroom_mode_shows_lessons_and_only_the_sliders_in_use() {
+    let mut h = harness(Settings {
+        classroom: true,
+        ..Settings::default()
+    });
+    settle(&mut h);
+    // the default lesson runs over G in the mixed regime: G and A, not the widths
+    assert!(h.query_by_label("Ws").is_none());
+    // a lesson button loads its preset and keeps classroom mode
+    h.get_by_label("Straightened").click();
+    settle(&mut h);
+    let app = h.state();
+    assert!(app.settings.classroom);
+    assert_eq!(app.settings.params().regime(), Regime::Local);
+    let shape = app.shape.as_ref().expect("a solution");
+    let expected = reference(app.settings.params());
+    assert!((shape.kappa0 - expected.kappa0).abs() < 1e-9);
+    if let Some(dir) = std::env::var_os("ELASTICA_SAVE") {
+        h.render()
+            .unwrap()
+            .save(std::path::Path::new(&dir).join("classroom.png"))
+            .unwrap();
+    }
+}

@@ -296,6 +296,10 @@ impl Explorer {
         while self.frame_times.len() > 60 {
             self.frame_times.pop_front();
         }
+        let zoom = if self.settings.classroom { 1.3 } else { 1.0 };
+        if ui.ctx().zoom_factor() != zoom {
+            ui.ctx().set_zoom_factor(zoom);
+        }
         ui.ctx().set_visuals(if self.settings.dark {
             egui::Visuals::dark()
         } else {
@@ -429,6 +433,17 @@ impl Explorer {
             if ui.button(theme).clicked() {
                 self.settings.dark = !self.settings.dark;
             }
+            if ui
+                .selectable_label(self.settings.classroom, "Classroom")
+                .on_hover_text(
+                    "fullscreen, larger text, lessons as buttons, only the sliders in use",
+                )
+                .clicked()
+            {
+                self.settings.classroom = !self.settings.classroom;
+                ui.ctx()
+                    .send_viewport_cmd(egui::ViewportCommand::Fullscreen(self.settings.classroom));
+            }
         });
     }
 
@@ -524,7 +539,60 @@ impl Explorer {
         }
     }
 
+    /// The classroom side panel: presets as large buttons, then only the sliders the
+    /// current lesson uses (its x-axis, G and the gain), in large type.
+    fn classroom_controls(&mut self, ui: &mut Ui) {
+        ui.heading("Lessons");
+        let mut chosen = None;
+        for p in &self.presets {
+            let button = egui::Button::new(RichText::new(&p.name).size(17.0))
+                .min_size(egui::vec2(ui.available_width(), 38.0));
+            if ui.add(button).on_hover_text(&p.description).clicked() {
+                chosen = Some(p.name.clone());
+            }
+        }
+        if let Some(name) = chosen {
+            self.load_preset(&name);
+            self.settings.classroom = true;
+        }
+        ui.separator();
+        let s = &mut self.settings;
+        let x = s.x_param();
+        let allowed = s.allowed_axes();
+        let mut used = vec![x];
+        for p in [SweepParam::G, SweepParam::A] {
+            if !used.contains(&p) && allowed.contains(&p) {
+                used.push(p);
+            }
+        }
+        for p in used {
+            let r = s.ranges[Settings::range_index(p)];
+            let mut v = s.get(p);
+            ui.label(RichText::new(p.name()).size(20.0).strong());
+            let name = ui.label("");
+            ui.add(egui::Slider::new(&mut v, r.min..=r.max).text(""))
+                .labelled_by(name.id);
+            if matches!(p, SweepParam::Ws | SweepParam::Wa) {
+                v = v.clamp(0.0, 1.0);
+            }
+            s.set(p, v);
+        }
+        ui.separator();
+        if ui
+            .button(RichText::new("leave classroom mode").size(15.0))
+            .clicked()
+        {
+            s.classroom = false;
+            ui.ctx()
+                .send_viewport_cmd(egui::ViewportCommand::Fullscreen(false));
+        }
+    }
+
     fn controls(&mut self, ui: &mut Ui) {
+        if self.settings.classroom {
+            self.classroom_controls(ui);
+            return;
+        }
         let s = &mut self.settings;
         ui.heading("Model");
         let before = s.regime;
@@ -683,6 +751,7 @@ impl Explorer {
                 r.residual
             )
         });
+        let rod_top = ui.cursor().min;
         draw_rod_with(
             ui,
             Some(egui::vec2(total.x, rod_h)),
@@ -693,6 +762,27 @@ impl Explorer {
                 .map(|(r, l)| (r.shape.as_slice(), l)),
             &style,
         );
+        if self.settings.classroom
+            && let Some(sh) = &self.shape
+        {
+            // the current values in large type beside the rod
+            let x = self.settings.x_param();
+            let text = format!(
+                "{} = {:.3}\nκ0 = {:.3}\ny(1) = {:.3}",
+                x.name(),
+                self.settings.get(x),
+                sh.kappa0,
+                sh.tip_y
+            );
+            // top right, clear of the clamp, the gravity arrow and the colour bar
+            ui.painter().text(
+                rod_top + egui::vec2(total.x - 80.0, 12.0),
+                egui::Align2::RIGHT_TOP,
+                text,
+                egui::FontId::proportional(30.0),
+                ui.visuals().text_color(),
+            );
+        }
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.tab, Tab::Branch, "κ0, y(1) against the x-axis");
             ui.selectable_value(&mut self.tab, Tab::Profiles, "θ, κ, S, m_a against s");
@@ -943,13 +1033,15 @@ pub fn run_window(
     fresh: bool,
     mode: Mode,
     initial: Option<Settings>,
+    classroom: bool,
 ) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Wgpu,
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1400.0, 880.0])
             .with_min_inner_size([800.0, 520.0])
-            .with_title("elastica explorer"),
+            .with_title("elastica explorer")
+            .with_fullscreen(classroom && autopilot.is_none()),
         persist_window: autopilot.is_none(),
         ..Default::default()
     };
@@ -967,6 +1059,7 @@ pub fn run_window(
             let ctx = cc.egui_ctx.clone();
             let mut explorer = Explorer::new(settings, move || ctx.request_repaint()).with_autopilot(autopilot);
             explorer.mode = mode;
+            explorer.settings.classroom |= classroom;
             Ok(Box::new(App(explorer)))
         }),
     )

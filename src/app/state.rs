@@ -47,6 +47,8 @@ pub struct Settings {
     /// Rod view: zoom to the shape, and axes in units of L.
     pub rod_fit: bool,
     pub rod_axes: bool,
+    /// Classroom mode: larger text, presets as buttons, only the sliders in use.
+    pub classroom: bool,
 }
 
 impl Default for Settings {
@@ -87,6 +89,7 @@ impl Default for Settings {
             show_replay: false,
             rod_fit: true,
             rod_axes: true,
+            classroom: false,
         }
     }
 }

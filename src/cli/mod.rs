@@ -56,6 +56,10 @@ pub struct Cli {
     /// Print the presets, one per line: name, a tab, its description.
     #[arg(long)]
     pub list_presets: bool,
+    /// (window) Classroom mode: fullscreen, larger text, lessons as buttons, only the
+    /// sliders in use, the current values in large type.
+    #[arg(long)]
+    pub classroom: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -194,7 +198,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 crate::app::Mode::SelfWeight
             };
             let initial = window_start(&cli, &mut mode)?;
-            crate::app::run_window(autopilot, cli.fresh, mode, initial)
+            crate::app::run_window(autopilot, cli.fresh, mode, initial, cli.classroom)
         }
     }
 }
