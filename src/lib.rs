@@ -15,8 +15,18 @@ pub mod spectral;
 #[cfg(feature = "render")]
 pub mod view;
 
+// The numerics, flat at the root (the modules stay available for the rest).
+pub use continuation::{
+    ArclengthBounds, Branch, BranchPoint, CancelToken, Event, EventKind, PhaseKind, PhaseSpec,
+    Range, SweepOptions, SweepParam, arclength, equilibria, natural,
+};
 pub use model::{Convention, Params, Regime, Resolution, TipBc};
-pub use solver::{Solution, SolveError, Solver};
+pub use morph::{
+    Axis, Landscape, LandscapeSpec, MorphParams, MorphSolution, MorphTip, Morpher, Target,
+    landscape,
+};
+pub use replay::{ReplayOptions, ReplayPoint, replay};
+pub use solver::{Solution, SolveError, Solver, Stability};
 #[cfg(feature = "window")]
 pub mod app;
 #[cfg(feature = "window")]

@@ -76,11 +76,7 @@ fn switching_regime_and_loading_a_preset_change_the_state() {
     settle(&mut h);
     let app = h.state();
     assert_eq!(
-        (
-            app.settings.g,
-            app.settings.ws,
-            app.settings.x_axis.as_str()
-        ),
+        (app.settings.g, app.settings.ws, app.settings.x_axis.name()),
         (20.0, 0.3, "A")
     );
     assert_eq!(app.branch_param, elastica::continuation::SweepParam::A);
@@ -394,7 +390,7 @@ fn morphing_mode_answers_with_the_library_numbers() {
 fn the_published_iteration_is_overlaid_and_labelled_not_an_equilibrium() {
     use elastica::Convention;
     let mut s = Settings {
-        x_axis: "A".into(),
+        x_axis: elastica::continuation::SweepParam::A,
         a: 1.0,
         convention: Convention::Paper,
         show_replay: true,
@@ -473,7 +469,7 @@ fn presets_and_scenarios_open_the_window_where_they_say() {
     )))
     .unwrap();
     let s = Settings::from_scenario(&sc);
-    assert_eq!(s.x_axis, "A");
+    assert_eq!(s.x_axis, elastica::continuation::SweepParam::A);
     assert_eq!((s.ranges[1].min, s.ranges[1].max), (0.0, 1.6));
     assert_eq!((s.g, s.ws, s.a), (8.0, 0.22, 0.0));
     assert!(!s.auto_n && s.n == 64);
@@ -526,4 +522,40 @@ fn classroom_mode_shows_lessons_and_only_the_sliders_in_use() {
             .save(std::path::Path::new(&dir).join("classroom.png"))
             .unwrap();
     }
+}
+
+#[test]
+fn exports_go_to_the_chosen_folder_and_never_overwrite() {
+    let dir = std::env::temp_dir().join(format!("elastica-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut h = harness(Settings {
+        export_dir: dir.display().to_string(),
+        ..Settings::default()
+    });
+    settle(&mut h);
+    for _ in 0..2 {
+        h.get_by_label("Export CSV/JSON").click();
+        h.run_steps(2);
+        h.get_by_label("Save scenario").click();
+        h.run_steps(2);
+    }
+    for name in [
+        "elastica-shape.csv",
+        "elastica-shape-1.csv",
+        "elastica-branch.csv",
+        "elastica-branch-1.csv",
+        "elastica-state.json",
+        "elastica-state-1.json",
+        "elastica-scenario.toml",
+        "elastica-scenario-1.toml",
+    ] {
+        assert!(dir.join(name).exists(), "{name}");
+    }
+    let csv = std::fs::read_to_string(dir.join("elastica-shape.csv")).unwrap();
+    assert!(csv.starts_with("# kernel convention: stated\n"));
+    // the saved scenario replays the window's state
+    let sc = elastica::render::Scenario::load(&dir.join("elastica-scenario.toml")).unwrap();
+    assert_eq!(sc.base.convention, elastica::Convention::Stated);
+    assert_eq!(sc.base.g, 8.0);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -32,7 +32,7 @@ pub struct Settings {
     #[serde(rename = "N")]
     pub n: usize,
     /// The parameter the branch plots run over.
-    pub x_axis: String,
+    pub x_axis: SweepParam,
     pub ranges: [SliderRange; 5],
     pub color_by: ColorBy,
     pub dark: bool,
@@ -49,6 +49,8 @@ pub struct Settings {
     pub rod_axes: bool,
     /// Classroom mode: larger text, presets as buttons, only the sliders in use.
     pub classroom: bool,
+    /// The folder Save PNG, Export and Save scenario write to (new names, never over a file).
+    pub export_dir: String,
 }
 
 impl Default for Settings {
@@ -63,7 +65,7 @@ impl Default for Settings {
             bc: TipBc::Paper,
             auto_n: false,
             n: 64,
-            x_axis: "G".into(),
+            x_axis: SweepParam::G,
             ranges: [
                 SliderRange {
                     min: -10.0,
@@ -90,6 +92,7 @@ impl Default for Settings {
             rod_fit: true,
             rod_axes: true,
             classroom: false,
+            export_dir: ".".into(),
         }
     }
 }
@@ -111,7 +114,7 @@ impl Settings {
     }
 
     pub fn x_param(&self) -> SweepParam {
-        self.x_axis.parse().unwrap_or(SweepParam::G)
+        self.x_axis
     }
 
     pub fn get(&self, p: SweepParam) -> f64 {
@@ -154,7 +157,7 @@ impl Settings {
         }
         let allowed = self.allowed_axes();
         if !allowed.contains(&self.x_param()) {
-            self.x_axis = "G".into();
+            self.x_axis = SweepParam::G;
         }
     }
 
@@ -212,7 +215,7 @@ impl Settings {
             alpha: p.alpha,
             bc: p.bc,
             convention: p.convention,
-            x_axis: sc.param.name().to_string(),
+            x_axis: sc.param,
             color_by: sc.color_by,
             ..Settings::default()
         };

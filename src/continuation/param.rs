@@ -1,18 +1,19 @@
 //! The parameter a branch is continued in, and parsing of `from:to:count` ranges.
 
 use crate::model::Params;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 use thiserror::Error;
 
 /// A continuation parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum SweepParam {
     G,
     A,
     Ws,
     Wa,
+    #[serde(rename = "alpha")]
     Alpha,
 }
 

@@ -1,0 +1,160 @@
+//! Keeping the window and the solver thread in step: requests sent when the settings
+//! change, replies applied as they arrive.
+
+use super::*;
+
+impl Explorer {
+    /// Sends the requests the current settings need (only when they changed).
+    pub fn sync(&mut self) {
+        let p = self.settings.params();
+        let res = self.settings.resolution();
+        if self.sent_solve != Some((p, res)) {
+            self.sent_solve = Some((p, res));
+            let id = self.bump();
+            self.worker.send(Request::Solve {
+                id,
+                params: p,
+                resolution: res,
+            });
+        }
+        let x = self.settings.x_param();
+        let r = self.settings.range(x);
+        let steps = self.settings.branch_steps.clamp(2, 2000);
+        // the branch does not depend on the x-axis value itself
+        let key_params = x.set(&p, r.min);
+        let key = BranchKey {
+            base: key_params,
+            param: x,
+            from: r.min,
+            to: r.max,
+            steps,
+            resolution: res,
+        };
+        if self.sent_branch != Some(key) && r.max > r.min {
+            self.sent_branch = Some(key);
+            let id = self.bump();
+            self.branch_id = id;
+            self.branch.clear();
+            self.branch_done = false;
+            self.branch_finished = false;
+            self.branch_param = x;
+            self.worker.send(Request::Branch {
+                id,
+                base: key_params,
+                param: x,
+                from: r.min,
+                to: r.max,
+                steps,
+                resolution: res,
+            });
+        }
+        let replay_key = key;
+        if self.settings.show_replay && r.max > r.min && self.sent_replay != Some(replay_key) {
+            self.sent_replay = Some(replay_key);
+            self.replay.clear();
+            self.replay_id = self.bump();
+            let values = (0..steps)
+                .map(|i| r.min + (r.max - r.min) * i as f64 / (steps - 1) as f64)
+                .collect();
+            self.worker.send(Request::Replay {
+                id: self.replay_id,
+                base: key_params,
+                param: x,
+                values,
+            });
+        }
+        if !self.settings.show_replay {
+            self.sent_replay = None;
+            self.replay.clear();
+        }
+    }
+
+    pub(super) fn bump(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id
+    }
+
+    /// Applies every reply waiting from the worker (never blocks).
+    pub fn poll(&mut self) {
+        while let Some(r) = self.worker.try_recv() {
+            self.apply(r);
+        }
+    }
+
+    /// Waits until the worker has answered everything sent so far (tests, screenshots).
+    pub fn settle(&mut self, timeout: std::time::Duration) -> bool {
+        let end = Instant::now() + timeout;
+        loop {
+            self.poll();
+            let solve_done = self.sent_solve.is_some_and(|(p, _)| {
+                self.shape.as_ref().is_some_and(|s| s.params == p) || self.failure.is_some()
+            });
+            if solve_done && self.branch_finished {
+                return true;
+            }
+            let left = end.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            if let Some(r) = self
+                .worker
+                .recv_timeout(left.min(std::time::Duration::from_millis(50)))
+            {
+                self.apply(r);
+            }
+        }
+    }
+
+    pub(super) fn apply(&mut self, r: Reply) {
+        match r {
+            Reply::Solved {
+                shape,
+                micros,
+                snap,
+                ..
+            } => {
+                // The worker says when the rod snapped (its branch ended on the way): the old
+                // shape stays as a ghost, with the note, until the parameters move on.
+                let moved = self
+                    .shape
+                    .as_ref()
+                    .is_none_or(|old| old.params != shape.params);
+                if let Some(snap) = snap {
+                    self.ghost = self.shape.take();
+                    self.snap = Some(format!(
+                        "snapped at {} = {:.4}: {}",
+                        snap.param, snap.at, snap.note
+                    ));
+                } else if moved {
+                    self.ghost = None;
+                    self.snap = None;
+                }
+                self.failure = None;
+                self.solve_micros = micros;
+                self.shape = Some(*shape);
+            }
+            Reply::Failed {
+                message, params, ..
+            } => {
+                if self.sent_solve.is_some_and(|(p, _)| p == params) {
+                    self.failure = Some(message);
+                } else {
+                    self.note = Some(format!("branch: {message}"));
+                }
+            }
+            Reply::BranchStarted { id, param } if id == self.branch_id => {
+                self.branch.clear();
+                self.branch_param = param;
+                self.branch_done = false;
+                self.branch_finished = false;
+            }
+            Reply::BranchPoint { id, point } if id == self.branch_id => self.branch.push(point),
+            Reply::BranchDone { id, partial } if id == self.branch_id => {
+                self.branch_done = !partial;
+                self.branch_finished = true;
+            }
+            Reply::Replayed { id, points } if id == self.replay_id => self.replay = points,
+            _ => {}
+        }
+    }
+}
