@@ -559,3 +559,22 @@ fn exports_go_to_the_chosen_folder_and_never_overwrite() {
     assert_eq!(sc.base.g, 8.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn physics_flags_have_lower_case_aliases() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastica"))
+        .args(["solve", "--g", "2", "--a", "0.5", "--ws", "0.2", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v["solution"];
+    assert_eq!(
+        (s["G"].as_f64(), s["A"].as_f64(), s["Ws"].as_f64()),
+        (Some(2.0), Some(0.5), Some(0.2))
+    );
+}

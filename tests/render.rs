@@ -333,3 +333,11 @@ fn frames_show_the_whole_branch_on_fixed_axes_unless_progressive() {
         Scenario::parse("p.toml", &text.replace("\"progressive\"", "\"sideways\"")).unwrap_err();
     assert!(e.to_string().contains("plot"), "{e}");
 }
+
+#[test]
+fn a_missing_scenario_says_not_found_with_its_path() {
+    let e = Scenario::load(Path::new("/nonexistent/where.toml"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "/nonexistent/where.toml: not found");
+}

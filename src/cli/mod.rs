@@ -90,16 +90,36 @@ pub enum Command {
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
     /// Gravito-bending number G = ρgL³/B_p (may be negative).
-    #[arg(long = "G", default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "G",
+        visible_alias = "g",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
     pub g: f64,
     /// Feedback gain A = k_s k_a / B_p (negative: destabilising).
-    #[arg(long = "A", default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "A",
+        visible_alias = "a",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
     pub a: f64,
     /// Sensing kernel width W_s = σ/L in [0, 1] (0: local sensing).
-    #[arg(long = "Ws", default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "Ws",
+        visible_alias = "ws",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
     pub ws: f64,
     /// Actuation kernel width W_a = γ/L in [0, 1] (0: local actuation).
-    #[arg(long = "Wa", default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(
+        long = "Wa",
+        visible_alias = "wa",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
     pub wa: f64,
     /// Prescribed tip curvature θ'(1) = α (global regime only).
     #[arg(long = "alpha", default_value_t = 0.0, allow_negative_numbers = true)]

@@ -17,8 +17,10 @@ pub struct SweepArgs {
     /// Parameter to continue in: G, A, Ws, Wa or alpha.
     #[arg(long)]
     pub param: String,
+    /// Value of the parameter at the start of the sweep.
     #[arg(long, allow_negative_numbers = true)]
     pub from: f64,
+    /// Value of the parameter at the end of the sweep.
     #[arg(long, allow_negative_numbers = true)]
     pub to: f64,
     /// Points of a natural sweep; nominal steps across the range for --arclength.

@@ -9,6 +9,8 @@ use thiserror::Error;
 
 #[derive(Debug, Error, PartialEq)]
 pub enum ScenarioError {
+    #[error("{file}: {message}")]
+    Io { file: String, message: String },
     #[error("{file}: line {line}: {message}")]
     Syntax {
         file: String,
@@ -120,10 +122,13 @@ impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Syntax {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
             file: file.clone(),
-            line: 0,
-            message: format!("cannot read: {e}"),
+            message: if e.kind() == std::io::ErrorKind::NotFound {
+                "not found".to_string()
+            } else {
+                format!("cannot read: {e}")
+            },
         })?;
         Self::parse(&file, &text)
     }
