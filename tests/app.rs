@@ -562,15 +562,7 @@ fn exports_go_to_the_chosen_folder_and_never_overwrite() {
 
 #[test]
 fn physics_flags_have_lower_case_aliases() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastica"))
-        .args(["solve", "--g", "2", "--a", "0.5", "--ws", "0.2", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = common::elastica_ok(["solve", "--g", "2", "--a", "0.5", "--ws", "0.2", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let s = &v["solution"];
     assert_eq!(

@@ -237,17 +237,10 @@ fn every_figure_draws_a_png_with_content() {
 fn figures_draw_visible_pngs_and_bad_names_list_the_valid_ones() {
     let dir = std::env::temp_dir().join(format!("elastica-figures-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastica"))
-        .args(["figure", "fig2b", "--out"])
-        .arg(&dir)
-        .args(["--width", "1200", "--height", "600"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let d = dir.display().to_string();
+    common::elastica_ok([
+        "figure", "fig2b", "--out", &d, "--width", "1200", "--height", "600",
+    ]);
     let img = image::open(dir.join("fig2b.png")).unwrap().to_rgba8();
     let mut colours = std::collections::HashSet::new();
     for p in img.pixels() {

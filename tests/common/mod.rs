@@ -2,6 +2,24 @@
 #![allow(dead_code)]
 
 pub mod morph_shooting;
+
+/// Runs the `elastica` binary with `args`; fails the test with its stderr unless it succeeds.
+pub fn elastica_ok<I, S>(args: I) -> std::process::Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_elastica"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
 pub mod nystrom;
 pub mod pixels;
 pub mod quadrature;
