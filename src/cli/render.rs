@@ -37,24 +37,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         return run_morph(args, &text);
     }
     let scenario = Scenario::load(&args.scenario)?;
-    let settings = RenderSettings {
-        out: args.out.clone(),
-        width: args.width.unwrap_or(scenario.width),
-        height: args.height.unwrap_or(scenario.height),
-        fps: args.fps.unwrap_or(scenario.fps),
-        gif: args.gif.clone(),
-        force: args.force,
-        progress: true,
-    };
-    if !(1..=240).contains(&settings.fps) {
-        anyhow::bail!("--fps must be between 1 and 240, got {}", settings.fps);
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    // A second handler cannot be installed in the same process; then Ctrl-C just kills,
-    // which still leaves only complete frames (each is renamed into place).
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-    let report = render(&scenario, &settings, Some(stop))?;
+    let settings = settings_for(args, (scenario.width, scenario.height, scenario.fps))?;
+    let report = render(&scenario, &settings, Some(stop_flag()))?;
     say!(
         "{} frames written to {} in {:.1} s ({:.1} frames/s, {}){}",
         report.frames,
@@ -79,6 +63,28 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// The output settings: the flags where given, else the scenario's (width, height, fps).
+fn settings_for(
+    args: &RenderArgs,
+    (width, height, fps): (u32, u32, u32),
+) -> Result<RenderSettings> {
+    let settings = RenderSettings {
+        out: args.out.clone(),
+        width: args.width.unwrap_or(width),
+        height: args.height.unwrap_or(height),
+        fps: args.fps.unwrap_or(fps),
+        gif: args.gif.clone(),
+        force: args.force,
+        progress: true,
+    };
+    if !(1..=240).contains(&settings.fps) {
+        anyhow::bail!("--fps must be between 1 and 240, got {}", settings.fps);
+    }
+    Ok(settings)
+}
+
+/// A Ctrl-C flag. A second handler cannot be installed in one process; then Ctrl-C just
+/// kills, which still leaves only complete frames (each is renamed into place).
 fn stop_flag() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -89,18 +95,7 @@ fn stop_flag() -> Arc<AtomicBool> {
 /// A morphing scenario (`kind = "morph"`): the landscape, then one frame per path point.
 fn run_morph(args: &RenderArgs, text: &str) -> Result<()> {
     let scenario = MorphScenario::parse(&args.scenario.display().to_string(), text)?;
-    let settings = RenderSettings {
-        out: args.out.clone(),
-        width: args.width.unwrap_or(scenario.width),
-        height: args.height.unwrap_or(scenario.height),
-        fps: args.fps.unwrap_or(scenario.fps),
-        gif: args.gif.clone(),
-        force: args.force,
-        progress: true,
-    };
-    if !(1..=240).contains(&settings.fps) {
-        anyhow::bail!("--fps must be between 1 and 240, got {}", settings.fps);
-    }
+    let settings = settings_for(args, (scenario.width, scenario.height, scenario.fps))?;
     let report = render_morph(&scenario, &settings, Some(stop_flag()))?;
     say!(
         "{} frames written to {} in {:.1} s ({}){}",

@@ -169,32 +169,37 @@ fn phase_panel(
     Ok(p)
 }
 
+/// One slice: continuation along G ∈ [0.1, 30] (150 steps) for 51 gains in `gain`.
+fn slice(kind: PhaseKind, w: f64, gain: (f64, f64), opts: &FigureOptions) -> PhaseSpec {
+    PhaseSpec {
+        kind,
+        g: Range {
+            from: 0.1,
+            to: 30.0,
+            count: 150,
+        },
+        w: Range {
+            from: w,
+            to: w,
+            count: 1,
+        },
+        gain: Range {
+            from: gain.0,
+            to: gain.1,
+            count: 51,
+        },
+        along: Along::G,
+        bc: TipBc::Paper,
+        resolution: Resolution::Auto,
+        convention: opts.convention,
+    }
+}
+
 pub fn fig2c(opts: &FigureOptions) -> Result<Figure> {
     let mut notes = vec!["transitions found by natural continuation in G (jumps and branch points), A/W ∈ [−20, 5], G ∈ [0.1, 30]".to_string()];
     let mut panels = Vec::new();
     for (i, &w) in [0.1, 0.3, 0.6].iter().enumerate() {
-        let spec = PhaseSpec {
-            kind: PhaseKind::Mixed,
-            g: Range {
-                from: 0.1,
-                to: 30.0,
-                count: 150,
-            },
-            w: Range {
-                from: w,
-                to: w,
-                count: 1,
-            },
-            gain: Range {
-                from: -20.0,
-                to: 5.0,
-                count: 51,
-            },
-            along: Along::G,
-            bc: TipBc::Paper,
-            resolution: Resolution::Auto,
-            convention: opts.convention,
-        };
+        let spec = slice(PhaseKind::Mixed, w, (-20.0, 5.0), opts);
         panels.push(phase_panel(
             &spec,
             &format!("W = {w}"),
@@ -217,28 +222,7 @@ pub fn fig3(opts: &FigureOptions) -> Result<Figure> {
     let mut notes = vec!["transitions by natural continuation in G at W_a = 0.3, A/(W_s W_a) ∈ [−200, 50], G ∈ [0.1, 30]".to_string()];
     let mut panels = Vec::new();
     for (i, &ws) in [0.02, 0.1, 0.5].iter().enumerate() {
-        let spec = PhaseSpec {
-            kind: PhaseKind::Nonlocal { ws },
-            g: Range {
-                from: 0.1,
-                to: 30.0,
-                count: 150,
-            },
-            w: Range {
-                from: 0.3,
-                to: 0.3,
-                count: 1,
-            },
-            gain: Range {
-                from: -200.0,
-                to: 50.0,
-                count: 51,
-            },
-            along: Along::G,
-            bc: TipBc::Paper,
-            resolution: Resolution::Auto,
-            convention: opts.convention,
-        };
+        let spec = slice(PhaseKind::Nonlocal { ws }, 0.3, (-200.0, 50.0), opts);
         panels.push(phase_panel(
             &spec,
             &format!("W_s = {ws}, W_a = 0.3"),

@@ -177,20 +177,12 @@ impl MorphScenario {
         let path = plane_path(&p.waypoints, p.frames, scale)
             .ok_or_else(|| bad("waypoints", "the path has zero length".into()))?;
         let frame = spec.frame.clone();
-        let width = frame.as_ref().and_then(|f| f.width).unwrap_or(1800);
-        let height = frame.as_ref().and_then(|f| f.height).unwrap_or(900);
-        for (key, v) in [("width", width), ("height", height)] {
-            if !(64..=8192).contains(&v) {
-                return Err(bad(
-                    key,
-                    format!("must be between 64 and 8192 pixels, got {v}"),
-                ));
-            }
-        }
-        let fps = frame.as_ref().and_then(|f| f.fps).unwrap_or(20);
-        if !(1..=240).contains(&fps) {
-            return Err(bad("fps", format!("must be between 1 and 240, got {fps}")));
-        }
+        let (width, height, fps) = super::scenario::frame_size(
+            frame.as_ref().and_then(|f| f.width),
+            frame.as_ref().and_then(|f| f.height),
+            frame.as_ref().and_then(|f| f.fps),
+            &bad,
+        )?;
         Ok(Self {
             title: spec
                 .title

@@ -269,20 +269,12 @@ impl Scenario {
                 .map_err(|e: crate::model::ParamError| bad("resolution", e.to_string()))?,
         };
         let frame = spec.frame.clone();
-        let width = frame.as_ref().and_then(|f| f.width).unwrap_or(1800);
-        let height = frame.as_ref().and_then(|f| f.height).unwrap_or(900);
-        for (key, v) in [("width", width), ("height", height)] {
-            if !(64..=8192).contains(&v) {
-                return Err(bad(
-                    key,
-                    format!("must be between 64 and 8192 pixels, got {v}"),
-                ));
-            }
-        }
-        let fps = frame.as_ref().and_then(|f| f.fps).unwrap_or(20);
-        if !(1..=240).contains(&fps) {
-            return Err(bad("fps", format!("must be between 1 and 240, got {fps}")));
-        }
+        let (width, height, fps) = frame_size(
+            frame.as_ref().and_then(|f| f.width),
+            frame.as_ref().and_then(|f| f.height),
+            frame.as_ref().and_then(|f| f.fps),
+            &bad,
+        )?;
         let linear_reference = match frame.as_ref().and_then(|f| f.reference.as_deref()) {
             None => false,
             Some("linear") => true,
@@ -359,6 +351,30 @@ fn path(waypoints: &[f64], frames: usize) -> Option<Vec<f64>> {
         out.push(a + (b - a) * t);
     }
     Some(out)
+}
+
+/// Frame width, height (default 1800 × 900, each in [64, 8192]) and fps (default 20, in
+/// [1, 240]); errors through `bad(key, message)`.
+pub(crate) fn frame_size(
+    width: Option<u32>,
+    height: Option<u32>,
+    fps: Option<u32>,
+    bad: &dyn Fn(&str, String) -> ScenarioError,
+) -> Result<(u32, u32, u32), ScenarioError> {
+    let (width, height) = (width.unwrap_or(1800), height.unwrap_or(900));
+    for (key, v) in [("width", width), ("height", height)] {
+        if !(64..=8192).contains(&v) {
+            return Err(bad(
+                key,
+                format!("must be between 64 and 8192 pixels, got {v}"),
+            ));
+        }
+    }
+    let fps = fps.unwrap_or(20);
+    if !(1..=240).contains(&fps) {
+        return Err(bad("fps", format!("must be between 1 and 240, got {fps}")));
+    }
+    Ok((width, height, fps))
 }
 
 /// Line number (1-based) of the first line assigning `key`, or 0.
