@@ -3,12 +3,24 @@
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let cli = elastica::cli::Cli::parse();
+    let cli = match elastica::cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            let args: Vec<String> = std::env::args().collect();
+            if e.use_stderr()
+                && let Some(hint) = elastica::cli::parse_hint(&args)
+            {
+                eprintln!("\ntip: {hint}");
+            }
+            return std::process::ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+        }
+    };
     match elastica::cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(2)
+            std::process::ExitCode::from(elastica::cli::exit_code(&e))
         }
     }
 }

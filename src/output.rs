@@ -16,20 +16,39 @@ pub fn profiles_csv(columns: [&[f64]; 7]) -> String {
 }
 use std::path::Path;
 
+/// The temporary name a file is written under before it is renamed to `path`: hidden,
+/// in the same folder, tagged with the process id.
+pub fn temp_name(path: &Path) -> std::path::PathBuf {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    dir.join(format!(".{name}.tmp{}", std::process::id()))
+}
+
+/// A number for a CSV or a message: the shortest text that parses back to the same
+/// f64 (so a grid value −0.4 prints as -0.4), in scientific notation when it is huge
+/// or tiny.
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same folder + rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("output path {} has no file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    if path.file_name().is_none() {
+        anyhow::bail!("output path {} has no file name", path.display());
+    }
+    let tmp = temp_name(path);
     // Written, flushed to disk (fsync), then renamed over the target, then the folder is
     // synced: a crash leaves either the old file or the whole new one.
     let write = || -> std::io::Result<()> {
@@ -68,5 +87,17 @@ mod tests {
         assert_eq!(leftovers, 1);
         assert!(write_atomic(&dir.join("missing/x.csv"), b"x").is_err());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn numbers_round_trip_in_short_form() {
+        assert_eq!(num(-0.4), "-0.4");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(12.5), "12.5");
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(-2.5e-7), "-2.5e-7");
+        for x in [0.1 + 0.2, std::f64::consts::PI * 1e20, -1.0 / 3.0, 5e-324] {
+            assert_eq!(num(x).parse::<f64>().unwrap(), x);
+        }
     }
 }

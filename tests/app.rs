@@ -165,18 +165,149 @@ fn main_view_snapshot_through_wgpu() {
     );
 }
 
-#[test]
-fn the_binary_opens_a_window_draws_and_exits() {
-    if std::process::Command::new("xvfb-run")
+/// Whether xvfb-run is here (CI must have it).
+fn xvfb() -> bool {
+    let here = std::process::Command::new("xvfb-run")
         .arg("--help")
         .output()
-        .is_err()
-    {
+        .is_ok();
+    if !here {
         assert!(
             std::env::var_os("CI").is_none(),
             "CI must install xvfb (see .ci/run)"
         );
-        eprintln!("xvfb-run not installed: skipping the real-window test");
+        eprintln!("xvfb-run not installed: skipping a real-window test");
+    }
+    here
+}
+
+/// Runs the binary in a virtual display with HOME at `home`; its exit status and stderr.
+fn windowed(
+    home: &std::path::Path,
+    args: &[&std::ffi::OsStr],
+) -> (std::process::ExitStatus, String) {
+    let out = std::process::Command::new("timeout")
+        .args(["120", "xvfb-run", "-a", "-s", "-screen 0 1500x950x24"])
+        .arg(env!("CARGO_BIN_EXE_elastica"))
+        .args(args)
+        .env("HOME", home)
+        .env_remove("XDG_DATA_HOME")
+        .output()
+        .unwrap();
+    (
+        out.status,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_preset_opens_with_its_parameters_and_saved_settings_stay_untouched() {
+    if !xvfb() {
+        return;
+    }
+    let home = std::env::temp_dir().join(format!("elastica-preset-{}", std::process::id()));
+    let store = home.join(".local/share/elastica");
+    std::fs::create_dir_all(&store).unwrap();
+    // what a user saved earlier: a scripted run must leave it byte for byte
+    let saved = "{\"app\":\"(G:3.5,A:0.25)\"}";
+    std::fs::write(store.join("app.ron"), saved).unwrap();
+    let presets = elastica::app::builtin_presets();
+    let p = presets
+        .iter()
+        .find(|p| p.id == "snap-and-hysteresis")
+        .unwrap();
+    let shot = home.join("preset.png");
+    let (status, stderr) = windowed(
+        &home,
+        &[
+            "--preset".as_ref(),
+            p.id.as_ref(),
+            "--quit-after".as_ref(),
+            "5".as_ref(),
+            "--screenshot".as_ref(),
+            shot.as_os_str(),
+        ],
+    );
+    assert!(status.success(), "{status}: {stderr}");
+    let n = elastica::output::num;
+    let mut opened = p.settings.clone();
+    opened.enforce_regime();
+    let q = opened.params();
+    let expected = format!(
+        "status bar: G = {} · A = {} · Ws = {} · Wa = {}",
+        n(q.g),
+        n(q.a),
+        n(q.ws),
+        n(q.wa)
+    );
+    assert!(stderr.contains(&expected), "{expected:?} not in {stderr}");
+    let img = image::open(&shot).unwrap().to_rgba8();
+    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 50, "not blank");
+    assert_eq!(
+        std::fs::read_to_string(store.join("app.ron")).unwrap(),
+        saved
+    );
+    // a screenshot that cannot be written is an error, not a quiet success
+    let (status, stderr) = windowed(
+        &home,
+        &[
+            "--fresh".as_ref(),
+            "--quit-after".as_ref(),
+            "3".as_ref(),
+            "--screenshot".as_ref(),
+            home.join("missing/dir/shot.png").as_os_str(),
+        ],
+    );
+    assert!(!status.success(), "{stderr}");
+    assert!(stderr.contains("screenshot"), "{stderr}");
+    std::fs::remove_dir_all(&home).unwrap();
+}
+
+#[test]
+fn saved_settings_are_repaired_field_by_field() {
+    let mut s = Settings {
+        g: f64::NAN,
+        ws: 1.5,
+        n: 4,
+        a: 2.0,
+        ..Settings::default()
+    };
+    s.ranges[1] = elastica::app::SliderRange {
+        min: 5.0,
+        max: -5.0,
+    };
+    s.morph.w = f64::INFINITY;
+    let (fixed, notes) = s.sanitized();
+    let d = Settings::default();
+    assert_eq!(fixed.g, d.g);
+    assert_eq!(fixed.ws, d.ws);
+    assert_eq!(fixed.n, d.n);
+    assert_eq!(fixed.ranges[1], d.ranges[1]);
+    assert_eq!(fixed.morph.w, d.morph.w);
+    // a good field is kept
+    assert_eq!(fixed.a, 2.0);
+    assert_eq!(notes.len(), 5, "{notes:?}");
+    for field in [
+        "G = NaN",
+        "Ws = 1.5",
+        "N = 4",
+        "slider range A",
+        "morphing W = inf",
+    ] {
+        assert!(
+            notes.iter().any(|n| n.contains(field)),
+            "{field}: {notes:?}"
+        );
+    }
+    let (same, none) = Settings::default().sanitized();
+    assert!(none.is_empty());
+    assert_eq!(same, Settings::default());
+}
+
+#[test]
+fn the_binary_opens_a_window_draws_and_exits() {
+    if !xvfb() {
         return;
     }
     let dir = std::env::temp_dir().join(format!("elastica-window-{}", std::process::id()));

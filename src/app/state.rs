@@ -202,6 +202,70 @@ impl Settings {
 }
 
 impl Settings {
+    /// Settings read back from storage, checked field by field: a non-finite number, a
+    /// width outside [0, 1], an N outside its range or a slider range whose ends are
+    /// not finite and increasing falls back to its default, with a note saying which.
+    pub fn sanitized(mut self) -> (Self, Vec<String>) {
+        let d = Settings::default();
+        let mut notes = Vec::new();
+        let finite = |x: f64| x.is_finite();
+        let width = |w: f64| (0.0..=1.0).contains(&w);
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let mut fix = |name: &str, v: &mut f64, ok: &dyn Fn(f64) -> bool, default: f64| {
+            if !ok(*v) {
+                notes.push(format!("{name} = {v} replaced by {default}"));
+                *v = default;
+            }
+        };
+        fix("G", &mut self.g, &finite, d.g);
+        fix("A", &mut self.a, &finite, d.a);
+        fix("Ws", &mut self.ws, &width, d.ws);
+        fix("Wa", &mut self.wa, &width, d.wa);
+        fix("alpha", &mut self.alpha, &finite, d.alpha);
+        fix("play speed", &mut self.play_speed, &positive, d.play_speed);
+        let m = &mut self.morph;
+        let md = &d.morph;
+        fix("morphing G", &mut m.g, &finite, md.g);
+        fix("morphing K", &mut m.k, &finite, md.k);
+        fix("morphing W", &mut m.w, &width, md.w);
+        fix("morphing Wa", &mut m.wa, &width, md.wa);
+        for (i, r) in self.ranges.iter_mut().enumerate() {
+            if !(r.min.is_finite() && r.max.is_finite() && r.min < r.max) {
+                notes.push(format!(
+                    "slider range {} [{}, {}] replaced by [{}, {}]",
+                    SweepParam::ALL[i],
+                    r.min,
+                    r.max,
+                    d.ranges[i].min,
+                    d.ranges[i].max
+                ));
+                *r = d.ranges[i];
+            }
+        }
+        if !(crate::model::MIN_N..=crate::model::MAX_N).contains(&self.n) {
+            notes.push(format!("N = {} replaced by {}", self.n, d.n));
+            self.n = d.n;
+        }
+        if !(11..=601).contains(&self.branch_steps) {
+            notes.push(format!(
+                "branch points = {} replaced by {}",
+                self.branch_steps, d.branch_steps
+            ));
+            self.branch_steps = d.branch_steps;
+        }
+        if !(4..=200).contains(&self.morph.grid) {
+            notes.push(format!(
+                "landscape grid = {} replaced by {}",
+                self.morph.grid, d.morph.grid
+            ));
+            self.morph.grid = d.morph.grid;
+        }
+        self.enforce_regime();
+        (self, notes)
+    }
+}
+
+impl Settings {
     /// The window's settings for a branch scenario: its regime, parameters, tip, kernel
     /// convention and resolution, with the swept parameter on the x-axis over its path.
     pub fn from_scenario(sc: &crate::render::Scenario) -> Self {

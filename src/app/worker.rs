@@ -404,9 +404,7 @@ impl State {
             keep_solutions: false,
             ..SweepOptions::default()
         };
-        let values: Vec<f64> = (0..steps.max(2))
-            .map(|i| from + (to - from) * i as f64 / (steps.max(2) - 1) as f64)
-            .collect();
+        let values = crate::continuation::grid(from, to, steps.max(2));
         let mut solver = Solver::new(resolution);
         self.branch.clear();
         self.branch_param = Some((param, base));

@@ -270,8 +270,37 @@ fn figure_all() -> Result<()> {
     Ok(())
 }
 
+/// Every case `elastica bench` knows, in the order it runs them.
+fn case_names() -> Vec<String> {
+    let mut names: Vec<String> = cases()
+        .iter()
+        .flat_map(|c| [c.name.to_string(), format!("{}_N128", c.name)])
+        .collect();
+    names.extend(
+        [
+            "mixed_A_sweep_arclength",
+            "morph_point",
+            "ui_roundtrip",
+            "render_frames",
+            "morph_landscape",
+            "figure_all",
+            "phase_small",
+        ]
+        .map(String::from),
+    );
+    names
+}
+
 pub fn run(args: &BenchArgs) -> Result<()> {
     let repeats = args.repeats.max(1);
+    if let Some(only) = &args.only
+        && !case_names().iter().any(|n| n.contains(only.as_str()))
+    {
+        anyhow::bail!(
+            "--only {only:?} matches no case; the cases are: {}",
+            case_names().join(", ")
+        );
+    }
     // The solver cases first, in a quiet process: rayon's pool (phase_small) and the
     // software renderer's threads (render_frames) measurably slow later cases.
     for case in cases() {

@@ -19,6 +19,17 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
     let (p, resolution) = args.model.params()?;
     let mut solver = Solver::new(resolution);
     let found = equilibria(&mut solver, &p)?;
+    if found.is_empty() {
+        anyhow::bail!(
+            "no equilibrium found at G = {}, A = {}, Ws = {}, Wa = {} ({} tip): deflated Newton \
+             converged from none of its starts (try a larger --N, or follow a branch with sweep)",
+            p.g,
+            p.a,
+            p.ws,
+            p.wa,
+            p.bc
+        );
+    }
     if args.json {
         let list: Vec<_> = found.iter().map(|e| e.summary()).collect();
         say!("{}", serde_json::to_string(&list)?);

@@ -13,15 +13,18 @@ use std::path::PathBuf;
 pub struct FigureArgs {
     /// A figure name (fig1a … sifig1), `all`, or `list`.
     pub name: String,
+    /// Output folder for <name>.png and <name>.csv.
     #[arg(long, default_value = "figures")]
     pub out: PathBuf,
+    /// PNG width in pixels.
     #[arg(long, default_value_t = 1600)]
     pub width: u32,
+    /// PNG height in pixels.
     #[arg(long, default_value_t = 900)]
     pub height: u32,
-    /// Kernel strength: stated (the model as written) or paper (every kernel × 2√(2π)W).
-    #[arg(long, default_value = "stated")]
-    pub convention: String,
+    /// Kernel strength.
+    #[arg(long, value_enum, default_value = "stated")]
+    pub convention: super::values::ConventionArg,
     /// Write the CSV only (no GPU adapter needed).
     #[arg(long)]
     pub no_png: bool,
@@ -35,7 +38,7 @@ pub fn run(args: &FigureArgs) -> Result<()> {
         return Ok(());
     }
     let opts = FigureOptions {
-        convention: args.convention.parse().context("--convention")?,
+        convention: args.convention.into(),
     };
     let wanted: Vec<&str> = if args.name == "all" {
         names()

@@ -19,6 +19,7 @@ mod render;
 mod replay;
 mod solve;
 mod sweep;
+mod values;
 
 use crate::model::{ParamError, Params, Regime, Resolution, TipBc};
 use anyhow::Result;
@@ -124,26 +125,26 @@ pub struct ModelArgs {
     /// Prescribed tip curvature θ'(1) = α (global regime only).
     #[arg(long = "alpha", default_value_t = 0.0, allow_negative_numbers = true)]
     pub alpha: f64,
-    /// Regime: local, mixed, nonlocal (all implied by the widths; checked if given) or global.
-    #[arg(long)]
-    pub regime: Option<String>,
-    /// Tip condition: paper (θ'(1) = 0) or moment (θ'(1) + m_a(1) = 0).
-    #[arg(long, default_value = "paper")]
-    pub bc: String,
+    /// Regime: local, mixed and nonlocal are implied by the widths (checked if given);
+    /// global must be asked for.
+    #[arg(long, value_enum)]
+    pub regime: Option<values::RegimeArg>,
+    /// Tip condition.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub bc: values::BcArg,
     /// Chebyshev degree N in [8, 2048], or auto (every point passes the resolution test).
-    #[arg(long = "N", default_value = "auto")]
-    pub n: String,
-    /// Kernel strength: stated (the model as written) or paper (every kernel × 2√(2π)W,
-    /// the published computation's normalisation).
-    #[arg(long, default_value = "stated")]
-    pub convention: String,
+    #[arg(long = "N", value_name = "N|auto", default_value = "auto", value_parser = values::resolution)]
+    pub n: Resolution,
+    /// Kernel strength.
+    #[arg(long, value_enum, default_value = "stated")]
+    pub convention: values::ConventionArg,
 }
 
 impl ModelArgs {
     /// Validated parameters and resolution; errors name the flag and the value.
     pub fn params(&self) -> Result<(Params, Resolution), ParamError> {
-        let bc: TipBc = self.bc.parse()?;
-        let regime: Option<Regime> = self.regime.as_deref().map(str::parse).transpose()?;
+        let bc: TipBc = self.bc.into();
+        let regime: Option<Regime> = self.regime.map(Regime::from);
         let mut p = Params {
             g: self.g,
             a: self.a,
@@ -152,16 +153,54 @@ impl ModelArgs {
             alpha: self.alpha,
             global: false,
             bc,
-            convention: self.convention.parse()?,
+            convention: self.convention.into(),
         };
         if regime == Some(Regime::Global) {
             p.global = true;
         } else if let Some(r) = regime {
             p.check_regime(r)?;
         }
+        if !p.global && self.alpha != 0.0 {
+            return Err(ParamError::AlphaWithoutGlobal(self.alpha));
+        }
         p.validate()?;
-        let resolution: Resolution = self.n.parse()?;
-        Ok((p, resolution))
+        Ok((p, self.n))
+    }
+}
+
+/// An error that means the user stopped the command (Ctrl-C): the binary exits 130.
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// A hint for a command line clap refused: a flag followed by a non-numeric value
+/// starting with '-' (`--G -inf`) is read as two flags.
+pub fn parse_hint(args: &[String]) -> Option<String> {
+    args.windows(2).find_map(|w| {
+        let value = w[1].to_ascii_lowercase();
+        let special = ["-inf", "-infinity", "-nan"].contains(&value.as_str());
+        (w[0].starts_with("--") && !w[0].contains('=') && special).then(|| {
+            format!(
+                "a value starting with '-' that is not a plain number is read as a flag; write {}={}",
+                w[0], w[1]
+            )
+        })
+    })
+}
+
+/// Exit status for an error from `run`: 130 when interrupted, else 2.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.downcast_ref::<Interrupted>().is_some() {
+        130
+    } else {
+        2
     }
 }
 
@@ -202,10 +241,9 @@ pub fn run(cli: Cli) -> Result<()> {
             if cli.screenshot.is_some() && cli.quit_after.is_none() {
                 anyhow::bail!("--screenshot needs --quit-after N (the frame at which to take it)");
             }
-            let autopilot = cli.quit_after.map(|frames| crate::app::Autopilot {
-                frames,
-                screenshot: cli.screenshot.clone(),
-            });
+            let autopilot = cli
+                .quit_after
+                .map(|frames| crate::app::Autopilot::new(frames, cli.screenshot.clone()));
             if cli.list_presets {
                 for p in crate::app::builtin_presets() {
                     say!("{}\t{}: {}", p.id, p.name, p.description);

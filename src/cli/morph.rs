@@ -22,11 +22,11 @@ pub struct TargetArgs {
     #[arg(long, conflicts_with = "target")]
     pub target_csv: Option<PathBuf>,
     /// Tip: free (moment-free, the physical rod) or pinned (θ(1) = θ̃(1) by an external moment; comparison only).
-    #[arg(long, default_value = "free")]
-    pub tip: String,
+    #[arg(long, value_enum, default_value = "free")]
+    pub tip: super::values::TipArg,
     /// Chebyshev degree N in [8, 2048], or auto.
-    #[arg(long = "N", default_value = "auto")]
-    pub n: String,
+    #[arg(long = "N", value_name = "N|auto", default_value = "auto", value_parser = super::values::resolution)]
+    pub n: Resolution,
 }
 
 impl TargetArgs {
@@ -39,11 +39,11 @@ impl TargetArgs {
     }
 
     pub fn tip(&self) -> Result<MorphTip> {
-        self.tip.parse().context("--tip")
+        Ok(self.tip.into())
     }
 
     pub fn resolution(&self) -> Result<Resolution> {
-        self.n.parse().context("--N")
+        Ok(self.n)
     }
 }
 

@@ -1,18 +1,19 @@
 //! `elastica phase`: transition points over a parameter grid (the paper's Fig. 2C / Fig. 3).
 
-use crate::continuation::{Along, PhaseKind, PhaseSpec, Range, phase_csv};
-use crate::model::{Resolution, TipBc};
+use super::values::{AlongArg, BcArg, ConventionArg, PhaseRegimeArg};
+use crate::continuation::{PhaseKind, PhaseSpec, Range, phase_csv};
+use crate::model::Resolution;
 use crate::output::write_atomic;
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct PhaseArgs {
-    /// mixed (axes G, W, A/W) or nonlocal (axes G, Wa, A/(Ws·Wa) at fixed --Ws).
-    #[arg(long, default_value = "mixed")]
-    pub regime: String,
+    /// Which diagram.
+    #[arg(long, value_enum, default_value = "mixed")]
+    pub regime: PhaseRegimeArg,
     /// G range from:to:count.
     #[arg(long = "G", default_value = "0.1:8:50", allow_hyphen_values = true)]
     pub g: String,
@@ -35,52 +36,45 @@ pub struct PhaseArgs {
         allow_hyphen_values = true
     )]
     pub a_over_wswa: String,
-    /// Axis to continue along: G or gain.
-    #[arg(long, default_value = "G")]
-    pub along: String,
-    #[arg(long, default_value = "paper")]
-    pub bc: String,
-    /// Chebyshev degree or auto.
-    #[arg(long = "N", default_value = "auto")]
-    pub n: String,
-    /// Kernel strength: stated or paper (every kernel × 2√(2π)W).
-    #[arg(long, default_value = "stated")]
-    pub convention: String,
+    /// Axis each line is continued along.
+    #[arg(long, value_enum, default_value = "G")]
+    pub along: AlongArg,
+    /// Tip condition.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub bc: BcArg,
+    /// Chebyshev degree N in [8, 2048], or auto.
+    #[arg(long = "N", value_name = "N|auto", default_value = "auto", value_parser = super::values::resolution)]
+    pub n: Resolution,
+    /// Kernel strength.
+    #[arg(long, value_enum, default_value = "stated")]
+    pub convention: ConventionArg,
     /// Transition points are written here; the per-line summary beside it (.lines.csv).
     #[arg(long, default_value = "phase.csv")]
     pub out: PathBuf,
 }
 
 pub fn spec(args: &PhaseArgs) -> Result<PhaseSpec> {
-    let (kind, w, gain) = match args.regime.as_str() {
-        "mixed" => (
+    let (kind, w, gain) = match args.regime {
+        PhaseRegimeArg::Mixed => (
             PhaseKind::Mixed,
             Range::parse("W", &args.w)?,
             Range::parse("AoverW", &args.a_over_w)?,
         ),
-        "nonlocal" => (
+        PhaseRegimeArg::Nonlocal => (
             PhaseKind::Nonlocal { ws: args.ws },
             Range::parse("Wa", &args.wa)?,
             Range::parse("AoverWsWa", &args.a_over_wswa)?,
         ),
-        other => bail!("--regime must be mixed or nonlocal for a phase diagram, got {other:?}"),
     };
-    let along = match args.along.as_str() {
-        "G" => Along::G,
-        "gain" | "AoverW" | "AoverWsWa" => Along::Gain,
-        other => bail!("--along must be G or gain, got {other:?}"),
-    };
-    let bc: TipBc = args.bc.parse()?;
-    let resolution: Resolution = args.n.parse()?;
     let spec = PhaseSpec {
         kind,
         g: Range::parse("G", &args.g)?,
         w,
         gain,
-        along,
-        bc,
-        resolution,
-        convention: args.convention.parse()?,
+        along: args.along.into(),
+        bc: args.bc.into(),
+        resolution: args.n,
+        convention: args.convention.into(),
     };
     spec.validate()?;
     Ok(spec)
@@ -89,8 +83,9 @@ pub fn spec(args: &PhaseArgs) -> Result<PhaseSpec> {
 pub fn run(args: &PhaseArgs) -> Result<()> {
     let spec = spec(args)?;
     let lines_path = args.out.with_extension("lines.csv");
-    // Fail on an unwritable destination before any solving.
-    write_atomic(&args.out, b"")?;
+    // Fail on an unwritable destination before any solving, without touching an
+    // earlier result (it is replaced only when the new one is complete).
+    check_writable(&args.out)?;
     let bar = ProgressBar::new(spec.line_count() as u64);
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} lines, {elapsed} elapsed, eta {eta}",
@@ -115,5 +110,17 @@ pub fn run(args: &PhaseArgs) -> Result<()> {
         args.out.display(),
         lines_path.display()
     );
+    Ok(())
+}
+
+/// Whether a file can be created beside `path` (the earlier file, if any, is kept).
+fn check_writable(path: &std::path::Path) -> Result<()> {
+    if path.is_dir() {
+        anyhow::bail!("--out {} is a folder; give a file name", path.display());
+    }
+    let probe = crate::output::temp_name(path);
+    std::fs::write(&probe, b"")
+        .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", path.display()))?;
+    let _ = std::fs::remove_file(probe);
     Ok(())
 }

@@ -1,13 +1,12 @@
 //! `elastica render`: PNG frames (and data.csv, optionally a GIF) from a scenario file.
 
+use crate::continuation::CancelToken;
 use crate::render::{
     MorphScenario, RenderSettings, Scenario, is_morph_scenario, render, render_morph,
 };
 use anyhow::{Context, Result};
 use clap::Args;
-use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
@@ -16,16 +15,20 @@ pub struct RenderArgs {
     /// Output folder for frame_00000.png … and data.csv (must be empty unless --force).
     #[arg(long)]
     pub out: PathBuf,
+    /// Frame width in pixels (default: the scenario's).
     #[arg(long)]
     pub width: Option<u32>,
+    /// Frame height in pixels (default: the scenario's).
     #[arg(long)]
     pub height: Option<u32>,
+    /// Frames per second of the GIF and of the printed ffmpeg line (default: the scenario's).
     #[arg(long)]
     pub fps: Option<u32>,
-    /// Also write an animated GIF here.
+    /// Also write an animated GIF here (streamed: memory stays bounded).
     #[arg(long)]
     pub gif: Option<PathBuf>,
-    /// Overwrite frames in a non-empty folder.
+    /// Render into a non-empty folder: an earlier render's frames, data.csv and
+    /// landscape.csv there are removed first (other files are kept); replace an existing GIF.
     #[arg(long)]
     pub force: bool,
 }
@@ -40,18 +43,18 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let settings = settings_for(args, (scenario.width, scenario.height, scenario.fps))?;
     let report = render(&scenario, &settings, Some(stop_flag()))?;
     say!(
-        "{} frames written to {} in {:.1} s ({:.1} frames/s, {}){}",
+        "{} frames written to {} in {:.1} s ({:.1} frames/s, {})",
         report.frames,
         settings.out.display(),
         report.seconds,
         report.frames as f64 / report.seconds.max(1e-9),
         report.adapter,
-        if report.interrupted {
-            " — interrupted"
-        } else {
-            ""
-        }
     );
+    finish(&settings, report.interrupted, report.frames)
+}
+
+/// The closing lines of a render; an interrupted one ends with an error (exit 130).
+fn finish(settings: &RenderSettings, interrupted: bool, frames: usize) -> Result<()> {
     if let Some(gif) = &settings.gif {
         say!("GIF: {}", gif.display());
     }
@@ -60,6 +63,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         settings.fps,
         settings.out.display()
     );
+    if interrupted {
+        return Err(super::Interrupted(format!(
+            "render interrupted after {frames} frames; the frames, data.csv and GIF written so far are complete"
+        ))
+        .into());
+    }
     Ok(())
 }
 
@@ -80,15 +89,36 @@ fn settings_for(
     if !(1..=240).contains(&settings.fps) {
         anyhow::bail!("--fps must be between 1 and 240, got {}", settings.fps);
     }
+    if let Some(gif) = &settings.gif
+        && same_file(gif, &args.scenario)
+    {
+        anyhow::bail!(
+            "--gif {} is the scenario file itself; write the GIF elsewhere",
+            gif.display()
+        );
+    }
     Ok(settings)
 }
 
-/// A Ctrl-C flag. A second handler cannot be installed in one process; then Ctrl-C just
-/// kills, which still leaves only complete frames (each is renamed into place).
-fn stop_flag() -> Arc<AtomicBool> {
-    let stop = Arc::new(AtomicBool::new(false));
+/// Whether two paths name one existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+}
+
+/// A Ctrl-C flag: the first Ctrl-C stops the render between frames (and its solver
+/// thread); a second one ends the process at once. A second handler cannot be installed
+/// in one process; then Ctrl-C just kills, which still leaves only complete frames
+/// (each is renamed into place).
+fn stop_flag() -> CancelToken {
+    let stop = CancelToken::new();
     let flag = stop.clone();
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let _ = ctrlc::set_handler(move || {
+        if flag.is_cancelled() {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping after this frame (Ctrl-C again to quit at once)");
+        flag.cancel();
+    });
     stop
 }
 
@@ -98,21 +128,11 @@ fn run_morph(args: &RenderArgs, text: &str) -> Result<()> {
     let settings = settings_for(args, (scenario.width, scenario.height, scenario.fps))?;
     let report = render_morph(&scenario, &settings, Some(stop_flag()))?;
     say!(
-        "{} frames written to {} in {:.1} s ({}){}",
+        "{} frames written to {} in {:.1} s ({})",
         report.frames,
         settings.out.display(),
         report.seconds,
         report.adapter,
-        if report.interrupted {
-            " — interrupted"
-        } else {
-            ""
-        }
     );
-    say!(
-        "MP4: ffmpeg -framerate {} -i {}/frame_%05d.png -c:v libx264 -pix_fmt yuv420p out.mp4",
-        settings.fps,
-        settings.out.display()
-    );
-    Ok(())
+    finish(&settings, report.interrupted, report.frames)
 }

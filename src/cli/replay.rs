@@ -11,6 +11,7 @@ use std::path::PathBuf;
 
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
+    /// Gravito-bending number G.
     #[arg(long = "G", default_value_t = 8.0, allow_negative_numbers = true)]
     pub g: f64,
     /// Sensing width W_s.
@@ -22,16 +23,19 @@ pub struct ReplayArgs {
     /// The gain path from:to:count.
     #[arg(long = "A", default_value = "0:1.6:33", allow_hyphen_values = true)]
     pub a: String,
+    /// Fixed-point iterations per point at most.
     #[arg(long, default_value_t = 1000)]
     pub iterations: usize,
     /// Degree of the replay grid.
     #[arg(long = "N", default_value_t = 32)]
     pub n: usize,
     /// Kernel strength (the published iteration used paper).
-    #[arg(long, default_value = "paper")]
-    pub convention: String,
+    #[arg(long, value_enum, default_value = "paper")]
+    pub convention: super::values::ConventionArg,
+    /// Output folder for replay.csv and replay.png.
     #[arg(long, default_value = "replay")]
     pub out: PathBuf,
+    /// Write the CSV only (no GPU adapter needed).
     #[arg(long)]
     pub no_png: bool,
 }
@@ -47,8 +51,8 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             args.iterations
         );
     }
-    let base = Params::kernel(args.g, range.from, args.w, args.wa)
-        .with_convention(args.convention.parse().context("--convention")?);
+    let base =
+        Params::kernel(args.g, range.from, args.w, args.wa).with_convention(args.convention.into());
     base.validate()?;
     let opts = ReplayOptions {
         iterations: args.iterations,

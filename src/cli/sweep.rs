@@ -4,7 +4,7 @@ use super::ModelArgs;
 use crate::continuation::{
     AfterLoss, ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength, natural,
 };
-use crate::output::write_atomic;
+use crate::output::{num, write_atomic};
 use crate::solver::Solver;
 use anyhow::{Result, bail};
 use clap::Args;
@@ -38,10 +38,13 @@ pub struct SweepArgs {
     /// Print the branch as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Draw the branch (κ0 and ỹ(1), styled as in the window) into this PNG.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
     /// After a branch ends and the rod runs away: follow the nearest equilibrium (follow)
     /// or stop the sweep there (stop).
-    #[arg(long, default_value = "follow")]
-    pub after_runaway: String,
+    #[arg(long, value_enum, default_value = "follow")]
+    pub after_runaway: super::values::AfterRunawayArg,
 }
 
 pub fn run(args: &SweepArgs) -> Result<()> {
@@ -60,11 +63,15 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if args.steps < 2 || args.steps > 1_000_000 {
         bail!("--steps must be between 2 and 1000000, got {}", args.steps);
     }
+    if let Some(png) = &args.png
+        && png.is_dir()
+    {
+        bail!("--png {} is a folder; give a file name", png.display());
+    }
     let mut solver = Solver::new(resolution);
-    let after_loss = match args.after_runaway.as_str() {
-        "follow" => AfterLoss::Follow,
-        "stop" => AfterLoss::Stop,
-        other => bail!("--after-runaway must be follow or stop, got {other:?}"),
+    let after_loss = match args.after_runaway {
+        super::values::AfterRunawayArg::Follow => AfterLoss::Follow,
+        super::values::AfterRunawayArg::Stop => AfterLoss::Stop,
     };
     let opts = SweepOptions {
         stability: !args.no_stability,
@@ -89,9 +96,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             &mut |_, _| {},
         )?
     } else {
-        let values: Vec<f64> = (0..args.steps)
-            .map(|i| args.from + (args.to - args.from) * i as f64 / (args.steps - 1) as f64)
-            .collect();
+        let values = crate::continuation::grid(args.from, args.to, args.steps);
         natural(
             &mut solver,
             &start,
@@ -109,6 +114,36 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     );
     if let Some(path) = &args.csv {
         write_atomic(path, csv.as_bytes())?;
+    }
+    if let Some(path) = &args.png {
+        let fixed: Vec<String> = [
+            ("G", base.g),
+            ("A", base.a),
+            ("Ws", base.ws),
+            ("Wa", base.wa),
+        ]
+        .into_iter()
+        .filter(|(name, _)| *name != param.name())
+        .map(|(name, v)| format!("{name} = {}", num(v)))
+        .collect();
+        let title = format!(
+            "{} continuation in {param} from {} to {}: {} ({} tip)",
+            branch.method,
+            num(args.from),
+            num(args.to),
+            fixed.join(", "),
+            base.bc
+        );
+        let mut notes = vec![format!("kernel convention: {}", base.convention)];
+        let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
+        if crossing > 0 {
+            notes.push(format!(
+                "{crossing} of {} points pass through themselves (no contact in this model)",
+                branch.points.len()
+            ));
+        }
+        let fig = crate::figures::sweep_figure(&branch, &title, notes);
+        write_atomic(path, &crate::render::figure_png(&fig, 1400, 620)?)?;
     }
     if args.json {
         say!("{}", serde_json::to_string(&branch)?);
@@ -165,6 +200,9 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     }
     if branch.events.is_empty() {
         say!("  no jumps, folds or branch points");
+    }
+    if let Some(path) = &args.png {
+        say!("picture written to {}", path.display());
     }
     if let Some(path) = &args.csv {
         say!("branch written to {}", path.display());

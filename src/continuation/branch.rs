@@ -2,6 +2,7 @@
 //! with the events (jumps, folds, branch points) found along the way.
 
 use super::param::SweepParam;
+use crate::output::num;
 use crate::solver::{Solution, Stability};
 use serde::Serialize;
 
@@ -243,12 +244,12 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             .map(|s| s.unstable.to_string())
             .unwrap_or_default();
         out.push_str(&format!(
-            "{:.15e},{},{:.15e},{:.15e},{:.15e},{},{},{},{},{},{:.3e},{},{},{}\n",
-            p.value,
+            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{}\n",
+            num(p.value),
             p.kind.name(),
-            p.kappa0,
-            p.tip_y,
-            p.tip_x,
+            num(p.kappa0),
+            num(p.tip_y),
+            num(p.tip_x),
             p.converged,
             p.jump,
             p.fold,

@@ -17,7 +17,7 @@ pub use cancel::CancelToken;
 pub use deflation::{Equilibrium, EquilibriumSummary, equilibria};
 pub use linearize::{Linearization, linearize};
 pub use natural::{AfterLoss, SweepOptions, check_sweep, natural};
-pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam};
+pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam, grid};
 pub use phase::{Along, LineResult, MAX_PHASE_POINTS, PhaseKind, PhaseSpec, Transition, phase_csv};
 pub use relax::{RelaxOptions, RelaxSummary, Relaxed, relax};
 

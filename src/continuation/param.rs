@@ -177,18 +177,59 @@ impl Range {
     }
 
     pub fn values(&self) -> Vec<f64> {
-        if self.count == 1 {
-            return vec![self.from];
-        }
-        (0..self.count)
-            .map(|i| self.from + (self.to - self.from) * i as f64 / (self.count - 1) as f64)
-            .collect()
+        grid(self.from, self.to, self.count)
     }
+}
+
+/// `count` evenly spaced values from `from` to `to`, both ends exact. Where a decimal of
+/// at most 12 significant digits lies within the rounding error of the computed value
+/// (a few ulps of the range's scale), the value is that decimal — −0.4, not
+/// −0.40000000000000036 — so grids print and compare the way they were typed; other
+/// values (1/3) stay as computed.
+pub fn grid(from: f64, to: f64, count: usize) -> Vec<f64> {
+    if count <= 1 {
+        return vec![from];
+    }
+    let tol = 4.0 * f64::EPSILON * from.abs().max(to.abs());
+    (0..count)
+        .map(|i| {
+            if i == count - 1 {
+                return to;
+            }
+            let v = from + (to - from) * (i as f64 / (count - 1) as f64);
+            if v.abs() <= tol {
+                return 0.0;
+            }
+            (1..=12)
+                .filter_map(|digits| format!("{:.*e}", digits - 1, v).parse::<f64>().ok())
+                .find(|x| (x - v).abs() <= tol)
+                .unwrap_or(v)
+        })
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grids_hit_typed_decimals_and_ends() {
+        let g = grid(-4.5, 0.0, 46);
+        assert_eq!(g[41], -0.4);
+        assert_eq!(g[45], 0.0);
+        assert_eq!(grid(-0.3, 0.3, 7)[1], -0.2);
+        assert_eq!(grid(0.1, 0.7, 7), vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
+        // a value that is no short decimal stays the nearest double of the true one
+        let thirds = grid(0.0, 1.0, 4);
+        assert_eq!(thirds[1], 1.0 / 3.0);
+        assert_eq!(thirds[2], 2.0 / 3.0);
+        assert_eq!(grid(2.0, 5.0, 1), vec![2.0]);
+        // spacing stays even to rounding
+        let g = grid(0.01, 1.0, 50);
+        for w in g.windows(2) {
+            assert!(((w[1] - w[0]) - 0.99 / 49.0).abs() < 2e-15);
+        }
+    }
 
     #[test]
     fn parses_ranges_and_names_errors() {

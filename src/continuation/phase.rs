@@ -263,8 +263,8 @@ pub fn phase_csv(spec: &PhaseSpec, lines: &[LineResult]) -> (String, String) {
             let kind = t.kind.name().replace(' ', "-");
             tr.push_str(&format!(
                 "{},{},{kind},{:.10},{:.10},{:.10},{:.10},{:.10}\n",
-                l.fixed[0],
-                l.fixed[1],
+                crate::output::num(l.fixed[0]),
+                crate::output::num(l.fixed[1]),
                 t.at,
                 t.kappa0_before,
                 t.tip_y_before,
@@ -275,8 +275,8 @@ pub fn phase_csv(spec: &PhaseSpec, lines: &[LineResult]) -> (String, String) {
         let err = l.error.as_deref().unwrap_or("").replace([',', '\n'], ";");
         summary.push_str(&format!(
             "{},{},{},{},{},{}\n",
-            l.fixed[0],
-            l.fixed[1],
+            crate::output::num(l.fixed[0]),
+            crate::output::num(l.fixed[1]),
             l.points,
             l.failed,
             l.transitions.len(),

@@ -161,6 +161,13 @@ pub const COLOURS: [[u8; 3]; 8] = [
 ];
 pub const BLACK: [u8; 3] = [20, 20, 20];
 
+/// The window's branch colours (`view::Palette` is built from these): stable,
+/// unstable, a jump, a fold.
+pub const BRANCH_RGB: [u8; 3] = [31, 119, 180];
+pub const UNSTABLE_RGB: [u8; 3] = [214, 39, 40];
+pub const JUMP_RGB: [u8; 3] = [127, 127, 127];
+pub const FOLD_RGB: [u8; 3] = [255, 127, 14];
+
 /// Contour lines of z on the grid (x, y) at `levels` evenly spaced values between its
 /// extremes, by marching squares (the `contour` crate), as (level, polyline) pairs.
 pub fn contours(x: &[f64], y: &[f64], z: &[f64], levels: usize) -> Vec<(f64, Vec<[f64; 2]>)> {

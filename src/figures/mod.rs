@@ -9,8 +9,13 @@ mod fig1;
 mod fig2;
 mod fig4;
 mod sifig;
+mod sweep;
 
-pub use data::{BLACK, COLOURS, Figure, Heat, Panel, Series, Style};
+pub use data::{
+    BLACK, BRANCH_RGB, COLOURS, FOLD_RGB, Figure, Heat, JUMP_RGB, Panel, Series, Style,
+    UNSTABLE_RGB,
+};
+pub use sweep::sweep_figure;
 
 use crate::model::Convention;
 use thiserror::Error;

@@ -206,6 +206,10 @@ pub enum ParamError {
     BadResolution(String),
     #[error("A = -1 makes the local regime singular (effective stiffness 1 + A = 0)")]
     SingularLocalGain,
+    #[error(
+        "alpha = {0} is the prescribed tip curvature of the global regime only; choose that regime (--regime global) or leave alpha at 0"
+    )]
+    AlphaWithoutGlobal(f64),
     #[error("unknown regime {0:?}; valid: local, mixed, nonlocal, global")]
     UnknownRegime(String),
     #[error("unknown kernel convention {0:?}; valid: stated, paper")]

@@ -25,12 +25,7 @@ impl Axis {
     }
 
     pub fn values(&self) -> Vec<f64> {
-        if self.count == 1 {
-            return vec![self.start];
-        }
-        (0..self.count)
-            .map(|i| self.start + (self.end - self.start) * i as f64 / (self.count - 1) as f64)
-            .collect()
+        crate::continuation::grid(self.start, self.end, self.count)
     }
 
     /// Parses `start:end:count`; errors name `field`.

@@ -1,18 +1,18 @@
 //! `elastica render`: a scenario turned into PNG frames (and data.csv, optionally a GIF).
-//! The branch is continued on a worker thread that runs ahead of drawing; every file is
-//! written to a temporary name and renamed, and Ctrl-C stops between frames.
+//! The branch is continued on a worker thread a few frames ahead of the drawing; the
+//! files are written by `sink` (locked folder, frames renamed into place, data.csv rows
+//! as they go, a streamed GIF), and Ctrl-C stops both threads between frames.
 
 use super::offscreen::Offscreen;
 use super::scenario::Scenario;
-use crate::continuation::{BranchPoint, SweepOptions, natural};
-use crate::output::write_atomic;
-use crate::solver::Solver;
+use super::sink::{FrameWriter, QUEUE_FRAMES, check_gif, claim_dir};
+use crate::continuation::{BranchPoint, CancelToken, SweepOptions, natural};
+use crate::output::num;
+use crate::solver::{Solution, Solver};
 use crate::view::{RodStyle, ShapeView, VideoFrame, video_frame};
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use image::RgbaImage;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::PathBuf;
 
 /// Output settings of a render.
 #[derive(Debug, Clone)]
@@ -34,69 +34,40 @@ pub struct RenderReport {
     pub points: Vec<BranchPoint>,
     pub adapter: String,
     pub seconds: f64,
+    /// Most rendered frames held in memory at once (bounded by the writer's queue).
+    pub peak_frames_held: usize,
 }
 
-/// One computed frame: the branch point and the sampled shape.
-type Item = (BranchPoint, Option<ShapeView>);
-
-/// Checks DIR before any work: created if missing, empty unless `force`, writable.
-pub fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    let busy = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read output folder {}", dir.display()))?
-        .next()
-        .is_some();
-    if busy && !force {
-        bail!(
-            "output folder {} is not empty (use --force to overwrite its frames)",
-            dir.display()
-        );
-    }
-    let probe = dir.join(format!(".elastica-write-test-{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("output folder {} is not writable", dir.display()))?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
+/// What the solver thread streams: the whole branch first (whole-branch mode), then
+/// one item per frame.
+enum Msg {
+    Branch(Vec<BranchPoint>),
+    Frame(Box<(BranchPoint, Option<ShapeView>)>),
 }
 
 /// Renders every frame of `scenario` into `settings.out`.
+///
+/// The solver runs on its own thread, ahead of the drawing by at most a few frames
+/// (a bounded queue); PNG encoding, data.csv rows and the GIF are written on a third.
+/// In whole-branch mode the branch is continued twice (deterministically): once for
+/// the curves, once streaming the shapes, so no frame's shape waits in memory.
+/// `stop` (Ctrl-C) ends the render between frames and stops the solver; it is also set
+/// when the render ends early for another reason. Every file left behind is complete.
 pub fn render(
     scenario: &Scenario,
     settings: &RenderSettings,
-    stop: Option<Arc<AtomicBool>>,
+    stop: Option<CancelToken>,
 ) -> Result<RenderReport> {
-    prepare_dir(&settings.out, settings.force)?;
-    if let Some(gif) = &settings.gif
-        && let Some(parent) = gif.parent().filter(|p| !p.as_os_str().is_empty())
-        && !parent.is_dir()
-    {
-        bail!("folder of --gif {} does not exist", gif.display());
+    let claim = claim_dir(&settings.out, settings.force)?;
+    if let Some(gif) = &settings.gif {
+        check_gif(gif, &settings.out, settings.force)?;
     }
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
-    let (tx, rx) = crossbeam_channel::unbounded::<Item>();
-    let sc = scenario.clone();
-    let worker = std::thread::spawn(move || -> Result<()> {
-        let mut solver = Solver::new(sc.resolution);
-        let opts = SweepOptions::default();
-        natural(
-            &mut solver,
-            &sc.base,
-            sc.param,
-            &sc.values,
-            None,
-            &opts,
-            &mut |pt, sol| {
-                let stable = pt.stability.map(|s| s.unstable == 0);
-                let _ = tx.send((
-                    pt.clone(),
-                    sol.map(|s| ShapeView::from_solution(s, 400, stable)),
-                ));
-            },
-        )?;
-        Ok(())
-    });
+    let stop = stop.unwrap_or_default();
+    let worker = spawn_solver(scenario, stop.clone());
+    let gif = settings.gif.as_deref().map(|g| (g, settings.fps));
+    let writer = FrameWriter::start(&settings.out, &data_header(scenario), gif)?;
     let bar = settings.progress.then(|| {
         let b = indicatif::ProgressBar::new(scenario.values.len() as u64);
         if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -107,9 +78,10 @@ pub fn render(
         b
     });
     let mut points: Vec<BranchPoint> = Vec::with_capacity(scenario.values.len());
+    let mut whole: Vec<BranchPoint> = Vec::new();
+    let mut y_ranges = None;
     let mut last_shape: Option<ShapeView> = None;
     let mut ghost: Option<(ShapeView, usize)> = None;
-    let mut gif_frames: Vec<RgbaImage> = Vec::new();
     let reference = scenario.linear_reference.then(|| scenario.linear_tip());
     let x_range = scenario
         .values
@@ -121,37 +93,20 @@ pub fn render(
         color_by: scenario.color_by,
         ..RodStyle::default()
     };
-    let mut interrupted = false;
-    // whole-branch mode: the branch first (the worker streams it), then the frames with a
-    // marker travelling along it on fixed axes
-    let all: Option<Vec<Item>> = scenario.whole_branch.then(|| rx.iter().collect());
-    let y_ranges = all.as_ref().map(|items| {
-        let range = |f: fn(&BranchPoint) -> f64| {
-            let (lo, hi) = items
-                .iter()
-                .filter(|(p, _)| p.converged)
-                .map(|(p, _)| f(p))
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(v), b.max(v))
-                });
-            let pad = 0.05 * (hi - lo).max(1e-9);
-            (lo - pad, hi + pad)
-        };
-        [range(|p| p.kappa0), range(|p| p.tip_y)]
-    });
-    let whole: Vec<BranchPoint> = all
-        .as_ref()
-        .map(|items| items.iter().map(|(p, _)| p.clone()).collect())
-        .unwrap_or_default();
-    let stream: Box<dyn Iterator<Item = Item>> = match all {
-        Some(items) => Box::new(items.into_iter()),
-        None => Box::new(rx.iter()),
-    };
-    for (index, (pt, shape)) in stream.enumerate() {
-        if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
-            interrupted = true;
+    let mut failure: Option<anyhow::Error> = None;
+    for msg in worker.rx.iter() {
+        if stop.is_cancelled() {
             break;
         }
+        let (pt, shape) = match msg {
+            Msg::Branch(branch) => {
+                y_ranges = Some(fixed_ranges(&branch));
+                whole = branch;
+                continue;
+            }
+            Msg::Frame(item) => *item,
+        };
+        let index = points.len();
         // the shape before a jump stays as a ghost for half a second of video
         if pt.jump {
             ghost = last_shape.clone().map(|g| (g, index));
@@ -166,16 +121,16 @@ pub fn render(
         if let Some(s) = shape {
             last_shape = Some(s);
         }
+        let row = data_row(index, &pt);
         points.push(pt);
-        let shown: &[BranchPoint] = if scenario.whole_branch {
-            &whole
-        } else {
-            &points
-        };
         let frame = VideoFrame {
             title: &scenario.title,
             param: &scenario.label,
-            points: shown,
+            points: if scenario.whole_branch {
+                &whole
+            } else {
+                &points
+            },
             current: points.last(),
             shape: last_shape.as_ref(),
             ghost: ghost.as_ref().map(|(g, _)| g),
@@ -184,41 +139,117 @@ pub fn render(
             y_ranges,
             rod: RodStyle { greyed, ..style },
         };
-        let image = target.render(|ui| video_frame(ui, &frame))?;
-        write_atomic(
-            &settings.out.join(format!("frame_{index:05}.png")),
-            &encode_png(&image)?,
-        )?;
-        if settings.gif.is_some() {
-            gif_frames.push(image);
+        let pushed = target
+            .render(|ui| video_frame(ui, &frame))
+            .map_err(anyhow::Error::from)
+            .and_then(|image: RgbaImage| writer.push(index, image, row));
+        if let Err(e) = pushed {
+            failure = Some(e);
+            break;
         }
         if let Some(b) = &bar {
             b.inc(1);
         }
     }
-    drop(rx);
+    let interrupted = stop.is_cancelled() && failure.is_none();
+    // ends the solver thread promptly: its next send fails and it cancels itself
+    stop.cancel();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let solved = worker.join();
+    let written = writer.finish();
+    drop(claim);
+    if let Some(e) = failure {
+        // the writer's own error says more than "the frame writer stopped"
+        return Err(written.err().unwrap_or(e));
+    }
+    let stats = written?;
     if !interrupted {
-        worker
-            .join()
-            .map_err(|_| anyhow::anyhow!("solver thread panicked"))??;
+        solved?;
     }
-    write_atomic(
-        &settings.out.join("data.csv"),
-        data_csv(scenario, &points).as_bytes(),
-    )?;
-    if let Some(gif) = &settings.gif {
-        write_atomic(gif, &encode_gif(&gif_frames, settings.fps)?)?;
-    }
+    debug_assert_eq!(stats.frames, points.len());
     Ok(RenderReport {
         frames: points.len(),
         interrupted,
         points,
         adapter: target.adapter.clone(),
         seconds: started.elapsed().as_secs_f64(),
+        peak_frames_held: stats.peak_frames_held,
     })
+}
+
+/// The solver thread of a render and the bounded queue it fills.
+struct SolverThread {
+    rx: crossbeam_channel::Receiver<Msg>,
+    handle: std::thread::JoinHandle<Result<()>>,
+}
+
+impl SolverThread {
+    /// Closes the queue and waits for the thread (prompt: its next send fails).
+    fn join(self) -> Result<()> {
+        drop(self.rx);
+        self.handle
+            .join()
+            .map_err(|_| anyhow::anyhow!("solver thread panicked"))?
+    }
+}
+
+/// Starts the natural continuation of `scenario`; it stops when `cancel` is set or when
+/// nobody reads the queue any more.
+fn spawn_solver(scenario: &Scenario, cancel: CancelToken) -> SolverThread {
+    let (tx, rx) = crossbeam_channel::bounded::<Msg>(QUEUE_FRAMES);
+    let sc = scenario.clone();
+    let handle = std::thread::spawn(move || -> Result<()> {
+        let opts = SweepOptions {
+            cancel: Some(cancel.clone()),
+            ..SweepOptions::default()
+        };
+        let run = |on_point: &mut dyn FnMut(&BranchPoint, Option<&Solution>)| {
+            let mut solver = Solver::new(sc.resolution);
+            natural(
+                &mut solver,
+                &sc.base,
+                sc.param,
+                &sc.values,
+                None,
+                &opts,
+                on_point,
+            )
+        };
+        if sc.whole_branch {
+            let branch = run(&mut |_, _| {})?;
+            if tx.send(Msg::Branch(branch.points)).is_err() {
+                return Ok(());
+            }
+        }
+        run(&mut |pt, sol| {
+            let stable = pt.stability.map(|s| s.unstable == 0);
+            let shape = sol.map(|s| ShapeView::from_solution(s, 400, stable));
+            if tx.send(Msg::Frame(Box::new((pt.clone(), shape)))).is_err() {
+                // the drawing stopped: stop solving too
+                cancel.cancel();
+            }
+        })?;
+        Ok(())
+    });
+    SolverThread { rx, handle }
+}
+
+/// Fixed y-ranges of the two branch plots from the converged points, padded by 5 %.
+fn fixed_ranges(points: &[BranchPoint]) -> [(f64, f64); 2] {
+    let range = |f: fn(&BranchPoint) -> f64| {
+        let (lo, hi) = points
+            .iter()
+            .filter(|p| p.converged)
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        let pad = 0.05 * (hi - lo).max(1e-9);
+        (lo - pad, hi + pad)
+    };
+    [range(|p| p.kappa0), range(|p| p.tip_y)]
 }
 
 /// PNG bytes with fast compression (deterministic for the same pixels).
@@ -239,44 +270,42 @@ pub fn encode_png(image: &RgbaImage) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-pub(crate) fn encode_gif(frames: &[RgbaImage], fps: u32) -> Result<Vec<u8>> {
-    let mut bytes = Vec::new();
-    {
-        let mut enc = image::codecs::gif::GifEncoder::new_with_speed(&mut bytes, 10);
-        enc.set_repeat(image::codecs::gif::Repeat::Infinite)?;
-        let delay = image::Delay::from_numer_denom_ms(1000, fps.max(1));
-        for f in frames {
-            enc.encode_frame(image::Frame::from_parts(f.clone(), 0, 0, delay))?;
-        }
-    }
-    Ok(bytes)
-}
-
-/// One row per frame: the swept value and what the solver found there.
-pub fn data_csv(scenario: &Scenario, points: &[BranchPoint]) -> String {
-    let mut out = format!(
+/// The head of data.csv: the kernel convention, then the column names.
+pub fn data_header(scenario: &Scenario) -> String {
+    format!(
         "# kernel convention: {}\nframe,{},kappa0,tip_y,tip_x,converged,jump,unstable,kind,N,resolved,self_intersecting\n",
         scenario.base.convention, scenario.label
-    );
+    )
+}
+
+/// One data.csv row: the swept value and what the solver found there (numbers in
+/// shortest round-trip form).
+pub fn data_row(index: usize, p: &BranchPoint) -> String {
+    let unstable = p
+        .stability
+        .map(|s| s.unstable.to_string())
+        .unwrap_or_default();
+    format!(
+        "{index},{},{},{},{},{},{},{},{},{},{},{}\n",
+        num(p.value),
+        num(p.kappa0),
+        num(p.tip_y),
+        num(p.tip_x),
+        p.converged,
+        p.jump,
+        unstable,
+        p.kind.name(),
+        p.n,
+        p.resolved,
+        p.self_intersecting
+    )
+}
+
+/// The whole data.csv for `points` (what a render leaves in its folder).
+pub fn data_csv(scenario: &Scenario, points: &[BranchPoint]) -> String {
+    let mut out = data_header(scenario);
     for (i, p) in points.iter().enumerate() {
-        let unstable = p
-            .stability
-            .map(|s| s.unstable.to_string())
-            .unwrap_or_default();
-        out.push_str(&format!(
-            "{i},{:.12},{:.12},{:.12},{:.12},{},{},{},{},{},{},{}\n",
-            p.value,
-            p.kappa0,
-            p.tip_y,
-            p.tip_x,
-            p.converged,
-            p.jump,
-            unstable,
-            p.kind.name(),
-            p.n,
-            p.resolved,
-            p.self_intersecting
-        ));
+        out += &data_row(i, p);
     }
     out
 }

@@ -6,9 +6,11 @@ mod morph_frames;
 mod morph_scenario;
 mod offscreen;
 mod scenario;
+mod sink;
 
-pub use frames::{RenderReport, RenderSettings, data_csv, encode_png, prepare_dir, render};
+pub use frames::{RenderReport, RenderSettings, data_csv, encode_png, render};
 pub use morph_frames::{MorphReport, figure_png, landscape_png, render_morph};
 pub use morph_scenario::{MorphScenario, is_morph_scenario};
 pub use offscreen::{Offscreen, RenderError};
 pub use scenario::{MAX_FRAMES, Scenario, ScenarioError};
+pub use sink::{ClaimedDir, LOCK_FILE, QUEUE_FRAMES, check_gif, claim_dir};

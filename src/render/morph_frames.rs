@@ -3,16 +3,16 @@
 //! path) while frames are drawn and written. Also the landscape picture of
 //! `elastica morph-landscape`.
 
-use super::frames::{RenderSettings, encode_gif, encode_png, prepare_dir};
+use super::frames::{RenderSettings, encode_png};
 use super::morph_scenario::MorphScenario;
 use super::offscreen::{Offscreen, RenderError};
+use super::sink::{FrameWriter, QUEUE_FRAMES, check_gif, claim_dir};
+use crate::continuation::CancelToken;
 use crate::morph::{Landscape, MorphParams, MorphSolution, Morpher, landscape};
-use crate::output::write_atomic;
+use crate::output::{num, write_atomic};
 use crate::view::{HeatMap, LandscapeView, MorphFrame, MorphView, Palette, heat_map, morph_frame};
 use anyhow::{Context, Result};
-use image::RgbaImage;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What a morphing render produced.
 #[derive(Debug, Clone)]
@@ -29,9 +29,13 @@ pub struct MorphReport {
 pub fn render_morph(
     scenario: &MorphScenario,
     settings: &RenderSettings,
-    stop: Option<Arc<AtomicBool>>,
+    stop: Option<CancelToken>,
 ) -> Result<MorphReport> {
-    prepare_dir(&settings.out, settings.force)?;
+    let claim = claim_dir(&settings.out, settings.force)?;
+    if let Some(gif) = &settings.gif {
+        check_gif(gif, &settings.out, settings.force)?;
+    }
+    let stop = stop.unwrap_or_default();
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
     let morpher = Arc::new(Morpher::new(scenario.target.clone(), scenario.resolution));
@@ -57,13 +61,21 @@ pub fn render_morph(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    write_atomic(
+        &settings.out.join("landscape.csv"),
+        crate::morph::landscape_csv(&scenario.target, std::slice::from_ref(&land)).as_bytes(),
+    )?;
     let view = LandscapeView::from_landscape(&land);
-    let (tx, rx) = crossbeam_channel::bounded::<([f64; 2], MorphView)>(16);
+    let (tx, rx) = crossbeam_channel::bounded::<([f64; 2], MorphView)>(QUEUE_FRAMES);
     let sc = scenario.clone();
     let m = morpher.clone();
+    let cancel = stop.clone();
     let worker = std::thread::spawn(move || -> Result<()> {
         let mut last: Option<MorphSolution> = None;
         for &[k, w] in &sc.path {
+            if cancel.is_cancelled() {
+                break;
+            }
             let p = MorphParams {
                 g: sc.landscape.g,
                 k,
@@ -91,13 +103,16 @@ pub fn render_morph(
         }
         b
     });
-    let mut csv = String::from("frame,K,W,E,converged,resolved,N,self_intersecting\n");
+    let gif = settings.gif.as_deref().map(|g| (g, settings.fps));
+    let writer = FrameWriter::start(
+        &settings.out,
+        "frame,K,W,E,converged,resolved,N,self_intersecting\n",
+        gif,
+    )?;
     let mut points = Vec::new();
-    let mut gif_frames: Vec<RgbaImage> = Vec::new();
-    let mut interrupted = false;
+    let mut failure: Option<anyhow::Error> = None;
     for (index, (at, shape)) in rx.iter().enumerate() {
-        if stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
-            interrupted = true;
+        if stop.is_cancelled() {
             break;
         }
         let frame = MorphFrame {
@@ -108,45 +123,51 @@ pub fn render_morph(
             shape: Some(&shape),
             palette: Palette::default(),
         };
-        let image = target.render(|ui| morph_frame(ui, &frame))?;
-        write_atomic(
-            &settings.out.join(format!("frame_{index:05}.png")),
-            &encode_png(&image)?,
-        )?;
-        if settings.gif.is_some() {
-            gif_frames.push(image);
-        }
         let v = &shape;
         let e_text = if v.converged {
-            format!("{:.12e}", v.error)
+            num(v.error)
         } else {
             String::new()
         };
-        csv += &format!(
+        let row = format!(
             "{index},{},{},{e_text},{},{},{},{}\n",
-            at[0], at[1], v.converged, v.resolved, v.n, v.self_intersecting
+            num(at[0]),
+            num(at[1]),
+            v.converged,
+            v.resolved,
+            v.n,
+            v.self_intersecting
         );
+        let pushed = target
+            .render(|ui| morph_frame(ui, &frame))
+            .map_err(anyhow::Error::from)
+            .and_then(|image| writer.push(index, image, row));
+        if let Err(e) = pushed {
+            failure = Some(e);
+            break;
+        }
         points.push((at[0], at[1], v.error, v.converged));
         if let Some(b) = &bar {
             b.inc(1);
         }
     }
+    let interrupted = stop.is_cancelled() && failure.is_none();
+    stop.cancel();
     drop(rx);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    if !interrupted {
-        worker
-            .join()
-            .map_err(|_| anyhow::anyhow!("solver thread panicked"))??;
+    let solved = worker
+        .join()
+        .map_err(|_| anyhow::anyhow!("solver thread panicked"))?;
+    let written = writer.finish();
+    drop(claim);
+    if let Some(e) = failure {
+        return Err(written.err().unwrap_or(e));
     }
-    write_atomic(&settings.out.join("data.csv"), csv.as_bytes())?;
-    write_atomic(
-        &settings.out.join("landscape.csv"),
-        crate::morph::landscape_csv(&scenario.target, std::slice::from_ref(&land)).as_bytes(),
-    )?;
-    if let Some(gif) = &settings.gif {
-        write_atomic(gif, &encode_gif(&gif_frames, settings.fps)?)?;
+    written?;
+    if !interrupted {
+        solved?;
     }
     Ok(MorphReport {
         frames: points.len(),

@@ -28,13 +28,17 @@ pub struct Palette {
     pub actuation: Color32,
 }
 
+fn rgb([r, g, b]: [u8; 3]) -> Color32 {
+    Color32::from_rgb(r, g, b)
+}
+
 impl Default for Palette {
     fn default() -> Self {
         Self {
-            branch: Color32::from_rgb(31, 119, 180),
-            unstable: Color32::from_rgb(214, 39, 40),
-            jump: Color32::from_rgb(127, 127, 127),
-            fold: Color32::from_rgb(255, 127, 14),
+            branch: rgb(crate::figures::BRANCH_RGB),
+            unstable: rgb(crate::figures::UNSTABLE_RGB),
+            jump: rgb(crate::figures::JUMP_RGB),
+            fold: rgb(crate::figures::FOLD_RGB),
             marker: Color32::from_rgb(44, 160, 44),
             reference: Color32::from_rgb(90, 90, 90),
             sensing: Color32::from_rgba_unmultiplied(44, 160, 44, 90),

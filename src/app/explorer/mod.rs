@@ -51,10 +51,37 @@ pub enum Tab {
 
 /// Scripted behaviour for tests and screenshots: after `frames` frames with a solution
 /// on screen, optionally save a screenshot, then close.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Autopilot {
     pub frames: usize,
     pub screenshot: Option<PathBuf>,
+    /// Set when the screenshot was written (or failed); read after the window closes.
+    pub outcome: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+}
+
+impl Autopilot {
+    pub fn new(frames: usize, screenshot: Option<PathBuf>) -> Self {
+        Self {
+            frames,
+            screenshot,
+            outcome: Default::default(),
+        }
+    }
+
+    /// After the window closed: an error unless the screenshot asked for was written.
+    pub fn result(&self) -> anyhow::Result<()> {
+        let Some(path) = &self.screenshot else {
+            return Ok(());
+        };
+        match self.outcome.lock().map(|o| o.clone()) {
+            Ok(Some(Ok(()))) => Ok(()),
+            Ok(Some(Err(e))) => anyhow::bail!("screenshot {} failed: {e}", path.display()),
+            _ => anyhow::bail!(
+                "the window closed before the screenshot {} was taken",
+                path.display()
+            ),
+        }
+    }
 }
 
 /// The application state.
@@ -94,7 +121,6 @@ pub struct Explorer {
     autopilot: Option<Autopilot>,
     frames_with_shape: usize,
     screenshot_requested: bool,
-    screenshot_done: std::sync::Arc<std::sync::atomic::AtomicBool>,
 }
 
 impl Explorer {
@@ -133,7 +159,6 @@ impl Explorer {
             autopilot: None,
             frames_with_shape: 0,
             screenshot_requested: false,
-            screenshot_done: Default::default(),
         }
     }
 
@@ -221,19 +246,31 @@ impl Explorer {
     }
 }
 
-struct App(Explorer);
+/// The eframe application: the explorer, and whether its settings are saved on exit
+/// (not for scripted runs, which must leave the user's saved settings alone).
+struct App {
+    explorer: Explorer,
+    persist: bool,
+}
 
 impl eframe::App for App {
     fn ui(&mut self, ui: &mut Ui, _frame: &mut eframe::Frame) {
-        self.0.draw(ui);
+        self.explorer.draw(ui);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, eframe::APP_KEY, &self.0.settings);
+        if self.persist {
+            eframe::set_value(storage, eframe::APP_KEY, &self.explorer.settings);
+        }
+    }
+
+    fn persist_egui_memory(&self) -> bool {
+        self.persist
     }
 }
 
-/// Opens the window (blocks until it closes).
+/// Opens the window (blocks until it closes). With an autopilot nothing is saved, and
+/// an asked-for screenshot that was not written is an error.
 pub fn run_window(
     autopilot: Option<Autopilot>,
     fresh: bool,
@@ -241,33 +278,46 @@ pub fn run_window(
     initial: Option<Settings>,
     classroom: bool,
 ) -> anyhow::Result<()> {
+    let scripted = autopilot.is_some();
     let options = eframe::NativeOptions {
         renderer: eframe::Renderer::Wgpu,
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1400.0, 880.0])
             .with_min_inner_size([800.0, 520.0])
             .with_title("elastica explorer")
-            .with_fullscreen(classroom && autopilot.is_none()),
-        persist_window: autopilot.is_none(),
+            .with_fullscreen(classroom && !scripted),
+        persist_window: !scripted,
         ..Default::default()
     };
+    let outcome = autopilot.clone();
     eframe::run_native(
         "elastica",
         options,
         Box::new(move |cc| {
+            let mut notes = Vec::new();
             let settings = if let Some(s) = initial {
                 s
-            } else if fresh || autopilot.is_some() {
+            } else if fresh || scripted {
                 Settings::default()
             } else {
-                cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY)).unwrap_or_default()
+                let saved: Option<Settings> = cc.storage.and_then(|s| eframe::get_value(s, eframe::APP_KEY));
+                let (s, n) = saved.unwrap_or_default().sanitized();
+                notes = n;
+                s
             };
+            for n in &notes {
+                eprintln!("saved settings: {n}");
+            }
             let ctx = cc.egui_ctx.clone();
             let mut explorer = Explorer::new(settings, move || ctx.request_repaint()).with_autopilot(autopilot);
             explorer.mode = mode;
             explorer.settings.classroom |= classroom;
-            Ok(Box::new(App(explorer)))
+            if !notes.is_empty() {
+                explorer.note = Some(format!("saved settings repaired: {}", notes.join("; ")));
+            }
+            Ok(Box::new(App { explorer, persist: !scripted }))
         }),
     )
-    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}. Without a display, use the subcommands (elastica --help) or run under xvfb-run."))
+    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}. Without a display, use the subcommands (elastica --help) or run under xvfb-run."))?;
+    outcome.map_or(Ok(()), |a| a.result())
 }

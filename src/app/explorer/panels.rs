@@ -71,8 +71,32 @@ impl Explorer {
         });
     }
 
+    /// The parameters of the state on screen (else of the sliders), for the status bar.
+    pub(super) fn params_text(&self) -> String {
+        let p = self
+            .shape
+            .as_ref()
+            .map_or_else(|| self.settings.params(), |s| s.params);
+        let n = crate::output::num;
+        let mut text = format!(
+            "G = {} · A = {} · Ws = {} · Wa = {}",
+            n(p.g),
+            n(p.a),
+            n(p.ws),
+            n(p.wa)
+        );
+        if p.global {
+            text += &format!(" · α = {}", n(p.alpha));
+        }
+        text + &format!(" · {} tip", p.bc)
+    }
+
     pub(super) fn status_bar(&mut self, ui: &mut Ui) {
         ui.horizontal(|ui| {
+            if self.mode == Mode::SelfWeight {
+                ui.label(self.params_text());
+                ui.separator();
+            }
             match (&self.failure, &self.shape) {
                 (Some(msg), _) => {
                     ui.colored_label(egui::Color32::from_rgb(200, 40, 40), format!("NOT CONVERGED: {msg}"));

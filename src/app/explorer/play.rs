@@ -57,10 +57,7 @@ impl Explorer {
         if ready {
             self.frames_with_shape += 1;
         }
-        if self
-            .screenshot_done
-            .load(std::sync::atomic::Ordering::Relaxed)
-        {
+        if a.outcome.lock().is_ok_and(|o| o.is_some()) {
             ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
             return;
         }
@@ -70,7 +67,10 @@ impl Explorer {
         match a.screenshot {
             Some(path) if !self.screenshot_requested => {
                 self.screenshot_requested = true;
-                let done = self.screenshot_done.clone();
+                if self.mode == Mode::SelfWeight {
+                    eprintln!("status bar: {}", self.params_text());
+                }
+                let done = a.outcome.clone();
                 let ctx = ui.ctx().clone();
                 let callback = egui::ScreenshotCallback::new(move |img| {
                     let [w, h] = img.size;
@@ -79,11 +79,12 @@ impl Explorer {
                         .ok_or_else(|| anyhow::anyhow!("bad screenshot size"))
                         .and_then(|buf| crate::render::encode_png(&buf))
                         .and_then(|b| write_atomic(&path, &b));
-                    match written {
-                        Ok(()) => eprintln!("screenshot written to {}", path.display()),
-                        Err(e) => eprintln!("screenshot failed: {e:#}"),
+                    if written.is_ok() {
+                        eprintln!("screenshot written to {}", path.display());
                     }
-                    done.store(true, std::sync::atomic::Ordering::Relaxed);
+                    if let Ok(mut o) = done.lock() {
+                        *o = Some(written.map_err(|e| format!("{e:#}")));
+                    }
                     ctx.request_repaint();
                 });
                 ui.ctx()

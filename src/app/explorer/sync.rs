@@ -53,9 +53,7 @@ impl Explorer {
             self.sent_replay = Some(replay_key);
             self.replay.clear();
             self.replay_id = self.bump();
-            let values = (0..steps)
-                .map(|i| r.min + (r.max - r.min) * i as f64 / (steps - 1) as f64)
-                .collect();
+            let values = crate::continuation::grid(r.min, r.max, steps);
             self.worker.send(Request::Replay {
                 id: self.replay_id,
                 base: key_params,

@@ -1,0 +1,425 @@
+//! Outputs are never lost or stale, and the command line says what it wants: stale frames
+//! removed by --force, a locked output folder, a streamed GIF with bounded memory, an
+//! interrupted render or phase leaving only complete files, exit codes and messages.
+
+mod common;
+
+use elastica::continuation::CancelToken;
+use elastica::render::{LOCK_FILE, QUEUE_FRAMES, RenderSettings, Scenario, claim_dir, render};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_elastica");
+
+fn scenario(frames: usize) -> Scenario {
+    let mut sc = Scenario::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/si-video-3.toml"
+    )))
+    .unwrap();
+    sc.values.truncate(frames);
+    sc
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("elastica-out-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn settings(out: &Path) -> RenderSettings {
+    RenderSettings {
+        out: out.to_path_buf(),
+        width: 320,
+        height: 200,
+        fps: 10,
+        gif: None,
+        force: false,
+        progress: false,
+    }
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn frame_names(dir: &Path) -> Vec<String> {
+    names(dir)
+        .into_iter()
+        .filter(|n| n.starts_with("frame_"))
+        .collect()
+}
+
+/// data rows of data.csv (after the comment and the header).
+fn data_rows(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("data.csv"))
+        .unwrap()
+        .lines()
+        .skip(2)
+        .map(String::from)
+        .collect()
+}
+
+fn gif_frames(path: &Path) -> usize {
+    use image::AnimationDecoder;
+    let f = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    image::codecs::gif::GifDecoder::new(f)
+        .unwrap()
+        .into_frames()
+        .count()
+}
+
+#[test]
+fn force_removes_only_the_stale_frames_of_a_longer_run() {
+    let dir = temp("force");
+    render(&scenario(6), &settings(&dir), None).unwrap();
+    assert_eq!(frame_names(&dir).len(), 6);
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let forced = RenderSettings {
+        force: true,
+        ..settings(&dir)
+    };
+    let report = render(&scenario(3), &forced, None).unwrap();
+    assert_eq!(report.frames, 3);
+    assert_eq!(
+        frame_names(&dir),
+        ["frame_00000.png", "frame_00001.png", "frame_00002.png"]
+    );
+    assert_eq!(data_rows(&dir).len(), 3);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // nothing hidden left behind: no temporaries, no lock
+    assert!(
+        names(&dir).iter().all(|n| !n.starts_with('.')),
+        "{:?}",
+        names(&dir)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_locked_folder_refuses_a_second_render_and_a_stale_lock_is_taken_over() {
+    let dir = temp("lock");
+    let held = claim_dir(&dir, false).unwrap();
+    let lock = std::fs::read_to_string(dir.join(LOCK_FILE)).unwrap();
+    assert_eq!(lock.trim(), std::process::id().to_string());
+    let e = format!(
+        "{:#}",
+        render(&scenario(2), &settings(&dir), None).unwrap_err()
+    );
+    assert!(e.contains("in use by another render"), "{e}");
+    assert!(e.contains(&std::process::id().to_string()), "{e}");
+    assert!(frame_names(&dir).is_empty());
+    drop(held);
+    assert!(!dir.join(LOCK_FILE).exists());
+    // a lock left by a process that is gone (no such pid) does not block
+    std::fs::write(dir.join(LOCK_FILE), "4000000000\n").unwrap();
+    assert_eq!(
+        render(&scenario(2), &settings(&dir), None).unwrap().frames,
+        2
+    );
+    assert!(!dir.join(LOCK_FILE).exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_gif_is_streamed_with_a_bounded_number_of_frames_in_memory() {
+    let dir = temp("gif");
+    std::fs::create_dir_all(&dir).unwrap();
+    let frames = dir.join("frames");
+    let gif = dir.join("movie.gif");
+    let s = RenderSettings {
+        gif: Some(gif.clone()),
+        ..settings(&frames)
+    };
+    let report = render(&scenario(24), &s, None).unwrap();
+    assert_eq!(report.frames, 24);
+    assert_eq!(gif_frames(&gif), 24);
+    // the queue to the writer plus the frame being encoded and the one being pushed;
+    // before streaming, all 24 were held until the end
+    assert!(
+        report.peak_frames_held >= 1 && report.peak_frames_held <= QUEUE_FRAMES + 2,
+        "{} frames held at once",
+        report.peak_frames_held
+    );
+    assert!(
+        names(&dir).iter().all(|n| !n.starts_with('.')),
+        "{:?}",
+        names(&dir)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn gif_paths_are_checked_before_anything_is_rendered() {
+    let dir = temp("gifcheck");
+    std::fs::create_dir_all(&dir).unwrap();
+    let frames = dir.join("frames");
+    let cases: [(PathBuf, &str); 4] = [
+        (dir.clone(), "is a folder"),
+        (frames.join("inside.gif"), "inside the frame folder"),
+        (dir.join("missing/x.gif"), "does not exist"),
+        (dir.join("old.gif"), "exists (use --force"),
+    ];
+    std::fs::write(dir.join("old.gif"), "keep").unwrap();
+    for (gif, expect) in cases {
+        let _ = std::fs::remove_dir_all(&frames);
+        let s = RenderSettings {
+            gif: Some(gif.clone()),
+            ..settings(&frames)
+        };
+        let e = render(&scenario(3), &s, None).unwrap_err().to_string();
+        assert!(e.contains(expect), "{}: {e}", gif.display());
+        assert!(frame_names(&frames).is_empty(), "{}", gif.display());
+    }
+    assert_eq!(
+        std::fs::read_to_string(dir.join("old.gif")).unwrap(),
+        "keep"
+    );
+    // the scenario file itself is refused by the command line, even with --force
+    let sc = dir.join("s.toml");
+    std::fs::copy(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/scenarios/si-video-3.toml"
+        ),
+        &sc,
+    )
+    .unwrap();
+    let out = Command::new(BIN)
+        .arg("render")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&frames)
+        .arg("--gif")
+        .arg(&sc)
+        .arg("--force")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("scenario file itself"));
+    assert!(std::fs::read_to_string(&sc).unwrap().contains("SI video 3"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_stopped_render_leaves_complete_frames_rows_and_gif() {
+    let dir = temp("stop");
+    std::fs::create_dir_all(&dir).unwrap();
+    let frames = dir.join("frames");
+    let gif = dir.join("movie.gif");
+    let stop = CancelToken::new();
+    let watcher = {
+        let stop = stop.clone();
+        let third = frames.join("frame_00002.png");
+        std::thread::spawn(move || {
+            let t = Instant::now();
+            while !third.exists() && t.elapsed() < Duration::from_secs(60) {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            stop.cancel();
+        })
+    };
+    let s = RenderSettings {
+        gif: Some(gif.clone()),
+        ..settings(&frames)
+    };
+    let report = render(&scenario(33), &s, Some(stop)).unwrap();
+    watcher.join().unwrap();
+    assert!(report.interrupted);
+    assert!(
+        report.frames >= 3 && report.frames < 33,
+        "{}",
+        report.frames
+    );
+    let written = frame_names(&frames);
+    assert_eq!(written.len(), report.frames);
+    assert_eq!(data_rows(&frames).len(), report.frames);
+    assert_eq!(gif_frames(&gif), report.frames);
+    for f in &written {
+        image::open(frames.join(f)).expect("every frame left is a whole PNG");
+    }
+    assert!(names(&frames).iter().all(|n| !n.starts_with('.')));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn ctrl_c_stops_a_render_with_exit_130_and_complete_files() {
+    let dir = temp("sigint");
+    let child = Command::new(BIN)
+        .args([
+            "render",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/scenarios/hysteresis.toml"
+            ),
+            "--width",
+            "320",
+            "--height",
+            "200",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while !dir.join("frame_00002.png").exists() && t.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let sent = Instant::now();
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted after"), "{stderr}");
+    assert!(
+        sent.elapsed() < Duration::from_secs(20),
+        "not prompt: {:?}",
+        sent.elapsed()
+    );
+    let frames = frame_names(&dir);
+    assert!(!frames.is_empty());
+    assert_eq!(data_rows(&dir).len(), frames.len());
+    assert!(
+        names(&dir).iter().all(|n| !n.starts_with('.')),
+        "{:?}",
+        names(&dir)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_interrupted_phase_keeps_the_previous_result() {
+    let dir = temp("phase");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("phase.csv");
+    std::fs::write(&out, "previous result\n").unwrap();
+    // the default grid takes seconds: killed long before it finishes
+    let mut child = Command::new(BIN)
+        .arg("phase")
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "previous result\n",
+        "the earlier file is untouched while the new one is computed"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous result\n");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// stderr and exit code of a command line that must fail.
+fn fails(args: &[&str]) -> (i32, String) {
+    let out = Command::new(BIN).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn command_line_errors_name_the_problem_and_exit_non_zero() {
+    let (code, e) = fails(&["solve", "--G", "-inf"]);
+    assert_ne!(code, 0);
+    assert!(e.contains("--G=-inf"), "{e}");
+    let (code, e) = fails(&["solve", "--G", "2", "--alpha", "1"]);
+    assert_eq!(code, 2);
+    assert!(e.contains("alpha = 1") && e.contains("global"), "{e}");
+    let (code, e) = fails(&["solve", "--bc", "free"]);
+    assert_ne!(code, 0);
+    assert!(e.contains("paper") && e.contains("moment"), "{e}");
+    let (code, e) = fails(&["phase", "--along", "W"]);
+    assert_ne!(code, 0);
+    assert!(e.contains("G") && e.contains("gain"), "{e}");
+    let (code, e) = fails(&["solve", "--N", "7"]);
+    assert_ne!(code, 0);
+    assert!(e.contains("[8, 2048]"), "{e}");
+    let (code, e) = fails(&["bench", "--only", "no_such_case"]);
+    assert_eq!(code, 2);
+    assert!(
+        e.contains("matches no case") && e.contains("mixed_A_sweep"),
+        "{e}"
+    );
+    // every flag has a help line and enumerations list their values
+    let help = common::elastica_ok(["phase", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        help.contains("- mixed:") && help.contains("- nonlocal:"),
+        "{help}"
+    );
+    let help = common::elastica_ok(["render", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    for flag in ["--width", "--height", "--fps", "--gif", "--force"] {
+        let line = help
+            .lines()
+            .find(|l| l.trim_start().starts_with(flag))
+            .unwrap();
+        let documented = line.split_whitespace().count() > 2
+            || help
+                .lines()
+                .skip_while(|l| !l.trim_start().starts_with(flag))
+                .nth(1)
+                .is_some_and(|l| !l.trim_start().starts_with("--"));
+        assert!(documented, "{flag} has no help: {line}");
+    }
+}
+
+#[test]
+fn sweep_png_draws_the_branch_in_the_window_colours() {
+    let dir = temp("sweeppng");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("branch.png");
+    let csv = dir.join("branch.csv");
+    common::elastica_ok(
+        [
+            "sweep", "--g", "8", "--ws", "0.22", "--param", "A", "--from", "0", "--to", "1.6",
+            "--steps", "33", "--N", "64", "--png",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([
+            png.display().to_string(),
+            "--csv".into(),
+            csv.display().to_string(),
+        ]),
+    );
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert!(img.width() >= 1000 && img.height() >= 500);
+    let near = |p: [u8; 4], c: [u8; 3]| (0..3).all(|i| (p[i] as i32 - c[i] as i32).abs() <= 12);
+    let blue = img
+        .pixels()
+        .filter(|p| near(p.0, elastica::figures::BRANCH_RGB))
+        .count();
+    assert!(blue > 300, "branch-coloured pixels: {blue}");
+    let distinct: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 30, "not blank");
+    // the CSV beside it: 33 points, grid values exactly as typed
+    let text = std::fs::read_to_string(&csv).unwrap();
+    for typed in ["0.15,", "0.35,", "1.55,"] {
+        assert!(
+            text.lines().any(|l| l.starts_with(typed)),
+            "{typed} in {text}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
