@@ -2,6 +2,7 @@
 
 use super::ModelArgs;
 use crate::continuation::equilibria;
+use crate::output::num;
 use crate::solver::Solver;
 use anyhow::Result;
 use clap::Args;
@@ -23,10 +24,10 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
         anyhow::bail!(
             "no equilibrium found at G = {}, A = {}, Ws = {}, Wa = {} ({} tip): deflated Newton \
              converged from none of its starts (try a larger --N, or follow a branch with sweep)",
-            p.g,
-            p.a,
-            p.ws,
-            p.wa,
+            num(p.g),
+            num(p.a),
+            num(p.ws),
+            num(p.wa),
             p.bc
         );
     }
@@ -38,10 +39,10 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
     say!(
         "{} equilibria at G = {}, A = {}, Ws = {}, Wa = {} ({} tip)",
         found.len(),
-        p.g,
-        p.a,
-        p.ws,
-        p.wa,
+        num(p.g),
+        num(p.a),
+        num(p.ws),
+        num(p.wa),
         p.bc
     );
     say!(

@@ -2,7 +2,7 @@
 //! when needed.
 
 use super::ModelArgs;
-use crate::output::write_atomic;
+use crate::output::{num, write_atomic};
 use crate::solver::Solver;
 use anyhow::{Context, Result};
 use clap::Args;
@@ -29,7 +29,10 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let (sol, report) = solver.reach(&params).with_context(|| {
         format!(
             "no equilibrium found at G = {}, A = {}, Ws = {}, Wa = {}",
-            params.g, params.a, params.ws, params.wa
+            num(params.g),
+            num(params.a),
+            num(params.ws),
+            num(params.wa)
         )
     })?;
     if let Some(path) = &args.shape {

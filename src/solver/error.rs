@@ -18,12 +18,12 @@ pub enum SolveError {
     )]
     Unresolved { n: usize, tail: f64, tol: f64 },
     #[error(
-        "continuation from the straight rod stopped in the {stage} ramp at {reached:.6} of the way: {source}"
+        "continuation from the straight rod stopped in the {stage} ramp at {reached:.6} of the way: {cause}"
     )]
     ContinuationFailed {
         stage: &'static str,
         reached: f64,
-        #[source]
-        source: Box<SolveError>,
+        /// Why (part of the message, not a separate source, so it is said once).
+        cause: Box<SolveError>,
     },
 }

@@ -125,7 +125,7 @@ impl Solver {
                     return Err(SolveError::ContinuationFailed {
                         stage,
                         reached: t,
-                        source: Box::new(e),
+                        cause: Box::new(e),
                     });
                 }
                 None => {
@@ -137,7 +137,7 @@ impl Solver {
                     return Err(SolveError::ContinuationFailed {
                         stage,
                         reached: t,
-                        source: Box::new(e),
+                        cause: Box::new(e),
                     });
                 }
             }

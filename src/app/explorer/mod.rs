@@ -32,6 +32,13 @@ struct BranchKey {
     resolution: Resolution,
 }
 
+/// What the live solve was last asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SolveKey {
+    params: Params,
+    resolution: Resolution,
+}
+
 /// Which problem the window shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Mode {
@@ -91,7 +98,7 @@ pub struct Explorer {
     pub mode: Mode,
     pub morph: super::morph_panel::MorphPanel,
     next_id: u64,
-    sent_solve: Option<(Params, Resolution)>,
+    sent_solve: Option<SolveKey>,
     sent_branch: Option<BranchKey>,
     branch_id: u64,
     pub shape: Option<ShapeView>,

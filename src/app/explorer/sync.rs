@@ -8,8 +8,12 @@ impl Explorer {
     pub fn sync(&mut self) {
         let p = self.settings.params();
         let res = self.settings.resolution();
-        if self.sent_solve != Some((p, res)) {
-            self.sent_solve = Some((p, res));
+        let asked = SolveKey {
+            params: p,
+            resolution: res,
+        };
+        if self.sent_solve != Some(asked) {
+            self.sent_solve = Some(asked);
             let id = self.bump();
             self.worker.send(Request::Solve {
                 id,
@@ -84,8 +88,8 @@ impl Explorer {
         let end = Instant::now() + timeout;
         loop {
             self.poll();
-            let solve_done = self.sent_solve.is_some_and(|(p, _)| {
-                self.shape.as_ref().is_some_and(|s| s.params == p) || self.failure.is_some()
+            let solve_done = self.sent_solve.is_some_and(|k| {
+                self.shape.as_ref().is_some_and(|s| s.params == k.params) || self.failure.is_some()
             });
             if solve_done && self.branch_finished {
                 return true;
@@ -134,7 +138,7 @@ impl Explorer {
             Reply::Failed {
                 message, params, ..
             } => {
-                if self.sent_solve.is_some_and(|(p, _)| p == params) {
+                if self.sent_solve.is_some_and(|k| k.params == params) {
                     self.failure = Some(message);
                 } else {
                     self.note = Some(format!("branch: {message}"));
