@@ -423,3 +423,111 @@ fn sweep_png_draws_the_branch_in_the_window_colours() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sharded_phase_parts_merge_into_the_unsharded_bytes() {
+    let dir = temp("shard");
+    std::fs::create_dir_all(&dir).unwrap();
+    let grid = [
+        "--G",
+        "10:40:16",
+        "--W",
+        "0.2:0.4:3",
+        "--AoverW",
+        "-8:-16:5",
+    ];
+    let run = |extra: &[&str], out: &Path| {
+        let mut args: Vec<String> = ["phase"]
+            .iter()
+            .chain(&grid)
+            .map(|s| s.to_string())
+            .collect();
+        args.extend(extra.iter().map(|s| s.to_string()));
+        args.push("--out".into());
+        args.push(out.display().to_string());
+        common::elastica_ok(args)
+    };
+    let full = dir.join("full.csv");
+    run(&[], &full);
+    let merged = dir.join("merged.csv");
+    for k in 1..=3 {
+        run(&["--shard", &format!("{k}/3")], &merged);
+    }
+    let part = |k: usize| dir.join(format!("merged.csv.part-{k}-of-3"));
+    assert!(part(1).exists() && part(2).exists() && part(3).exists());
+    assert!(!merged.exists(), "a shard writes only its part");
+    common::elastica_ok(["merge".to_string(), merged.display().to_string()]);
+    let bytes = |p: &Path| std::fs::read(p).unwrap();
+    assert_eq!(bytes(&full), bytes(&merged));
+    assert_eq!(
+        bytes(&dir.join("full.lines.csv")),
+        bytes(&dir.join("merged.lines.csv"))
+    );
+    // the diagram is not trivial: transitions of more than one kind, 15 lines
+    let text = std::fs::read_to_string(&full).unwrap();
+    assert!(text.lines().count() >= 4, "{text}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("full.lines.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        2 + 15
+    );
+    let merge_err = || {
+        let out = Command::new(BIN)
+            .arg("merge")
+            .arg(&merged)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    // a missing part is named
+    let two = std::fs::read(part(2)).unwrap();
+    std::fs::remove_file(part(2)).unwrap();
+    let e = merge_err();
+    assert!(
+        e.contains("missing") && e.contains("merged.csv.part-2-of-3"),
+        "{e}"
+    );
+    // a duplicated part (part 1 copied under part 2's name) is named
+    std::fs::copy(part(1), part(2)).unwrap();
+    let e = merge_err();
+    assert!(
+        e.contains("merged.csv.part-2-of-3") && e.contains("holds part 1 of 3"),
+        "{e}"
+    );
+    // a part cut short is named
+    std::fs::write(part(2), &two[..two.len() - 20]).unwrap();
+    let e = merge_err();
+    assert!(e.contains("merged.csv.part-2-of-3"), "{e}");
+    std::fs::write(part(2), &two).unwrap();
+    // a stale part of another shard count
+    std::fs::write(dir.join("merged.csv.part-1-of-2"), "x").unwrap();
+    let e = merge_err();
+    assert!(e.contains("different shard counts"), "{e}");
+    std::fs::remove_file(dir.join("merged.csv.part-1-of-2")).unwrap();
+    // a part of another diagram
+    let other = dir.join("other.csv");
+    let mut args: Vec<String> = [
+        "phase",
+        "--G",
+        "10:40:16",
+        "--W",
+        "0.2:0.4:3",
+        "--AoverW",
+        "-8:-15:5",
+        "--shard",
+        "2/3",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.push(other.display().to_string());
+    common::elastica_ok(args);
+    std::fs::copy(dir.join("other.csv.part-2-of-3"), part(2)).unwrap();
+    let e = merge_err();
+    assert!(e.contains("different diagram"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -462,7 +462,10 @@ fn width_derivative_of_the_residual_matches_finite_differences() {
 
 #[test]
 fn newton_converges_quadratically_from_a_warm_start() {
+    // plain Newton (a fresh Jacobian every step); the default first tries chord steps on
+    // the kept factorisation, which converge linearly (tests/chord.rs)
     let mut solver = Solver::new(Resolution::Fixed(64));
+    solver.newton.chord = false;
     let start = solver
         .reach(&Params::kernel(8.0, 1.5, 0.22, 0.0))
         .unwrap()

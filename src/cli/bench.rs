@@ -29,6 +29,9 @@ struct Line {
     n: usize,
     solves: usize,
     us_per_solve: f64,
+    /// Per point of a sweep: Newton runs, factorisations and linear solves.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    per_point: Option<serde_json::Value>,
 }
 
 /// A sweep of `steps` warm-started solves from `start` to `end` of one parameter.
@@ -99,7 +102,18 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 
 /// Times `f` (which returns its number of solves) `repeats` times after a 0.3 s warm-up
 /// and prints the median per-solve time.
-fn timed(name: &str, n: usize, repeats: usize, mut f: impl FnMut() -> Result<usize>) -> Result<()> {
+fn timed(name: &str, n: usize, repeats: usize, f: impl FnMut() -> Result<usize>) -> Result<()> {
+    timed_with(name, n, repeats, f, None)
+}
+
+/// `timed` with extra facts in the line.
+fn timed_with(
+    name: &str,
+    n: usize,
+    repeats: usize,
+    mut f: impl FnMut() -> Result<usize>,
+    per_point: Option<serde_json::Value>,
+) -> Result<()> {
     let warm = Instant::now();
     while warm.elapsed().as_secs_f64() < 0.3 {
         f()?;
@@ -116,6 +130,7 @@ fn timed(name: &str, n: usize, repeats: usize, mut f: impl FnMut() -> Result<usi
         n,
         solves,
         us_per_solve: median(times),
+        per_point,
     };
     say!("{}", serde_json::to_string(&line)?);
     Ok(())
@@ -318,7 +333,22 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 .reach(&(case.at)(0.0))
                 .with_context(|| format!("{name}: start"))?
                 .0;
-            timed(&name, n, repeats, || sweep(&mut solver, &case, &start))?;
+            let before = solver.newton_counts();
+            let points = sweep(&mut solver, &case, &start)? as f64;
+            let after = solver.newton_counts();
+            let per = |a: usize, b: usize| ((a - b) as f64 / points * 100.0).round() / 100.0;
+            let counts = serde_json::json!({
+                "newton_runs": per(after.runs, before.runs),
+                "factorizations": per(after.factorizations, before.factorizations),
+                "linear_solves": per(after.linear_solves, before.linear_solves),
+            });
+            timed_with(
+                &name,
+                n,
+                repeats,
+                || sweep(&mut solver, &case, &start),
+                Some(counts),
+            )?;
         }
     }
     if wanted(args, "mixed_A_sweep_arclength") {

@@ -17,6 +17,7 @@ mod morph;
 mod phase;
 mod render;
 mod replay;
+mod shard;
 mod solve;
 mod sweep;
 mod values;
@@ -73,6 +74,8 @@ pub enum Command {
     Equilibria(equilibria::EquilibriaArgs),
     /// Transition points over a parameter grid (paper Fig. 2C / Fig. 3).
     Phase(phase::PhaseArgs),
+    /// Join the parts of a sharded phase diagram (phase --shard K/N --out OUT) into OUT.
+    Merge(phase::MergeArgs),
     /// PNG frame sequences from a scenario file, in place of the paper's videos.
     Render(render::RenderArgs),
     /// The paper's figures from this model's solvers: PNG and CSV per figure.
@@ -231,6 +234,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Sweep(args)) => sweep::run(&args),
         Some(Command::Equilibria(args)) => equilibria::run(&args),
         Some(Command::Phase(args)) => phase::run(&args),
+        Some(Command::Merge(args)) => phase::merge(&args),
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Figure(args)) => figure::run(&args),
         Some(Command::Morph(args)) => morph::run(&args),

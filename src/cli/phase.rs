@@ -1,13 +1,13 @@
 //! `elastica phase`: transition points over a parameter grid (the paper's Fig. 2C / Fig. 3).
 
 use super::values::{AlongArg, BcArg, ConventionArg, PhaseRegimeArg};
-use crate::continuation::{PhaseKind, PhaseSpec, Range, phase_csv};
+use crate::continuation::{LineResult, PhaseKind, PhaseSpec, Range, phase_csv};
 use crate::model::Resolution;
 use crate::output::write_atomic;
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct PhaseArgs {
@@ -51,6 +51,26 @@ pub struct PhaseArgs {
     /// Transition points are written here; the per-line summary beside it (.lines.csv).
     #[arg(long, default_value = "phase.csv")]
     pub out: PathBuf,
+    /// Solve only part K of N of the grid lines (every N-th line from line K−1) and write
+    /// OUT.part-K-of-N; `elastica merge OUT` then writes what one run would.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<super::shard::Shard>,
+}
+
+/// The companion of OUT: the per-line summary.
+fn lines_path(out: &Path) -> PathBuf {
+    out.with_extension("lines.csv")
+}
+
+/// Writes the transitions to `out` and the per-line summary beside it (atomically);
+/// the same bytes whether the lines come from one run or from merged parts.
+pub fn write_outputs(spec: &PhaseSpec, lines: &[LineResult], out: &Path) -> Result<PathBuf> {
+    let (transitions, summary) = phase_csv(spec, lines);
+    let head = format!("# kernel convention: {}\n", spec.convention);
+    let path = lines_path(out);
+    write_atomic(out, (head.clone() + &transitions).as_bytes())?;
+    write_atomic(&path, (head + &summary).as_bytes())?;
+    Ok(path)
 }
 
 pub fn spec(args: &PhaseArgs) -> Result<PhaseSpec> {
@@ -82,22 +102,41 @@ pub fn spec(args: &PhaseArgs) -> Result<PhaseSpec> {
 
 pub fn run(args: &PhaseArgs) -> Result<()> {
     let spec = spec(args)?;
-    let lines_path = args.out.with_extension("lines.csv");
+    let target = args.shard.map_or(args.out.clone(), |s| s.path(&args.out));
     // Fail on an unwritable destination before any solving, without touching an
     // earlier result (it is replaced only when the new one is complete).
-    check_writable(&args.out)?;
-    let bar = ProgressBar::new(spec.line_count() as u64);
+    check_writable(&target)?;
+    let shard = args.shard;
+    let total = match shard {
+        Some(s) => (0..spec.line_count()).filter(|&i| s.owns(i)).count(),
+        None => spec.line_count(),
+    };
+    let bar = ProgressBar::new(total as u64);
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} lines, {elapsed} elapsed, eta {eta}",
     )?);
     let started = std::time::Instant::now();
-    let lines = spec.run(&|| bar.inc(1))?;
+    let keep = |i: usize| shard.is_none_or(|s| s.owns(i));
+    let indexed = spec.run_selected(&keep, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let (transitions, summary) = phase_csv(&spec, &lines);
-    let head = format!("# kernel convention: {}\n", spec.convention);
-    let (transitions, summary) = (head.clone() + &transitions, head + &summary);
-    write_atomic(&args.out, transitions.as_bytes())?;
-    write_atomic(&lines_path, summary.as_bytes())?;
+    if let Some(s) = shard {
+        write_atomic(
+            &target,
+            super::shard::part_text(&spec, s, &indexed)?.as_bytes(),
+        )?;
+        say!(
+            "part {} of {}: {} of {} lines in {:.1} s, written to {}",
+            s.k,
+            s.n,
+            indexed.len(),
+            spec.line_count(),
+            started.elapsed().as_secs_f64(),
+            target.display()
+        );
+        return Ok(());
+    }
+    let lines: Vec<LineResult> = indexed.into_iter().map(|(_, l)| l).collect();
+    let lines_path = write_outputs(&spec, &lines, &args.out)?;
     let count: usize = lines.iter().map(|l| l.transitions.len()).sum();
     let failed: usize = lines.iter().map(|l| l.failed).sum();
     say!(
@@ -122,5 +161,26 @@ fn check_writable(path: &std::path::Path) -> Result<()> {
     std::fs::write(&probe, b"")
         .map_err(|e| anyhow::anyhow!("cannot write beside {}: {e}", path.display()))?;
     let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The --out of the sharded runs: OUT.part-1-of-N … OUT.part-N-of-N beside it are
+    /// joined into OUT and its per-line summary, the same bytes one unsharded run writes.
+    pub out: PathBuf,
+}
+
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let (spec, lines) = super::shard::merge_parts(&args.out)?;
+    check_writable(&args.out)?;
+    let summary = write_outputs(&spec, &lines, &args.out)?;
+    let count: usize = lines.iter().map(|l| l.transitions.len()).sum();
+    say!(
+        "{} lines merged: {count} transitions\ntransitions: {}\nper line:    {}",
+        lines.len(),
+        args.out.display(),
+        summary.display()
+    );
     Ok(())
 }

@@ -177,6 +177,23 @@ impl EventKind {
             EventKind::Unsettled => "unsettled",
         }
     }
+
+    /// The kind whose `name` this is.
+    pub fn from_name(name: &str) -> Option<Self> {
+        use EventKind::*;
+        [
+            Jump,
+            Fold,
+            Branch,
+            FoldNotLocated,
+            Resolution,
+            Diverged,
+            Oscillating,
+            Unsettled,
+        ]
+        .into_iter()
+        .find(|k| k.name() == name)
+    }
 }
 
 /// A located event along a branch.

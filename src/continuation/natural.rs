@@ -439,7 +439,12 @@ fn returns_to(
     sol: &Solution,
 ) -> bool {
     let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
-    match solver.solve_from_theta(here.n, &param.set(base, cur_v), sol.theta.clone()) {
+    // which root the step back reaches is the question: plain Newton's basin, not the
+    // (larger) one of chord steps on a Jacobian kept from `here`
+    let chord = std::mem::replace(&mut solver.newton.chord, false);
+    let back = solver.solve_from_theta(here.n, &param.set(base, cur_v), sol.theta.clone());
+    solver.newton.chord = chord;
+    match back {
         Ok(back) => weighted_norm(here, &back.theta, &here.theta) <= 1e-6 * (1.0 + size),
         Err(_) => false,
     }

@@ -120,7 +120,7 @@ impl FromStr for SweepParam {
 pub const MAX_RANGE_COUNT: usize = 100_000;
 
 /// An inclusive, evenly spaced range `from:to:count`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Range {
     pub from: f64,
     pub to: f64,

@@ -8,13 +8,13 @@ use super::param::{Range, RangeError, SweepParam};
 use crate::model::{Convention, Params, Resolution, TipBc};
 use crate::solver::Solver;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Largest number of solves a diagram may ask for (lines × steps).
 pub const MAX_PHASE_POINTS: usize = 20_000_000;
 
 /// Which diagram: the paper's Fig. 2C (mixed) or Fig. 3 (nonlocal at fixed W_s).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum PhaseKind {
     /// Axes (G, W, A/W) with W_s = W, W_a = 0.
     Mixed,
@@ -23,15 +23,18 @@ pub enum PhaseKind {
 }
 
 /// The axis the continuation runs along.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Along {
     G,
     /// The scaled gain (A/W or A/(W_s W_a)).
     Gain,
 }
 
+/// One grid line: the two fixed axis values and the parameter points along it.
+type GridLine = ([f64; 2], Vec<Params>);
+
 /// A full diagram request.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PhaseSpec {
     pub kind: PhaseKind,
     pub g: Range,
@@ -47,7 +50,7 @@ pub struct PhaseSpec {
 }
 
 /// A change of morphology along one line.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Transition {
     pub kind: EventKind,
     /// Value of the continued axis between the two points.
@@ -59,7 +62,7 @@ pub struct Transition {
 }
 
 /// The outcome of one line of the grid.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LineResult {
     /// Values of the two fixed axes (in the order G, W, gain minus the continued one).
     pub fixed: [f64; 2],
@@ -129,7 +132,7 @@ impl PhaseSpec {
     }
 
     /// The lines: (fixed values, parameters at each step, continued SweepParam).
-    fn lines(&self) -> Vec<([f64; 2], Vec<Params>)> {
+    fn lines(&self) -> Vec<GridLine> {
         let mut out = Vec::new();
         match self.along {
             Along::G => {
@@ -173,18 +176,39 @@ impl PhaseSpec {
 
     /// Runs every line (in parallel), calling `tick` after each; results in grid order.
     pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<Vec<LineResult>, RangeError> {
+        Ok(self
+            .run_selected(&|_| true, tick)?
+            .into_iter()
+            .map(|(_, l)| l)
+            .collect())
+    }
+
+    /// Runs the lines whose grid index `keep` accepts (in parallel), with their index, in
+    /// grid order. Each line's result depends on that line alone (no solver state
+    /// crosses lines), so any selection reproduces the full run's lines exactly.
+    pub fn run_selected(
+        &self,
+        keep: &(dyn Fn(usize) -> bool + Sync),
+        tick: &(dyn Fn() + Sync),
+    ) -> Result<Vec<(usize, LineResult)>, RangeError> {
         self.validate()?;
-        let lines = self.lines();
+        let lines: Vec<(usize, GridLine)> = self
+            .lines()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| keep(*i))
+            .collect();
         let along = self.along;
         let resolution = self.resolution;
         Ok(lines
             .par_iter()
             .map_init(
                 || Solver::new(resolution),
-                |solver, (fixed, path)| {
+                |solver, (i, (fixed, path))| {
+                    solver.forget_factorization();
                     let r = run_line(solver, *fixed, path, along);
                     tick();
-                    r
+                    (*i, r)
                 },
             )
             .collect())

@@ -95,6 +95,34 @@ impl Lu {
         );
     }
 
+    /// Solves Aᵀ x = b in place.
+    pub fn solve_transpose_in_place(&mut self, b: &mut [f64]) {
+        let n = b.len();
+        let stack = MemStack::new(&mut self.buf);
+        let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
+        let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
+        solve::solve_transpose_in_place(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            perm,
+            rhs,
+            Par::Seq,
+            stack,
+        );
+    }
+
+    /// An estimate of ‖A⁻¹‖₁ from a few solves with A and Aᵀ (see `norm1_estimate`).
+    pub fn inv_norm1_estimate(&mut self) -> f64 {
+        let n = self.dim();
+        norm1_estimate(n, |x, transpose| {
+            if !transpose {
+                self.solve_transpose_in_place(x)
+            } else {
+                self.solve_in_place(x)
+            }
+        })
+    }
+
     /// Sign of det A (+1, −1, or 0 when a pivot is exactly zero) and log|det A|.
     pub fn det_sign_log(&self) -> (f64, f64) {
         let mut sign = if self.transpositions.is_multiple_of(2) {
@@ -125,6 +153,60 @@ impl Lu {
     }
 }
 
+/// An estimate of ‖B‖₁ for an n × n operator given by `apply(x, false)` (x ← B x) and
+/// `apply(x, true)` (x ← Bᵀ x): Hager's method as refined by Higham (LAPACK's xLACON),
+/// at most five products each way plus one extra test vector. It is a lower bound, in
+/// practice within a small factor of ‖B‖₁ and usually equal to it.
+pub fn norm1_estimate(n: usize, mut apply: impl FnMut(&mut [f64], bool)) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let norm1 = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
+    let mut x = vec![1.0 / n as f64; n];
+    let mut est = 0.0f64;
+    let mut last_j = usize::MAX;
+    for _ in 0..5 {
+        let mut y = x.clone();
+        apply(&mut y, false);
+        let e = norm1(&y);
+        if !e.is_finite() {
+            return f64::INFINITY;
+        }
+        if e <= est {
+            break;
+        }
+        est = e;
+        let mut z: Vec<f64> = y
+            .iter()
+            .map(|v| if *v >= 0.0 { 1.0 } else { -1.0 })
+            .collect();
+        apply(&mut z, true);
+        let (j, zj) =
+            z.iter().enumerate().fold(
+                (0, 0.0f64),
+                |b, (i, v)| {
+                    if v.abs() > b.1 { (i, v.abs()) } else { b }
+                },
+            );
+        let ztx: f64 = z.iter().zip(&x).map(|(a, b)| a * b).sum();
+        if j == last_j || zj <= ztx {
+            break;
+        }
+        last_j = j;
+        x.iter_mut().for_each(|v| *v = 0.0);
+        x[j] = 1.0;
+    }
+    // Higham's extra test vector guards against the cases the iteration misses.
+    let mut alt: Vec<f64> = (0..n)
+        .map(|i| {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            sign * (1.0 + i as f64 / (n.max(2) - 1) as f64)
+        })
+        .collect();
+    apply(&mut alt, false);
+    est.max(2.0 * norm1(&alt) / (3.0 * n as f64))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,5 +226,33 @@ mod tests {
         for v in b {
             assert!((v - 1.0).abs() < 1e-14);
         }
+        // Aᵀ x = (4, 3, 2) has x = (1, 1, 1): columns sums of A
+        let mut c = vec![4.0, 3.0, 2.0];
+        lu.solve_transpose_in_place(&mut c);
+        for v in c {
+            assert!((v - 1.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn inverse_norm_estimate_matches_the_explicit_inverse() {
+        // a non-symmetric, moderately conditioned 40 × 40 matrix
+        let n = 40;
+        let a = Mat::from_fn(n, n, |i, j| {
+            let d = if i == j { 3.0 + (i % 7) as f64 } else { 0.0 };
+            d + ((i * 31 + j * 17) % 11) as f64 / 11.0 - 0.45
+        });
+        let mut lu = Lu::new(a.as_ref());
+        // ‖A⁻¹‖₁ column by column
+        let mut exact = 0.0f64;
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            lu.solve_in_place(&mut e);
+            exact = exact.max(e.iter().map(|v| v.abs()).sum());
+        }
+        let est = lu.inv_norm1_estimate();
+        assert!(est <= exact * (1.0 + 1e-12), "{est} > {exact}");
+        assert!(est >= exact / 3.0, "{est} far below {exact}");
     }
 }

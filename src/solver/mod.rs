@@ -16,7 +16,9 @@ pub use error::SolveError;
 pub use geometry::{Crossing, GAP_SEPARATION, SAMPLES, SelfCheck, can_cross, crossing, self_check};
 pub use homotopy::HomotopyReport;
 pub(crate) use newton::inf_norm;
-pub use newton::{NewtonOptions, NewtonRun, System};
+pub use newton::{
+    CHORD_RATE, NewtonCounts, NewtonOptions, NewtonRun, NewtonWorkspace, SIGN_MARGIN, System,
+};
 pub use operator::Operator;
 pub use solution::{ShapePoint, Solution, Summary};
 pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, Solver};

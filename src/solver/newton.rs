@@ -13,6 +13,9 @@ pub struct NewtonOptions {
     pub max_iterations: usize,
     /// Converged when the update is below this, relative to max(1, ‖θ‖∞).
     pub step_tol: f64,
+    /// Start with chord steps on the factorisation kept from the previous solve on the
+    /// same operator, while they contract by at least `CHORD_RATE` per step.
+    pub chord: bool,
 }
 
 impl Default for NewtonOptions {
@@ -20,7 +23,81 @@ impl Default for NewtonOptions {
         Self {
             max_iterations: 30,
             step_tol: 1e-12,
+            chord: true,
         }
+    }
+}
+
+/// A chord step that contracts the update by less than this (step / previous step
+/// above it) hands over to Newton with a fresh Jacobian every step.
+pub const CHORD_RATE: f64 = 0.2;
+
+/// A kept factorisation's determinant sign is taken for the solution's only when the
+/// bound |ΔA|·‖J_ref⁻¹ ∂J/∂A‖₁ + ‖J_ref⁻¹‖₁·max|Δdiag| of ‖J_ref⁻¹ (J − J_ref)‖₁ is below
+/// this. ‖J_ref⁻¹ ΔJ‖ < 1 makes det(J) / det(J_ref) = det(I + J_ref⁻¹ ΔJ) positive (every
+/// eigenvalue of I + E lies within ‖E‖ of 1); the two norms are estimates (lower bounds
+/// within a small factor of the truth, rarely more than 3), hence the margin of 4.
+pub const SIGN_MARGIN: f64 = 0.25;
+
+/// What identifies the Jacobian's structure: a kept factorisation serves another solve
+/// only on the same grid, kernels, convention, tip condition and regime.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct JacobianKey {
+    n: usize,
+    ws: u64,
+    wa: u64,
+    convention: crate::model::Convention,
+    bc: TipBc,
+    global: bool,
+}
+
+/// Where the kept factorisation was made.
+#[derive(Debug, Clone)]
+struct Reference {
+    key: JacobianKey,
+    a: f64,
+    g: f64,
+    theta: Vec<f64>,
+    /// est‖J_ref⁻¹‖₁ and est‖J_ref⁻¹ ∂J/∂A‖₁, computed when first needed.
+    inv_norm: Option<f64>,
+    inv_gain_norm: Option<f64>,
+}
+
+/// What the Newton runs of a workspace did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct NewtonCounts {
+    pub runs: usize,
+    pub chord_only: usize,
+    pub factorizations: usize,
+    pub linear_solves: usize,
+}
+
+/// Newton's storage between solves: the LU and where it was factored.
+pub struct NewtonWorkspace {
+    lu: Lu,
+    reference: Option<Reference>,
+    /// Counts so far (for the benchmarks' reports): Newton runs, runs on the kept
+    /// factorisation alone, factorisations, linear solves.
+    pub counts: NewtonCounts,
+}
+
+impl std::fmt::Debug for NewtonWorkspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "NewtonWorkspace({:?})", self.lu)
+    }
+}
+
+impl NewtonWorkspace {
+    pub fn new(dim: usize) -> Self {
+        Self {
+            lu: Lu::from_owned(Mat::identity(dim, dim)),
+            reference: None,
+            counts: NewtonCounts::default(),
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.lu.dim()
     }
 }
 
@@ -43,6 +120,10 @@ pub struct System<'a> {
     tip_row: Vec<f64>,
     tip_value: f64,
     load: Vec<f64>,
+    /// The gain and G in the Jacobian (the gain is 0 in the global regime).
+    a: f64,
+    g: f64,
+    key: JacobianKey,
 }
 
 impl<'a> System<'a> {
@@ -64,12 +145,23 @@ impl<'a> System<'a> {
             .collect();
         let tip_value = if global { p.alpha } else { 0.0 };
         let load = op.grid.nodes().iter().map(|s| p.g * (1.0 - s)).collect();
+        let key = JacobianKey {
+            n,
+            ws: op.ws.to_bits(),
+            wa: op.wa.to_bits(),
+            convention: op.convention,
+            bc: p.bc,
+            global,
+        };
         Self {
             op,
             lin,
             tip_row,
             tip_value,
             load,
+            a,
+            g: p.g,
+            key,
         }
     }
 
@@ -166,8 +258,137 @@ impl<'a> System<'a> {
         v
     }
 
-    /// Runs Newton from `theta0`, factoring in `lu` (reused storage of the right size).
-    pub fn newton(&self, theta0: Vec<f64>, opts: &NewtonOptions, lu: &mut Lu) -> NewtonRun {
+    /// x ← (∂J/∂A) x, or its transpose: the feedback rows in the interior, the tip
+    /// row's gain part with the moment tip, nothing in the clamp row.
+    fn apply_gain_derivative(&self, x: &mut [f64], transpose: bool) {
+        let n = x.len() - 1;
+        let moment_tip = !self.key.global && self.key.bc == TipBc::Moment;
+        let f = &self.op.feedback;
+        if transpose {
+            let w_tip = x[n];
+            x[0] = 0.0;
+            x[n] = 0.0;
+            let y: Vec<f64> = (0..=n)
+                .map(|j| {
+                    let col = f.col_as_slice(j);
+                    let tip = if moment_tip {
+                        self.op.moment[(n, j)] * w_tip
+                    } else {
+                        0.0
+                    };
+                    col.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>() + tip
+                })
+                .collect();
+            x.copy_from_slice(&y);
+        } else {
+            let mut y = crate::spectral::mat_vec(f, x);
+            y[0] = 0.0;
+            y[n] = if moment_tip {
+                (0..=n).map(|j| self.op.moment[(n, j)] * x[j]).sum()
+            } else {
+                0.0
+            };
+            x.copy_from_slice(&y);
+        }
+    }
+
+    /// A bound (from norm estimates) of ‖J_ref⁻¹ (J(θ) − J_ref)‖₁ for the kept
+    /// factorisation: the gain's change acts through ∂J/∂A, the load's through the
+    /// diagonal.
+    fn relative_change(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> f64 {
+        let n = theta.len() - 1;
+        let s = self.op.grid.nodes();
+        let NewtonWorkspace { lu, reference, .. } = ws;
+        let Some(r) = reference.as_mut() else {
+            return f64::INFINITY;
+        };
+        let diag = (1..n)
+            .map(|i| {
+                let now = self.load[i] * libm::sin(theta[i]);
+                let then = r.g * (1.0 - s[i]) * libm::sin(r.theta[i]);
+                (now - then).abs()
+            })
+            .fold(0.0f64, f64::max);
+        let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm1_estimate());
+        let da = (self.a - r.a).abs();
+        let gain = if da > 0.0 {
+            *r.inv_gain_norm.get_or_insert_with(|| {
+                super::dense::norm1_estimate(n + 1, |x, transpose| {
+                    if !transpose {
+                        lu.solve_transpose_in_place(x);
+                        self.apply_gain_derivative(x, true);
+                    } else {
+                        self.apply_gain_derivative(x, false);
+                        lu.solve_in_place(x);
+                    }
+                })
+            })
+        } else {
+            0.0
+        };
+        da * gain + inv * diag
+    }
+
+    fn factor_at(&self, theta: &[f64], ws: &mut NewtonWorkspace) {
+        ws.lu.refactor_with(|m| self.jacobian_into(theta, m));
+        ws.counts.factorizations += 1;
+        ws.reference = Some(Reference {
+            key: self.key,
+            a: self.a,
+            g: self.g,
+            theta: theta.to_vec(),
+            inv_norm: None,
+            inv_gain_norm: None,
+        });
+    }
+
+    /// Runs Newton from `theta0` in `ws` (storage of the right size).
+    ///
+    /// With `opts.chord` and a factorisation kept from an earlier solve on the same
+    /// operator, the iteration first reuses it (chord steps, two triangular solves each).
+    /// When a chord step contracts the update by less than `CHORD_RATE`, or the steps blow
+    /// up, Newton restarts from `theta0` with a fresh Jacobian every step — exactly the
+    /// path taken without a kept factorisation, so a slow or wandering chord never picks
+    /// a different root. The determinant sign
+    /// reported is that of a Jacobian factored in this run, or the kept one's when the
+    /// perturbation bound (`SIGN_MARGIN`) proves the sign unchanged; otherwise the
+    /// Jacobian is factored at the solution for it.
+    pub fn newton(
+        &self,
+        theta0: Vec<f64>,
+        opts: &NewtonOptions,
+        ws: &mut NewtonWorkspace,
+    ) -> NewtonRun {
+        let reusable = opts.chord && ws.reference.as_ref().is_some_and(|r| r.key == self.key);
+        ws.counts.runs += 1;
+        let mut run = self.iterate(theta0.clone(), opts, ws, reusable);
+        if reusable && !run.out.converged {
+            // the kept factorisation led astray: the ordinary Newton path
+            let mut again = self.iterate(theta0, opts, ws, false);
+            again.out.iterations += run.out.iterations;
+            run = again;
+        }
+        let mut out = run.out;
+        if out.converged && run.chord_only {
+            ws.counts.chord_only += 1;
+            if self.relative_change(&out.theta, ws) < SIGN_MARGIN {
+                out.det_sign = ws.lu.det_sign_log().0;
+            } else {
+                self.factor_at(&out.theta, ws);
+                out.det_sign = ws.lu.det_sign_log().0;
+            }
+        }
+        out
+    }
+
+    /// The iteration itself: chord steps first when `reuse`, else Newton throughout.
+    fn iterate(
+        &self,
+        theta0: Vec<f64>,
+        opts: &NewtonOptions,
+        ws: &mut NewtonWorkspace,
+        reuse: bool,
+    ) -> Iterated {
         let mut theta = theta0;
         let mut history = Vec::with_capacity(8);
         let mut converged = false;
@@ -175,18 +396,25 @@ impl<'a> System<'a> {
         let mut r = self.residual(&theta);
         let mut prev_step = f64::INFINITY;
         let mut det_sign = 0.0;
+        let chord = reuse;
+        let mut chord_only = reuse;
         let n = theta.len() as f64;
         let rounding_floor = (f64::EPSILON * n * n).max(opts.step_tol);
+        let mut delta = vec![0.0; theta.len()];
         for _ in 0..opts.max_iterations {
             let rnorm = inf_norm(&r);
             history.push(rnorm);
             if !rnorm.is_finite() {
                 break;
             }
-            lu.refactor_with(|m| self.jacobian_into(&theta, m));
-            det_sign = lu.det_sign_log().0;
-            let mut delta = r.clone();
-            lu.solve_in_place(&mut delta);
+            if !chord {
+                self.factor_at(&theta, ws);
+                det_sign = ws.lu.det_sign_log().0;
+                chord_only = false;
+            }
+            delta.copy_from_slice(&r);
+            ws.lu.solve_in_place(&mut delta);
+            ws.counts.linear_solves += 1;
             iterations += 1;
             let mut step = 0.0f64;
             for (t, d) in theta.iter_mut().zip(&delta) {
@@ -198,18 +426,31 @@ impl<'a> System<'a> {
             if !step.is_finite() || !size.is_finite() || size > 1e4 {
                 break;
             }
-            // Stop when the update, or the error left after it (estimated from the observed
-            // contraction step/prev_step), is below tolerance.
             let rate = step / prev_step;
-            // Stagnation at a tiny step is the rounding floor of a large grid, not a failure.
-            // Measured at a converged point, the steps Newton still takes are rounding
-            // noise of ≈ 1e-14 (N ≤ 64), 3e-12 (N = 512), 3e-11 (N = 2048); ε·N² lies
-            // 10–40× above that and far below any real error.
-            if step <= opts.step_tol * size
-                || (prev_step.is_finite() && rate < 0.1 && rate * step <= opts.step_tol * size)
-                || (step <= rounding_floor * size && rate > 0.5)
-            {
+            let done = if chord {
+                // linear convergence at `rate`: the error left is about step·rate/(1 − rate)
+                step <= opts.step_tol * size
+                    || (prev_step.is_finite()
+                        && rate < 0.5
+                        && step * rate / (1.0 - rate) <= opts.step_tol * size)
+            } else {
+                // Stop when the update, or the error left after it (estimated from the
+                // observed contraction step/prev_step), is below tolerance. Stagnation at
+                // a tiny step is the rounding floor of a large grid, not a failure.
+                // Measured at a converged point, the steps Newton still takes are
+                // rounding noise of ≈ 1e-14 (N ≤ 64), 3e-12 (N = 512), 3e-11
+                // (N = 2048); ε·N² lies 10–40× above that and far below any real error.
+                step <= opts.step_tol * size
+                    || (prev_step.is_finite() && rate < 0.1 && rate * step <= opts.step_tol * size)
+                    || (step <= rounding_floor * size && rate > 0.5)
+            };
+            if done {
                 converged = true;
+                break;
+            }
+            if chord && prev_step.is_finite() && rate > CHORD_RATE {
+                // too slow: give up the kept factorisation (the caller restarts Newton
+                // from the start, so the root found is the one plain Newton finds)
                 break;
             }
             prev_step = step;
@@ -218,14 +459,23 @@ impl<'a> System<'a> {
         if !history.last().is_some_and(|v| v.is_finite()) {
             converged = false;
         }
-        NewtonRun {
-            theta,
-            iterations,
-            history,
-            converged,
-            det_sign,
+        Iterated {
+            out: NewtonRun {
+                theta,
+                iterations,
+                history,
+                converged,
+                det_sign,
+            },
+            chord_only,
         }
     }
+}
+
+/// One pass of the iteration, and whether it used only the kept factorisation.
+struct Iterated {
+    out: NewtonRun,
+    chord_only: bool,
 }
 
 pub(crate) fn inf_norm(v: &[f64]) -> f64 {

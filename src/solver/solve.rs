@@ -1,14 +1,12 @@
 //! The solver façade: grids and operators cached by (N, W_s, W_a), warm starts from any
 //! grid, fixed or automatic resolution.
 
-use super::dense::Lu;
 use super::error::SolveError;
-use super::newton::{NewtonOptions, NewtonRun, System};
+use super::newton::{NewtonOptions, NewtonRun, NewtonWorkspace, System};
 use super::operator::Operator;
 use super::solution::Solution;
 use crate::model::{MAX_N, MIN_N, Params, Resolution};
 use crate::spectral::{Grid, lobatto_interpolate};
-use faer::Mat;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -43,8 +41,9 @@ pub struct Solver {
     kernel_errors: HashMap<(usize, u64), f64>,
     pub resolution: Resolution,
     pub newton: NewtonOptions,
-    /// LU storage reused by every Newton step on a grid of the same size.
-    workspace: Option<Lu>,
+    /// Newton's LU, reused by every solve on a grid of the same size (and kept as the
+    /// chord steps' Jacobian for the next solve on the same operator).
+    workspace: Option<NewtonWorkspace>,
 }
 
 impl Solver {
@@ -136,7 +135,7 @@ impl Solver {
         let system = System::new(&op, params);
         let mut lu = match self.workspace.take() {
             Some(lu) if lu.dim() == n + 1 => lu,
-            _ => Lu::from_owned(Mat::identity(n + 1, n + 1)),
+            _ => NewtonWorkspace::new(n + 1),
         };
         let NewtonRun {
             theta,
@@ -171,6 +170,21 @@ impl Solver {
         let n = theta.len() - 1;
         let op = self.operator(n, params);
         Solution::build(*params, &op, theta, iterations, vec![residual])
+    }
+
+    /// Drops the factorisation kept for chord steps, so the next solve starts as a cold
+    /// one would (used where results must not depend on what was solved before).
+    pub fn forget_factorization(&mut self) {
+        self.workspace = None;
+    }
+
+    /// What Newton did so far on this solver's current grid size (runs, runs on a kept
+    /// factorisation alone, factorisations, linear solves).
+    pub fn newton_counts(&self) -> super::newton::NewtonCounts {
+        self.workspace
+            .as_ref()
+            .map(|w| w.counts)
+            .unwrap_or_default()
     }
 
     /// Quadrature error of both kernels of `p` on the grid of degree `n` (cached).

@@ -138,19 +138,27 @@ pub fn lobatto_interpolate(nodes: &[f64], f: &[f64], t: f64) -> f64 {
     num / den
 }
 
-/// y = M x for a dense (column-major) matrix and a slice: axpy over contiguous columns,
-/// which the compiler vectorises.
+/// y = M x for a dense matrix and a slice, through faer's matrix-vector kernel (SIMD
+/// chosen at run time: AVX2/AVX-512 where the CPU has them), sequential.
 pub(crate) fn mat_vec(m: &Mat<f64>, x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; m.nrows()];
-    for (j, &xj) in x.iter().enumerate() {
-        if xj == 0.0 {
-            continue;
-        }
-        for (yi, &mij) in y.iter_mut().zip(m.col_as_slice(j)) {
-            *yi += mij * xj;
-        }
-    }
+    mat_vec_into(m, x, &mut y);
     y
+}
+
+/// y = M x into existing storage.
+pub(crate) fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+    let xs = faer::MatRef::from_column_major_slice(x, x.len(), 1);
+    let n = y.len();
+    let ys = faer::MatMut::from_column_major_slice_mut(y, n, 1);
+    faer::linalg::matmul::matmul(
+        ys,
+        faer::Accum::Replace,
+        m.as_ref(),
+        xs,
+        1.0,
+        faer::Par::Seq,
+    );
 }
 
 /// Differentiation matrix on the nodes s_j = sin²(πj/2N) from the barycentric formula,

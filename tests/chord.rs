@@ -1,0 +1,192 @@
+//! The chord solver (Newton starting on the factorisation kept from the previous point)
+//! against plain Newton with a fresh Jacobian every step: same points to 1e-10, same
+//! determinant signs, jumps in the same places — and the chord path really is taken.
+
+use elastica::continuation::{
+    ArclengthBounds, Branch, SweepOptions, SweepParam, arclength, natural,
+};
+use elastica::{Params, Resolution, Solver};
+
+fn sweep(
+    chord: bool,
+    n: usize,
+    base: Params,
+    param: SweepParam,
+    values: &[f64],
+) -> (Branch, usize) {
+    let mut solver = Solver::new(Resolution::Fixed(n));
+    solver.newton.chord = chord;
+    let opts = SweepOptions {
+        stability: false,
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    let branch = natural(
+        &mut solver,
+        &base,
+        param,
+        values,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    (branch, solver.newton_counts().factorizations)
+}
+
+fn compare(base: Params, param: SweepParam, from: f64, to: f64, n: usize) -> (usize, usize, usize) {
+    let values = elastica::continuation::grid(from, to, 161);
+    let (plain, f_plain) = sweep(false, n, base, param, &values);
+    let (chord, f_chord) = sweep(true, n, base, param, &values);
+    assert_eq!(plain.points.len(), chord.points.len());
+    let mut worst = 0.0f64;
+    let mut flips = 0;
+    for (i, (p, c)) in plain.points.iter().zip(&chord.points).enumerate() {
+        assert_eq!(p.converged, c.converged, "point {i}");
+        assert_eq!(p.jump, c.jump, "point {i}");
+        assert_eq!(p.n, c.n, "point {i}");
+        worst = worst
+            .max((p.kappa0 - c.kappa0).abs())
+            .max((p.tip_y - c.tip_y).abs());
+        let (Some(sp), Some(sc)) = (&plain.solutions[i], &chord.solutions[i]) else {
+            continue;
+        };
+        for (a, b) in sp.theta.iter().zip(&sc.theta) {
+            worst = worst.max((a - b).abs());
+        }
+        assert_eq!(sp.det_sign, sc.det_sign, "determinant sign at point {i}");
+        if i > 0
+            && let Some(prev) = &plain.solutions[i - 1]
+            && prev.det_sign != sp.det_sign
+        {
+            flips += 1;
+        }
+    }
+    assert!(worst < 1e-10, "chord and Newton differ by {worst:e}");
+    let kinds = |b: &Branch| b.events.iter().map(|e| e.kind.name()).collect::<Vec<_>>();
+    assert_eq!(kinds(&plain), kinds(&chord));
+    (f_plain, f_chord, flips)
+}
+
+#[test]
+fn chord_steps_give_newtons_points_on_the_benchmark_paths() {
+    for n in [64, 128] {
+        let (plain, chord, _) = compare(
+            Params::kernel(8.0, 0.0, 0.22, 0.0),
+            SweepParam::A,
+            0.0,
+            1.6,
+            n,
+        );
+        // Newton factors at every step (two or three per point); the chord path rarely
+        assert!(plain >= 2 * 161, "{plain}");
+        assert!(
+            chord * 4 < plain,
+            "chord factored {chord} times, Newton {plain}"
+        );
+        let (plain, chord, _) = compare(
+            Params::kernel(0.1, 2.0, 0.1, 0.3),
+            SweepParam::G,
+            0.1,
+            8.0,
+            n,
+        );
+        assert!(
+            chord * 4 < plain,
+            "chord factored {chord} times, Newton {plain}"
+        );
+    }
+}
+
+#[test]
+fn chord_steps_keep_the_determinant_sign_through_folds_jumps_and_runaways() {
+    // the hysteresis path of the notes both ways: the sagging branch folds near
+    // A = −3.90 and the rod jumps onto the coil; back, the coil folds near −2.37
+    let base = Params::kernel(30.0, 0.0, 0.3, 0.0);
+    compare(base, SweepParam::A, 0.0, -4.5, 64);
+    compare(base, SweepParam::A, -4.5, 0.0, 64);
+    // a G path whose branch ends in a runaway (A = −2.6, W = 0.2), after which the sweep
+    // follows the nearest equilibrium
+    compare(
+        Params::kernel(0.5, -2.6, 0.2, 0.0),
+        SweepParam::G,
+        0.5,
+        30.0,
+        64,
+    );
+    // and the moment-free tip, whose tip row carries the gain
+    let mut moment = Params::kernel(1.0, -2.0, 0.2, 0.2);
+    moment.bc = elastica::model::TipBc::Moment;
+    compare(moment, SweepParam::G, 1.0, 20.0, 64);
+}
+
+#[test]
+fn across_a_fold_the_kept_factorisation_does_not_lend_its_sign() {
+    // the sagging branch of the hysteresis loop by arclength, around its fold: the last
+    // stable point before the fold and the first unstable one after it have Jacobians
+    // of opposite determinant sign
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(30.0, 0.0, 0.3, 0.0);
+    let opts = SweepOptions {
+        stability: true,
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    let bounds = ArclengthBounds {
+        from: 0.0,
+        to: -4.5,
+        steps: 90,
+        max_points: 2000,
+    };
+    let b = arclength(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        bounds,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let i = (1..b.points.len())
+        .find(|&i| !b.points[i - 1].is_unstable() && b.points[i].is_unstable())
+        .expect("the branch turns unstable at its fold");
+    let (stable, unstable) = (
+        b.solutions[i - 1].clone().unwrap(),
+        b.solutions[i].clone().unwrap(),
+    );
+    let mut plain = Solver::new(Resolution::Fixed(64));
+    plain.newton.chord = false;
+    let s_plain = plain
+        .solve_from_theta(64, &stable.params, stable.theta.clone())
+        .unwrap();
+    let u_plain = plain
+        .solve_from_theta(64, &unstable.params, unstable.theta.clone())
+        .unwrap();
+    assert_eq!(
+        s_plain.det_sign, -u_plain.det_sign,
+        "a fold lies between them"
+    );
+    // chord: the stable point's factorisation is kept, then the unstable point is solved
+    let mut chord = Solver::new(Resolution::Fixed(64));
+    let s_chord = chord
+        .solve_from_theta(64, &stable.params, stable.theta.clone())
+        .unwrap();
+    let before = chord.newton_counts();
+    let u_chord = chord
+        .solve_from_theta(64, &unstable.params, unstable.theta.clone())
+        .unwrap();
+    let after = chord.newton_counts();
+    assert_eq!(s_chord.det_sign, s_plain.det_sign);
+    assert_eq!(
+        u_chord.det_sign, u_plain.det_sign,
+        "the sign came from the stale factorisation"
+    );
+    assert!(
+        after.factorizations > before.factorizations,
+        "{before:?} → {after:?}"
+    );
+    for (a, c) in u_plain.theta.iter().zip(&u_chord.theta) {
+        assert!((a - c).abs() < 1e-10);
+    }
+}
