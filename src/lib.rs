@@ -6,6 +6,7 @@
 //! call) right after faer's AVX matrix kernels, while `libm`'s stayed at 4 ns.
 
 pub mod continuation;
+pub mod dynamics;
 pub mod figures;
 pub mod model;
 pub mod morph;

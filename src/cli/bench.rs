@@ -299,6 +299,7 @@ fn case_names() -> Vec<String> {
             "render_frames",
             "morph_landscape",
             "figure_all",
+            "dynamics_snap",
             "phase_small",
         ]
         .map(String::from),
@@ -394,6 +395,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if wanted(args, "figure_all") {
         figure_all()?;
     }
+    if wanted(args, "dynamics_snap") {
+        dynamics_snap()?;
+    }
     if wanted(args, "phase_small") {
         // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.
         let spec = PhaseSpec {
@@ -423,5 +427,66 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             Ok(lines.iter().map(|l| l.points).sum())
         })?;
     }
+    Ok(())
+}
+
+/// A snap through the hysteresis fold (G = 30, W_s = 0.3, paper tip, N = 64): from the
+/// sagging equilibrium at A = −3.89, just before the fold near −3.898, with A set to
+/// −3.95, integrated (tolerance 1e-8) until the rod settles or touches itself.
+fn dynamics_snap() -> Result<()> {
+    use crate::dynamics::{DynamicsOptions, integrate};
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let mut before = Params::kernel(30.0, 0.0, 0.3, 0.0);
+    let mut path = Vec::new();
+    // follow the sagging branch down to just before the fold
+    let values = crate::continuation::grid(0.0, -3.89, 79);
+    let opts = SweepOptions {
+        stability: false,
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    let b = natural(
+        &mut solver,
+        &before,
+        SweepParam::A,
+        &values,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )?;
+    if let Some(Some(s)) = b.solutions.last() {
+        path.push(s.clone());
+    }
+    let start = path
+        .pop()
+        .context("dynamics_snap: no start on the sagging branch")?;
+    before.a = -3.95;
+    let opts = DynamicsOptions {
+        t_end: 200.0,
+        samples: 2001,
+        stop_at_contact: false,
+        ..DynamicsOptions::default()
+    };
+    let t = Instant::now();
+    let tr = integrate(
+        &mut solver,
+        &before,
+        start.theta.clone(),
+        &opts,
+        None,
+        &mut |_, _| {},
+    );
+    let seconds = t.elapsed().as_secs_f64();
+    let line = serde_json::json!({
+        "case": "dynamics_snap",
+        "N": 64,
+        "seconds": seconds,
+        "steps": tr.steps,
+        "rejected": tr.rejected,
+        "end": tr.end.name(),
+        "t_end": tr.end.time(),
+        "us_per_step": seconds * 1e6 / tr.steps.max(1) as f64,
+    });
+    say!("{line}");
     Ok(())
 }

@@ -11,6 +11,7 @@ macro_rules! say_raw {
 }
 
 mod bench;
+mod dynamics;
 mod equilibria;
 mod figure;
 mod morph;
@@ -70,6 +71,8 @@ pub enum Command {
     Solve(solve::SolveArgs),
     /// Continue a branch in one parameter (natural or pseudo-arclength).
     Sweep(sweep::SweepArgs),
+    /// The rod in time: overdamped motion from rest or an equilibrium (t in units of τ).
+    Dynamics(dynamics::DynamicsArgs),
     /// Every equilibrium found at one point (deflated Newton), with stability.
     Equilibria(equilibria::EquilibriaArgs),
     /// Transition points over a parameter grid (paper Fig. 2C / Fig. 3).
@@ -233,6 +236,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Solve(args)) => solve::run(&args),
         Some(Command::Sweep(args)) => sweep::run(&args),
         Some(Command::Equilibria(args)) => equilibria::run(&args),
+        Some(Command::Dynamics(args)) => dynamics::run(&args),
         Some(Command::Phase(args)) => phase::run(&args),
         Some(Command::Merge(args)) => phase::merge(&args),
         Some(Command::Render(args)) => render::run(&args),

@@ -1,23 +1,14 @@
 //! Where the rod goes when its equilibrium disappears: the overdamped dynamics θ_t = R(θ)
-//! (boundary rows as algebraic constraints) integrated by the trapezoidal rule with an
-//! adaptive step, until the rod settles on a stable equilibrium, runs away, or oscillates.
-//!
-//! Why the trapezoidal rule: for a mode e^{λt} one step multiplies it by
-//! (1 + λΔt/2)/(1 − λΔt/2), whose modulus exceeds 1 exactly when Re λ > 0, at every Δt.
-//! Backward Euler's factor 1/(1 − λΔt) is below 1 in modulus whenever |1 − λΔt| > 1, so a
-//! large step damps unstable modes (complex ones, or real ones above 2/Δt) and converges
-//! onto saddles and unstable foci. The local error is estimated by Milne's device (the
-//! difference to the explicit second-order Adams–Bashforth predictor, ÷ 6), which also
-//! catches the ±1 ringing of stiff modes that the trapezoidal rule does not damp.
-//! A candidate destination counts only when its eigenvalues say it is stable.
+//! integrated by `dynamics::Stepper` (the trapezoidal rule with an adaptive step, which
+//! never damps an unstable mode), until the rod settles on a stable equilibrium, runs
+//! away, or oscillates. A candidate destination counts only when its eigenvalues say it
+//! is stable.
 
 use super::cancel::CancelToken;
 use super::weighted_norm;
+use crate::dynamics::{StepFailure, Stepper, touches};
 use crate::model::Params;
-use crate::solver::{
-    Lu, Solution, Solver, Stability, System, can_cross, crossing, inf_norm, stability_of,
-};
-use faer::Mat;
+use crate::solver::{Solution, Solver, Stability, System, inf_norm, stability_of};
 use serde::Serialize;
 
 /// Speed (relative to 1 + ‖θ‖∞) below which a settled state is looked for.
@@ -176,94 +167,41 @@ pub fn relax(
     let op = solver.operator(n, p);
     let system = System::new(&op, p);
     let grid = op.grid.clone();
-    let mut theta = start.theta.clone();
+    let mut theta0 = start.theta.clone();
     if let Some(d) = push {
-        theta.iter_mut().zip(d).for_each(|(t, d)| *t += d);
+        theta0.iter_mut().zip(d).for_each(|(t, d)| *t += d);
     }
-    // A pushed (or interpolated) start need not satisfy the boundary rows; an inconsistent
-    // start would make the first step's correction O(push) however small Δt is.
-    system.impose_boundary(&mut theta);
-    let interior = |r: &mut Vec<f64>| {
-        r[0] = 0.0;
-        r[n] = 0.0;
-    };
-    let mut f0 = system.residual(&theta);
-    interior(&mut f0);
-    // The two accepted states before the current one, for the error estimate.
-    let mut history: Vec<(f64, Vec<f64>)> = Vec::with_capacity(3);
-    let (mut t, mut dt) = (0.0f64, 1e-4f64);
+    let mut stepper = Stepper::new(&system, theta0, 0.0, opts.tol);
     let mut contact_time = None;
     let mut maxima = Maxima::default();
     let mut saddles = 0;
     let mut check_below = SETTLE_CHECK;
-    let mut lu = Lu::from_owned(Mat::identity(n + 1, n + 1));
-    let mut jac = Mat::zeros(n + 1, n + 1);
-    let mut steps = 0;
     // Rejected steps count too, so that no sequence of rejections can loop forever.
-    let mut attempts = 0;
-    while steps < opts.max_steps && attempts < 4 * opts.max_steps && t < opts.t_max {
-        attempts += 1;
+    while stepper.accepted < opts.max_steps
+        && stepper.accepted + stepper.rejected < 4 * opts.max_steps
+        && stepper.t < opts.t_max
+    {
         if cancel.is_some_and(CancelToken::is_cancelled) {
             return Relaxed::Cancelled;
         }
-        let Some(theta1) = trapezoid_step(&system, &theta, &f0, dt, &mut lu, &mut jac) else {
-            dt *= 0.25;
-            if dt.is_nan() || dt < 1e-12 {
+        let before = stepper.theta.clone();
+        let dt = match stepper.advance(f64::INFINITY) {
+            Ok(dt) => dt,
+            Err(StepFailure::Collapsed) => {
                 return Relaxed::Diverged {
-                    time: t,
+                    time: stepper.t,
                     contact_time,
                     reason:
                         "the time step collapsed (the shape changes faster than it can be followed)"
                             .into(),
                 };
             }
-            continue;
         };
-        let size = 1.0 + inf_norm(&theta1);
-        // Milne's device with stored states: the quadratic through the last three accepted
-        // states extrapolated to t + Δt misses by ≈ 13/12·Δt³θ‴ while the trapezoidal rule
-        // errs by Δt³θ‴/12. Built from states, not from R, so stiff modes ringing at
-        // rounding level (R ~ λ·10⁻¹⁴ with λ ~ N⁴) do not shrink the step.
-        let est = if history.len() == 2 {
-            let ((ta, a), (tb, b)) = (&history[0], &history[1]);
-            let (la, lb, lc) = lagrange3([*ta, *tb, t], t + dt);
-            (0..=n)
-                .map(|i| (theta1[i] - (la * a[i] + lb * b[i] + lc * theta[i])).abs() / 10.0)
-                .fold(0.0, f64::max)
-        } else {
-            // First steps: the trapezoidal update against explicit Euler (interior rows;
-            // the boundary values follow from them).
-            (1..n)
-                .map(|i| 0.5 * (theta1[i] - theta[i] - dt * f0[i]).abs())
-                .fold(0.0, f64::max)
-        };
-        let tol = opts.tol * size;
-        let factor = if est > 0.0 {
-            0.9 * (tol / est).cbrt()
-        } else {
-            4.0
-        };
-        if est > tol || !est.is_finite() {
-            // (a NaN estimate shrinks the step by the largest factor, never to NaN)
-            dt *= if factor.is_nan() {
-                0.1
-            } else {
-                factor.clamp(0.1, 0.9)
-            };
-            continue;
-        }
-        let mut f1 = system.residual(&theta1);
-        interior(&mut f1);
-        steps += 1;
-        let speed = weighted_norm(start, &theta1, &theta) / dt;
-        history.push((t, std::mem::replace(&mut theta, theta1)));
-        if history.len() > 2 {
-            history.remove(0);
-        }
-        t += dt;
-        f0 = f1;
-        dt *= factor.clamp(1.0, 4.0);
-        let theta_max = inf_norm(&theta);
+        let t = stepper.t;
+        let theta = &stepper.theta;
+        let size = 1.0 + inf_norm(theta);
+        let speed = weighted_norm(start, theta, &before) / dt;
+        let theta_max = inf_norm(theta);
         if theta_max.is_nan() || theta_max > opts.theta_bound {
             return Relaxed::Diverged {
                 time: t,
@@ -271,7 +209,7 @@ pub fn relax(
                 reason: format!("the rod winds up without bound (|θ| reached {theta_max:.1})"),
             };
         }
-        let tail = crate::spectral::tail_size(&grid.coefficients(&theta));
+        let tail = crate::spectral::tail_size(&grid.coefficients(theta));
         if tail > 1e-4 {
             return Relaxed::Diverged {
                 time: t,
@@ -281,10 +219,10 @@ pub fn relax(
                 ),
             };
         }
-        if contact_time.is_none() && touches(&grid, &theta) {
+        if contact_time.is_none() && touches(&grid, theta) {
             contact_time = Some(t);
         }
-        let k0 = grid.derivative(&theta)[0];
+        let k0 = grid.derivative(theta)[0];
         if let Some((period, amplitude)) = maxima.push(t, k0) {
             return Relaxed::Oscillating {
                 period,
@@ -299,7 +237,7 @@ pub fn relax(
         if speed < check_below * size {
             check_below = 0.3 * speed / size;
             if let Ok(eq) = solver.solve_from_theta(n, p, theta.clone()) {
-                let dist = weighted_norm(start, &eq.theta, &theta);
+                let dist = weighted_norm(start, &eq.theta, theta);
                 match stability_of(&system.jacobian(&eq.theta)) {
                     Some(stability) if stability.unstable == 0 && dist < 0.05 * size => {
                         return Relaxed::Settled {
@@ -315,16 +253,11 @@ pub fn relax(
                         if saddles > 5 {
                             return Relaxed::Stalled { time: t };
                         }
-                        let v = inf_norm(&f0).max(1e-300);
-                        theta
-                            .iter_mut()
-                            .zip(&f0)
-                            .for_each(|(x, d)| *x += 1e-3 * d / v);
-                        system.impose_boundary(&mut theta);
-                        f0 = system.residual(&theta);
-                        interior(&mut f0);
-                        history.clear();
-                        dt = 1e-3;
+                        let f = &stepper.rate;
+                        let v = inf_norm(f).max(1e-300);
+                        let kicked: Vec<f64> =
+                            theta.iter().zip(f).map(|(x, d)| x + 1e-3 * d / v).collect();
+                        stepper.reset(kicked, 1e-3);
                         check_below = SETTLE_CHECK;
                     }
                     _ => {}
@@ -332,73 +265,7 @@ pub fn relax(
             }
         }
     }
-    Relaxed::Stalled { time: t }
-}
-
-/// One trapezoidal step θ₁ − θ₀ = Δt/2 (R(θ₁) + R(θ₀)) in the interior rows, the boundary
-/// rows R_b(θ₁) = 0, solved by Newton from an explicit Euler predictor.
-fn trapezoid_step(
-    system: &System,
-    theta0: &[f64],
-    f0: &[f64],
-    dt: f64,
-    lu: &mut Lu,
-    jac: &mut Mat<f64>,
-) -> Option<Vec<f64>> {
-    let n = theta0.len() - 1;
-    let mut x: Vec<f64> = theta0.iter().zip(f0).map(|(t, f)| t + dt * f).collect();
-    for _ in 0..10 {
-        let r = system.residual(&x);
-        let mut g: Vec<f64> = (0..=n)
-            .map(|i| {
-                if i == 0 || i == n {
-                    r[i]
-                } else {
-                    x[i] - theta0[i] - 0.5 * dt * (r[i] + f0[i])
-                }
-            })
-            .collect();
-        system.jacobian_into(&x, jac);
-        lu.refactor_with(|m| {
-            for i in 0..=n {
-                let boundary = i == 0 || i == n;
-                for j in 0..=n {
-                    m[(i, j)] = if boundary {
-                        jac[(i, j)]
-                    } else {
-                        -0.5 * dt * jac[(i, j)] + if i == j { 1.0 } else { 0.0 }
-                    };
-                }
-            }
-        });
-        if lu.is_singular() {
-            return None;
-        }
-        lu.solve_in_place(&mut g);
-        let mut step = 0.0f64;
-        for (xi, d) in x.iter_mut().zip(&g) {
-            *xi -= d;
-            step = step.max(d.abs());
-        }
-        if !step.is_finite() {
-            return None;
-        }
-        if step <= 1e-11 * (1.0 + inf_norm(&x)) {
-            return Some(x);
-        }
-    }
-    None
-}
-
-/// The nodal centreline crosses itself (cheap check for the first contact time).
-fn touches(grid: &crate::spectral::Grid, theta: &[f64]) -> bool {
-    if !can_cross(theta) {
-        return false;
-    }
-    let cos: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
-    let sin: Vec<f64> = theta.iter().map(|&t| libm::sin(t)).collect();
-    let (x, y) = (grid.cumulative(&cos), grid.cumulative(&sin));
-    crossing(grid.nodes(), &x, &y, theta).is_some()
+    Relaxed::Stalled { time: stepper.t }
 }
 
 /// Local maxima of κ0(t); reports (period, amplitude) once four successive periods and
@@ -443,14 +310,4 @@ impl Maxima {
             )
         })
     }
-}
-
-/// Lagrange weights of the quadratic through times `ts`, evaluated at `t`.
-fn lagrange3(ts: [f64; 3], t: f64) -> (f64, f64, f64) {
-    let [a, b, c] = ts;
-    (
-        (t - b) * (t - c) / ((a - b) * (a - c)),
-        (t - a) * (t - c) / ((b - a) * (b - c)),
-        (t - a) * (t - b) / ((c - a) * (c - b)),
-    )
 }

@@ -22,4 +22,4 @@ pub use newton::{
 pub use operator::Operator;
 pub use solution::{ShapePoint, Solution, Summary};
 pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, Solver};
-pub use stability::{Stability, stability_of};
+pub use stability::{Stability, spectrum_of, stability_of};

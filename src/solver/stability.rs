@@ -17,6 +17,17 @@ pub struct Stability {
 /// Stability from the full Jacobian whose first and last rows are the boundary conditions.
 /// Returns `None` when the eigen solver fails or the constraints are degenerate.
 pub fn stability_of(j: &Mat<f64>) -> Option<Stability> {
+    let eig = spectrum_of(j)?;
+    let radius = eig.iter().map(|z| z.0.hypot(z.1)).fold(0.0, f64::max);
+    let tol = 64.0 * f64::EPSILON * radius;
+    let unstable = eig.iter().filter(|z| z.0 > tol).count();
+    let leading = eig.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+    Some(Stability { unstable, leading })
+}
+
+/// The eigenvalues (re, im) of the constrained linearisation — the interior operator
+/// with the boundary values eliminated — sorted by decreasing real part.
+pub fn spectrum_of(j: &Mat<f64>) -> Option<Vec<(f64, f64)>> {
     let n = j.nrows();
     if n < 4 {
         return None;
@@ -43,9 +54,7 @@ pub fn stability_of(j: &Mat<f64>) -> Option<Stability> {
         j[(r + 1, c + 1)] - j[(r + 1, b[0])] * x[(0, c)] - j[(r + 1, b[1])] * x[(1, c)]
     });
     let eig = s.eigenvalues().ok()?;
-    let radius = eig.iter().map(|z| z.re.hypot(z.im)).fold(0.0, f64::max);
-    let tol = 64.0 * f64::EPSILON * radius;
-    let unstable = eig.iter().filter(|z| z.re > tol).count();
-    let leading = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-    Some(Stability { unstable, leading })
+    let mut out: Vec<(f64, f64)> = eig.iter().map(|z| (z.re, z.im)).collect();
+    out.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+    Some(out)
 }

@@ -1,0 +1,146 @@
+//! `elastica dynamics`: the rod in time under θ_t = R(θ), from rest or from an
+//! equilibrium, as t, κ0, ỹ(1), x̃(1), E, ‖R‖ and how it ended.
+
+use super::ModelArgs;
+use crate::dynamics::{DynamicsOptions, End, has_energy, integrate, trajectory_csv};
+use crate::model::Resolution;
+use crate::output::{num, write_atomic};
+use crate::solver::Solver;
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// Where the motion starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum From {
+    /// the straight rod, θ = 0.
+    Rest,
+    /// the equilibrium `solve` finds at --from-G/--from-A (default: the run's own).
+    Equilibrium,
+}
+
+#[derive(Debug, Args)]
+pub struct DynamicsArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Time window and outputs, from:to:count, in units of τ = ηL²/B_p.
+    #[arg(long = "t", default_value = "0:20:401")]
+    pub t: String,
+    /// Initial shape.
+    #[arg(long, value_enum, default_value = "rest")]
+    pub from: From,
+    /// G of the starting equilibrium (with --from equilibrium).
+    #[arg(long = "from-G", allow_negative_numbers = true)]
+    pub from_g: Option<f64>,
+    /// A of the starting equilibrium (with --from equilibrium).
+    #[arg(long = "from-A", allow_negative_numbers = true)]
+    pub from_a: Option<f64>,
+    /// Add ε·s² to the initial shape (a smooth kick of size ε).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub kick: f64,
+    /// Local error per step (relative to 1 + ‖θ‖∞).
+    #[arg(long, default_value_t = 1e-8)]
+    pub tol: f64,
+    /// Keep integrating after the centreline first touches itself.
+    #[arg(long)]
+    pub through_contact: bool,
+    /// Write the samples here (else to stdout).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+}
+
+pub fn run(args: &DynamicsArgs) -> Result<()> {
+    let (p, resolution) = args.model.params()?;
+    let window = crate::continuation::Range::parse("t", &args.t)?;
+    if window.to <= window.from || window.count < 2 {
+        bail!(
+            "--t must run forward with at least 2 outputs, got {:?}",
+            args.t
+        );
+    }
+    if !(args.tol > 1e-14 && args.tol < 1e-2) {
+        bail!("--tol must lie in (1e-14, 1e-2), got {}", args.tol);
+    }
+    if !args.kick.is_finite() {
+        bail!("--kick must be finite, got {}", args.kick);
+    }
+    let mut solver = Solver::new(resolution);
+    let theta0 = match args.from {
+        From::Rest => {
+            let n = match resolution {
+                Resolution::Fixed(n) => n,
+                Resolution::Auto => solver.reach(&p).map(|(s, _)| s.n).unwrap_or(64),
+            };
+            vec![0.0; n + 1]
+        }
+        From::Equilibrium => {
+            let mut q = p;
+            if let Some(g) = args.from_g {
+                q.g = g;
+            }
+            if let Some(a) = args.from_a {
+                q.a = a;
+            }
+            q.validate()?;
+            solver
+                .reach(&q)
+                .with_context(|| {
+                    format!(
+                        "no equilibrium to start from at G = {}, A = {}",
+                        num(q.g),
+                        num(q.a)
+                    )
+                })?
+                .0
+                .theta
+        }
+    };
+    let n = theta0.len() - 1;
+    let s = solver.grid(n).nodes().to_vec();
+    // a smooth kick that satisfies θ(0) = 0 (the tip row is imposed by the stepper)
+    let theta0: Vec<f64> = theta0
+        .iter()
+        .zip(&s)
+        .map(|(t, s)| t + args.kick * s * s)
+        .collect();
+    let opts = DynamicsOptions {
+        t_start: window.from,
+        t_end: window.to,
+        samples: window.count,
+        tol: args.tol,
+        stop_at_contact: !args.through_contact,
+        ..DynamicsOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let tr = integrate(&mut solver, &p, theta0, &opts, None, &mut |_, _| {});
+    let csv = trajectory_csv(&tr);
+    match &args.csv {
+        Some(path) => write_atomic(path, csv.as_bytes())?,
+        None => say_raw!("{csv}"),
+    }
+    let why = match &tr.end {
+        End::Finished { time } => format!("reached t = {} τ", num(*time)),
+        End::SelfContact { time } => format!(
+            "stopped at t = {} τ: the centreline touches itself (this model has no contact; --through-contact integrates on)",
+            num(*time)
+        ),
+        End::Settled { time } => format!("settled at t = {} τ", num(*time)),
+        End::Diverged { time, reason } => format!("diverged at t = {} τ: {reason}", num(*time)),
+        End::Cancelled { time } => format!("cancelled at t = {} τ", num(*time)),
+    };
+    eprintln!(
+        "{why}; {} steps ({} rejected) at N = {n} in {:.2} s{}",
+        tr.steps,
+        tr.rejected,
+        started.elapsed().as_secs_f64(),
+        if has_energy(&p) {
+            ", a gradient flow: E is the energy"
+        } else {
+            "; no energy: the flow is not a gradient flow here (paper tip with feedback, or unequal widths)"
+        }
+    );
+    if let Some(path) = &args.csv {
+        say!("samples written to {}", path.display());
+    }
+    Ok(())
+}
