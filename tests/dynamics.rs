@@ -267,3 +267,80 @@ fn the_run_stops_where_the_centreline_first_touches_itself() {
         "it already crossed before t = {time}"
     );
 }
+
+#[test]
+fn a_slow_ramp_through_the_fold_jumps_late_by_eps_to_the_two_thirds() {
+    use elastica::continuation::{ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength};
+    // the sagging branch of the hysteresis loop (G = 30, W_s = 0.3, paper tip) folds;
+    // where, at this N, from arclength continuation
+    let base = Params::kernel(30.0, -3.85, 0.3, 0.0);
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let bounds = ArclengthBounds {
+        from: -3.85,
+        to: -4.0,
+        steps: 30,
+        max_points: 600,
+    };
+    let opts = SweepOptions {
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let b = arclength(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        bounds,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let fold = b
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::Fold)
+        .expect("the fold")
+        .value;
+    assert!((fold + 3.898).abs() < 2e-3, "{fold}");
+    let eq = equilibrium(&base, 64);
+    let mut delays = Vec::new();
+    for eps in [1e-4, 3e-4, 1e-3, 3e-3, 1e-2] {
+        let t_end = 0.06 / eps + 20.0;
+        let opts = DynamicsOptions {
+            t_end,
+            samples: 8001,
+            ramp: Some((SweepParam::A, -eps)),
+            stop_at_contact: false,
+            ..DynamicsOptions::default()
+        };
+        let (tr, _) = run(&base, eq.theta.clone(), &opts);
+        // the jump: κ0 crosses 0 on its way from the sagging branch (κ0 ≈ −2.7 at the
+        // fold) to the coil (κ0 ≈ +2); A at the crossing, interpolated
+        let w = tr
+            .samples
+            .windows(2)
+            .find(|w| w[0].kappa0 < 0.0 && w[1].kappa0 >= 0.0)
+            .unwrap_or_else(|| panic!("no jump at ε = {eps}: ended {:?}", tr.end));
+        let f = w[0].kappa0 / (w[0].kappa0 - w[1].kappa0);
+        let a_jump = w[0].value + f * (w[1].value - w[0].value);
+        assert!(
+            a_jump < fold,
+            "jumped before the fold at ε = {eps}: {a_jump}"
+        );
+        delays.push((eps, fold - a_jump));
+    }
+    // least squares of ln(delay) against ln(ε)
+    let pts: Vec<(f64, f64)> = delays.iter().map(|(e, d)| (e.ln(), d.ln())).collect();
+    let k = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / k,
+        pts.iter().map(|p| p.1).sum::<f64>() / k,
+    );
+    let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+        / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    eprintln!("fold at A = {fold}; delays {delays:?}; exponent {slope}");
+    assert!(
+        (slope - 2.0 / 3.0).abs() < 0.05,
+        "delay ∝ ε^{slope}, expected 2/3: {delays:?}"
+    );
+}

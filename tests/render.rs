@@ -341,3 +341,50 @@ fn a_missing_scenario_says_not_found_with_its_path() {
         .to_string();
     assert_eq!(e, "/nonexistent/where.toml: not found");
 }
+
+#[test]
+fn dynamics_scenarios_render_the_motion_and_say_how_it_ended() {
+    use elastica::render::{MotionScenario, render_motion};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios/snap.toml");
+    let sc = MotionScenario::parse(path, &std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(sc.frames(), 801);
+    let dir = temp("motion");
+    let report = render_motion(&sc, &settings(&dir), None).unwrap();
+    // the snap heads for the coil and passes through itself on the way: the run stops
+    let elastica::dynamics::End::SelfContact { time } = report.end else {
+        panic!("{:?}", report.end);
+    };
+    assert!(time > 1.0 && time < 10.0, "{time}");
+    let data = std::fs::read_to_string(dir.join("data.csv")).unwrap();
+    let rows: Vec<&str> = data.lines().skip(2).collect();
+    assert_eq!(rows.len(), report.frames);
+    assert!(
+        rows.last().unwrap().ends_with("self-contact"),
+        "{}",
+        rows.last().unwrap()
+    );
+    // κ0 rises from the sagging branch's −3.1 towards the coil
+    let k0 = |r: &str| r.split(',').nth(1).unwrap().parse::<f64>().unwrap();
+    assert!(k0(rows[0]) < -3.0 && k0(rows[rows.len() - 1]) > k0(rows[0]) + 1.0);
+    for i in [0, report.frames - 1] {
+        let img = load(&dir, i);
+        assert_eq!((img.width(), img.height()), (640, 360));
+        assert!(rod_pixels(&img).len() > 50, "frame {i}: the rod is drawn");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    // errors name the key
+    let bad = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("frame_dt = 0.05", "frame_dt = -1");
+    let e = MotionScenario::parse("snap.toml", &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("frame_dt") && e.contains("positive"), "{e}");
+    let bad = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("from = \"equilibrium\"", "from = \"nowhere\"");
+    let e = MotionScenario::parse("snap.toml", &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("from") && e.contains("rest"), "{e}");
+}

@@ -41,6 +41,10 @@ pub struct DynamicsArgs {
     /// Local error per step (relative to 1 + ‖θ‖∞).
     #[arg(long, default_value_t = 1e-8)]
     pub tol: f64,
+    /// Ramp a parameter at a constant rate during the run, PARAM:RATE (G, A or alpha per
+    /// τ; e.g. A:-0.001), starting from its value given above.
+    #[arg(long, value_name = "PARAM:RATE", allow_hyphen_values = true)]
+    pub ramp: Option<String>,
     /// Keep integrating after the centreline first touches itself.
     #[arg(long)]
     pub through_contact: bool,
@@ -103,7 +107,31 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
         .zip(&s)
         .map(|(t, s)| t + args.kick * s * s)
         .collect();
+    let ramp = match &args.ramp {
+        None => None,
+        Some(text) => {
+            let (name, rate) = text
+                .split_once(':')
+                .with_context(|| format!("--ramp must be PARAM:RATE, got {text:?}"))?;
+            let param: crate::continuation::SweepParam = name.parse()?;
+            let rate: f64 = rate
+                .parse()
+                .ok()
+                .filter(|r: &f64| r.is_finite())
+                .with_context(|| format!("--ramp rate must be a finite number, got {rate:?}"))?;
+            if matches!(
+                param,
+                crate::continuation::SweepParam::Ws | crate::continuation::SweepParam::Wa
+            ) {
+                bail!(
+                    "--ramp {name}: a kernel width cannot be ramped (it changes the operator); ramp G, A or alpha"
+                );
+            }
+            Some((param, rate))
+        }
+    };
     let opts = DynamicsOptions {
+        ramp,
         t_start: window.from,
         t_end: window.to,
         samples: window.count,

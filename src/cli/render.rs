@@ -39,6 +39,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if is_morph_scenario(&text) {
         return run_morph(args, &text);
     }
+    if crate::render::is_motion_scenario(&text) {
+        return run_motion(args, &text);
+    }
     let scenario = Scenario::load(&args.scenario)?;
     let settings = settings_for(args, (scenario.width, scenario.height, scenario.fps))?;
     let report = render(&scenario, &settings, Some(stop_flag()))?;
@@ -133,6 +136,24 @@ fn run_morph(args: &RenderArgs, text: &str) -> Result<()> {
         settings.out.display(),
         report.seconds,
         report.adapter,
+    );
+    finish(&settings, report.interrupted, report.frames)
+}
+
+/// A dynamics scenario (`kind = "dynamics"`): the trajectory, then one frame per sample.
+fn run_motion(args: &RenderArgs, text: &str) -> Result<()> {
+    let scenario =
+        crate::render::MotionScenario::parse(&args.scenario.display().to_string(), text)?;
+    let settings = settings_for(args, (scenario.width, scenario.height, scenario.fps))?;
+    let report = crate::render::render_motion(&scenario, &settings, Some(stop_flag()))?;
+    say!(
+        "{} frames written to {} in {:.1} s ({}); the rod {} ({} steps)",
+        report.frames,
+        settings.out.display(),
+        report.seconds,
+        report.adapter,
+        crate::render::describe_end(&report.end),
+        report.steps
     );
     finish(&settings, report.interrupted, report.frames)
 }

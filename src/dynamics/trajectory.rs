@@ -126,6 +126,8 @@ pub struct Trajectory {
     pub theta: Vec<f64>,
     pub steps: usize,
     pub rejected: usize,
+    /// When the centreline first touched itself (also when the run went on through it).
+    pub contact_time: Option<f64>,
 }
 
 /// Integrates θ_t = R(θ) under `p` from `theta0` on the grid of degree theta0.len() − 1,
@@ -153,6 +155,7 @@ pub fn integrate(
             theta: theta0,
             steps: 0,
             rejected: 0,
+            contact_time: None,
         };
     }
     let op = solver.operator(n, p);
@@ -196,6 +199,7 @@ pub fn integrate(
     let moving = |t: f64| ramped(t).map(|q| System::new(op_ref, &q));
     let mut stepper = Stepper::new(&system, theta0, opts.t_start, opts.tol);
     let mut check_below = 1e-4;
+    let mut contact_time = None;
     let count = opts.samples.max(2);
     let span = opts.t_end - opts.t_start;
     let times: Vec<f64> = (0..count)
@@ -263,8 +267,11 @@ pub fn integrate(
                 ),
             };
         }
-        if opts.stop_at_contact && touches(&grid, &stepper.theta) {
-            break End::SelfContact { time: stepper.t };
+        if contact_time.is_none() && touches(&grid, &stepper.theta) {
+            contact_time = Some(stepper.t);
+            if opts.stop_at_contact {
+                break End::SelfContact { time: stepper.t };
+            }
         }
         if opts.stop_when_settled && opts.ramp.is_none() {
             if l2(&stepper.rate) <= settle * (1.0 + theta_max) {
@@ -310,6 +317,7 @@ pub fn integrate(
         theta: stepper.theta.clone(),
         steps: stepper.accepted,
         rejected: stepper.rejected,
+        contact_time,
     }
 }
 
@@ -334,12 +342,12 @@ pub fn touches(grid: &crate::spectral::Grid, theta: &[f64]) -> bool {
     crossing(&s, &at(&x), &at(&y), &at(theta)).is_some()
 }
 
-/// CSV: t, κ0, ỹ(1), x̃(1), E (empty where there is none), ‖R‖, and the event on the
-/// last row.
+/// CSV: t, κ0, ỹ(1), x̃(1), E (empty where there is none), ‖R‖, the ramped parameter
+/// (empty without a ramp), and the event on the last row.
 pub fn trajectory_csv(tr: &Trajectory) -> String {
     use crate::output::num;
     let mut out = format!(
-        "# dynamics: G = {}, A = {}, Ws = {}, Wa = {}, {} tip, N = {}; time in units of tau = eta L^2 / B_p\nt,kappa0,tip_y,tip_x,E,residual,event\n",
+        "# dynamics: G = {}, A = {}, Ws = {}, Wa = {}, {} tip, N = {}; time in units of tau = eta L^2 / B_p\nt,kappa0,tip_y,tip_x,E,residual,value,event\n",
         num(tr.params.g),
         num(tr.params.a),
         num(tr.params.ws),
@@ -350,13 +358,18 @@ pub fn trajectory_csv(tr: &Trajectory) -> String {
     let last = tr.samples.len().saturating_sub(1);
     for (i, s) in tr.samples.iter().enumerate() {
         out += &format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{}\n",
             num(s.t),
             num(s.kappa0),
             num(s.tip_y),
             num(s.tip_x),
             s.energy.map(num).unwrap_or_default(),
             num(s.residual),
+            if s.value.is_nan() {
+                String::new()
+            } else {
+                num(s.value)
+            },
             if i == last { tr.end.name() } else { "" }
         );
     }

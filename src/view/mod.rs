@@ -6,6 +6,7 @@ mod figure;
 mod frame;
 mod heat;
 mod morph;
+mod motion;
 mod plots;
 mod rod;
 mod shape;
@@ -17,6 +18,7 @@ pub use heat::{cached_texture, colour_bar, viridis};
 pub use morph::{
     HeatMap, LandscapeView, MorphFrame, MorphView, heat_map, morph_frame, morph_shapes,
 };
+pub use motion::{MotionFrame, motion_frame, time_plots};
 pub use plots::{BranchPlot, Observable, branch_plot, profiles_plot};
 pub use rod::{ColorBy, RodStyle, draw_rod, draw_rod_with};
 pub use shape::ShapeView;
