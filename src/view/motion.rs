@@ -22,6 +22,9 @@ pub struct MotionFrame<'a> {
     pub rod: RodStyle,
 }
 
+/// What a time plot shows of a sample (None: not defined, e.g. E without a gradient).
+type Observed = fn(&Sample) -> Option<f64>;
+
 /// The time plots alone (also the window's small dynamics plot): κ0, ỹ(1) and E
 /// against t, each `height` high, the current sample marked.
 pub fn time_plots(
@@ -35,7 +38,7 @@ pub fn time_plots(
 ) {
     let t_max = samples.last().map_or(1.0, |s| s.t);
     let t_min = samples.first().map_or(0.0, |s| s.t);
-    let series: [(&str, fn(&Sample) -> Option<f64>); 3] = [
+    let series: [(&str, Observed); 3] = [
         ("κ0", |s| Some(s.kappa0)),
         ("y(1)", |s| Some(s.tip_y)),
         ("E", |s| s.energy),
