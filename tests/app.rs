@@ -701,3 +701,54 @@ fn physics_flags_have_lower_case_aliases() {
         (Some(2.0), Some(0.5), Some(0.2))
     );
 }
+
+#[test]
+fn with_dynamics_on_a_slider_change_moves_the_rod_to_the_new_equilibrium_in_time() {
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    h.state_mut().settings.dynamics = true;
+    h.state_mut().settings.time_scale = 20.0;
+    h.run_steps(2);
+    // a change of G: the rod moves from the old equilibrium towards the new one
+    let old = h.state().shape.as_ref().unwrap().kappa0;
+    h.state_mut().settings.g = 10.0;
+    settle(&mut h);
+    let target = h.state().shape.as_ref().unwrap().kappa0;
+    assert!((target - old).abs() > 0.1, "{old} → {target}");
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    while h.state().motion_note.is_none() && std::time::Instant::now() < deadline {
+        h.state_mut().wait_for_motion(Duration::from_millis(200));
+        h.run_steps(1);
+    }
+    let app = h.state();
+    let tr = &app.trajectory;
+    assert!(tr.len() > 3, "{} frames", tr.len());
+    // it starts at the old shape, moves monotonically in time, and comes to rest on the
+    // equilibrium the solver finds
+    assert!(
+        (tr[0].kappa0 - old).abs() < 0.05 * (target - old).abs(),
+        "{} vs {old}",
+        tr[0].kappa0
+    );
+    assert!(tr.windows(2).all(|w| w[1].t > w[0].t));
+    let note = app.motion_note.clone().unwrap_or_default();
+    assert!(note.contains("at rest"), "{note}");
+    let last = tr.last().unwrap().kappa0;
+    assert!(
+        (last - target).abs() < 1e-5,
+        "came to rest at κ0 = {last}, equilibrium {target}"
+    );
+    // the rod drawn is the moving one,
+    assert_eq!(app.moving_shape.as_ref().unwrap().kappa0, last);
+    h.state_mut().tab = elastica::app::Tab::Time;
+    h.run_steps(2);
+    if let Some(dir) = std::env::var_os("ELASTICA_SAVE") {
+        let img = h.render().expect("render");
+        img.save(std::path::Path::new(&dir).join("dynamics_window.png"))
+            .unwrap();
+    }
+    // switching dynamics off forgets the motion
+    h.state_mut().settings.dynamics = false;
+    h.run_steps(2);
+    assert!(h.state().trajectory.is_empty() && h.state().moving_shape.is_none());
+}

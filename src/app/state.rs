@@ -51,6 +51,11 @@ pub struct Settings {
     pub classroom: bool,
     /// The folder Save PNG, Export and Save scenario write to (new names, never over a file).
     pub export_dir: String,
+    /// Dynamics: a slider change moves the rod in time instead of jumping to the new
+    /// equilibrium.
+    pub dynamics: bool,
+    /// Simulated time per second of screen time (τ/s).
+    pub time_scale: f64,
 }
 
 impl Default for Settings {
@@ -93,6 +98,8 @@ impl Default for Settings {
             rod_axes: true,
             classroom: false,
             export_dir: ".".into(),
+            dynamics: false,
+            time_scale: 1.0,
         }
     }
 }
@@ -223,6 +230,7 @@ impl Settings {
         fix("Wa", &mut self.wa, &width, d.wa);
         fix("alpha", &mut self.alpha, &finite, d.alpha);
         fix("play speed", &mut self.play_speed, &positive, d.play_speed);
+        fix("time scale", &mut self.time_scale, &positive, d.time_scale);
         let m = &mut self.morph;
         let md = &d.morph;
         fix("morphing G", &mut m.g, &finite, md.g);

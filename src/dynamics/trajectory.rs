@@ -165,31 +165,13 @@ pub fn integrate(
             .map(|(param, rate)| param.set(p, param.get(p) + rate * (t - opts.t_start)))
     };
     let grid = op.grid.clone();
-    let l2 = |r: &[f64]| {
-        grid.weights()
-            .iter()
-            .zip(r)
-            .map(|(w, v)| w * v * v)
-            .sum::<f64>()
-            .sqrt()
-    };
     let sample_at = |t: f64, theta: &[f64], rate: &[f64]| {
-        let kappa = grid.derivative(theta);
-        let cos: Vec<f64> = theta.iter().map(|&v| libm::cos(v)).collect();
-        let sin: Vec<f64> = theta.iter().map(|&v| libm::sin(v)).collect();
-        let residual = l2(rate);
-        Sample {
-            t,
-            kappa0: kappa[0],
-            tip_y: grid.cumulative(&sin)[n],
-            tip_x: grid.cumulative(&cos)[n],
-            energy: super::energy(&op, &ramped(t).unwrap_or(*p), theta),
-            residual,
-            value: ramped(t).map_or(f64::NAN, |q| {
-                opts.ramp.map_or(f64::NAN, |(param, _)| param.get(&q))
-            }),
-        }
+        let q = ramped(t).unwrap_or(*p);
+        let mut smp = sample(&op, &q, t, theta, rate);
+        smp.value = opts.ramp.map_or(f64::NAN, |(param, _)| param.get(&q));
+        smp
     };
+    let l2 = |r: &[f64]| l2_norm(&grid, r);
     // R cannot be evaluated below rounding; its L² norm (the weights make the noisy end
     // rows count little) stays near 1e-10 at N = 64: 1000·ε·N² = 9e-10 there
     let settle = opts
@@ -318,6 +300,40 @@ pub fn integrate(
         steps: stepper.accepted,
         rejected: stepper.rejected,
         contact_time,
+    }
+}
+
+/// The Clenshaw–Curtis L² norm of `r` on the grid.
+pub fn l2_norm(grid: &crate::spectral::Grid, r: &[f64]) -> f64 {
+    grid.weights()
+        .iter()
+        .zip(r)
+        .map(|(w, v)| w * v * v)
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The observables of the state θ (with its rate R) at time t under `p`.
+pub fn sample(
+    op: &crate::solver::Operator,
+    p: &Params,
+    t: f64,
+    theta: &[f64],
+    rate: &[f64],
+) -> Sample {
+    let grid = &op.grid;
+    let n = theta.len() - 1;
+    let kappa = grid.derivative(theta);
+    let cos: Vec<f64> = theta.iter().map(|&v| libm::cos(v)).collect();
+    let sin: Vec<f64> = theta.iter().map(|&v| libm::sin(v)).collect();
+    Sample {
+        t,
+        kappa0: kappa[0],
+        tip_y: grid.cumulative(&sin)[n],
+        tip_x: grid.cumulative(&cos)[n],
+        energy: super::energy(op, p, theta),
+        residual: l2_norm(grid, rate),
+        value: f64::NAN,
     }
 }
 

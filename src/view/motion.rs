@@ -114,7 +114,7 @@ pub fn motion_frame(ui: &mut Ui, f: &MotionFrame<'_>) {
             draw_rod(ui, Some(size), f.shape, None, &f.rod);
             if let Some(s) = f.samples.get(f.current) {
                 let mut text = format!(
-                    "t = {:.2} τ\nκ0 = {:.4}\nỹ(1) = {:.4}",
+                    "t = {:.2} τ\nκ0 = {:.4}\ny(1) = {:.4}",
                     s.t, s.kappa0, s.tip_y
                 );
                 if let Some(name) = f.ramp {

@@ -54,6 +54,8 @@ pub enum Mode {
 pub enum Tab {
     Branch,
     Profiles,
+    /// κ0, ỹ(1) and E against time (dynamics).
+    Time,
 }
 
 /// Scripted behaviour for tests and screenshots: after `frames` frames with a solution
@@ -128,6 +130,15 @@ pub struct Explorer {
     autopilot: Option<Autopilot>,
     frames_with_shape: usize,
     screenshot_requested: bool,
+    motion_worker: super::motion_worker::MotionWorker,
+    motion_id: u64,
+    sent_motion: Option<Params>,
+    sent_scale: f64,
+    /// The motion so far (dynamics on): samples in time and the moving shape.
+    pub trajectory: Vec<crate::dynamics::Sample>,
+    pub moving_shape: Option<ShapeView>,
+    /// Why the motion stopped, while it stays stopped.
+    pub motion_note: Option<String>,
 }
 
 impl Explorer {
@@ -139,6 +150,13 @@ impl Explorer {
             settings,
             mode: Mode::SelfWeight,
             morph: super::morph_panel::MorphPanel::new(waker.clone()),
+            motion_worker: super::motion_worker::MotionWorker::spawn(waker.clone()),
+            motion_id: 0,
+            sent_motion: None,
+            sent_scale: f64::NAN,
+            trajectory: Vec::new(),
+            moving_shape: None,
+            motion_note: None,
             worker: Worker::spawn(waker),
             next_id: 1,
             sent_solve: None,

@@ -360,6 +360,33 @@ impl Explorer {
                 .small()
                 .weak(),
         );
+        ui.separator();
+        ui.heading("Dynamics");
+        ui.checkbox(&mut s.dynamics, "move in time")
+            .on_hover_text("a slider change sets the rod moving from its current shape under θ_t = R(θ) instead of jumping to the new equilibrium; time in units of τ = ηL²/B_p (η: rotational drag per unit length)");
+        if s.dynamics {
+            ui.add(
+                egui::Slider::new(&mut s.time_scale, 0.05..=50.0)
+                    .logarithmic(true)
+                    .text("τ per second"),
+            );
+            let mut kick = false;
+            ui.horizontal(|ui| {
+                kick = ui
+                    .button("kick")
+                    .on_hover_text("perturb the shape along the slowest mode of its linearisation")
+                    .clicked();
+                if let Some(last) = self.trajectory.last() {
+                    ui.label(format!("t = {:.2} τ", last.t));
+                }
+            });
+            if let Some(note) = &self.motion_note {
+                ui.label(RichText::new(note).small());
+            }
+            if kick {
+                self.kick();
+            }
+        }
     }
 
     pub(super) fn central(&mut self, ui: &mut Ui) {
@@ -391,11 +418,20 @@ impl Explorer {
             )
         });
         let rod_top = ui.cursor().min;
+        let shown = if self.settings.dynamics && self.moving_shape.is_some() {
+            self.moving_shape.as_ref()
+        } else {
+            self.shape.as_ref()
+        };
         draw_rod_with(
             ui,
             Some(egui::vec2(total.x, rod_h)),
-            self.shape.as_ref(),
-            self.ghost.as_ref(),
+            shown,
+            if self.settings.dynamics {
+                None
+            } else {
+                self.ghost.as_ref()
+            },
             replayed
                 .zip(label.as_deref())
                 .map(|(r, l)| (r.shape.as_slice(), l)),
@@ -425,6 +461,7 @@ impl Explorer {
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.tab, Tab::Branch, "κ0, y(1) against the x-axis");
             ui.selectable_value(&mut self.tab, Tab::Profiles, "θ, κ, S, m_a against s");
+            ui.selectable_value(&mut self.tab, Tab::Time, "κ0, y(1), E against t");
             if !self.branch_done {
                 ui.spinner();
                 ui.label(format!("branch: {} points", self.branch.len()));
@@ -497,6 +534,29 @@ impl Explorer {
             Tab::Profiles => {
                 if let Some(s) = &self.shape {
                     profiles_plot(ui, s, Some(egui::vec2(ui.available_width(), h)));
+                }
+            }
+            Tab::Time => {
+                if self.trajectory.is_empty() {
+                    ui.label("Switch dynamics on (Play panel) and move a slider: the rod then moves in time, and κ0, y(1) and (where the flow has one) E are plotted here.");
+                } else {
+                    let plots = if self.trajectory.iter().any(|s| s.energy.is_some()) {
+                        3.0
+                    } else {
+                        2.0
+                    };
+                    let w = ui.available_width() / plots - 8.0;
+                    ui.horizontal(|ui| {
+                        crate::view::time_plots(
+                            ui,
+                            "window_time",
+                            &self.trajectory,
+                            Some(self.trajectory.len() - 1),
+                            w.max(100.0),
+                            h,
+                            Palette::default(),
+                        );
+                    });
                 }
             }
         }

@@ -6,6 +6,7 @@ use super::*;
 impl Explorer {
     /// Sends the requests the current settings need (only when they changed).
     pub fn sync(&mut self) {
+        self.sync_motion();
         let p = self.settings.params();
         let res = self.settings.resolution();
         let asked = SolveKey {
@@ -81,6 +82,88 @@ impl Explorer {
         while let Some(r) = self.worker.try_recv() {
             self.apply(r);
         }
+        while let Some(r) = self.motion_worker.try_recv() {
+            self.apply_motion(r);
+        }
+    }
+
+    /// Keeps the dynamics thread in step: a parameter change redirects the motion (from
+    /// the parameters before it, the first time); switching dynamics off stops it.
+    fn sync_motion(&mut self) {
+        use super::super::motion_worker::MotionRequest;
+        if !self.settings.dynamics {
+            if self.sent_motion.take().is_some() {
+                self.motion_worker.send(MotionRequest::Stop);
+                self.trajectory.clear();
+                self.moving_shape = None;
+                self.motion_note = None;
+            }
+            return;
+        }
+        if self.sent_scale != self.settings.time_scale {
+            self.sent_scale = self.settings.time_scale;
+            self.motion_worker
+                .send(MotionRequest::Scale(self.settings.time_scale));
+        }
+        let p = self.settings.params();
+        if self.sent_motion != Some(p) {
+            let from = self.sent_motion.unwrap_or(p);
+            self.sent_motion = Some(p);
+            self.motion_id = self.bump();
+            let n = match self.settings.resolution() {
+                Resolution::Fixed(n) => n,
+                Resolution::Auto => self.shape.as_ref().map_or(64, |s| s.n),
+            };
+            self.motion_note = None;
+            self.motion_worker.send(MotionRequest::Redirect {
+                id: self.motion_id,
+                params: p,
+                from,
+                n,
+            });
+        }
+    }
+
+    /// Perturbs the moving shape along its slowest mode (the "kick" button).
+    pub fn kick(&mut self) {
+        let size = 0.05 * (1.0 + self.moving_shape.as_ref().map_or(0.0, |s| s.kappa0.abs()));
+        self.motion_note = None;
+        self.motion_worker
+            .send(super::super::motion_worker::MotionRequest::Kick { size });
+    }
+
+    fn apply_motion(&mut self, r: super::super::motion_worker::MotionReply) {
+        use super::super::motion_worker::MotionReply;
+        match r {
+            MotionReply::Started { id } if id == self.motion_id => {}
+            MotionReply::Frame { id, sample, shape } if id == self.motion_id => {
+                if self.trajectory.len() >= 20_000 {
+                    self.trajectory.drain(..10_000);
+                }
+                self.trajectory.push(sample);
+                self.moving_shape = Some(*shape);
+            }
+            MotionReply::Ended { id, why } if id == self.motion_id => self.motion_note = Some(why),
+            _ => {}
+        }
+    }
+
+    /// Waits until the dynamics thread has sent a frame (tests).
+    pub fn wait_for_motion(&mut self, timeout: std::time::Duration) -> bool {
+        let end = Instant::now() + timeout;
+        let before = self.trajectory.len();
+        while Instant::now() < end {
+            if let Some(r) = self
+                .motion_worker
+                .recv_timeout(std::time::Duration::from_millis(20))
+            {
+                self.apply_motion(r);
+            }
+            if self.trajectory.len() > before {
+                return true;
+            }
+        }
+        false
     }
 
     /// Waits until the worker has answered everything sent so far (tests, screenshots).
