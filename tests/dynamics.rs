@@ -189,8 +189,10 @@ fn halving_the_tolerance_moves_the_answer_by_the_tolerances_order() {
     assert!((k6 - k10).abs() < 1e-4, "{k6} vs {k10}");
     eprintln!("κ0(5) at tol 1e-6, 1e-8, 1e-10: {k6} {k8} {k10}");
     assert!((k8 - k10).abs() < 1e-6, "{k8} vs {k10}");
+    // the tolerance matters (a run that ignored it would give three equal numbers)
+    assert!((k6 - k10).abs() > 1e-9, "{k6} {k8} {k10}");
     assert!(
-        (k8 - k10).abs() < 0.1 * (k6 - k10).abs().max(1e-12),
+        (k8 - k10).abs() < 0.1 * (k6 - k10).abs(),
         "no convergence: {k6} {k8} {k10}"
     );
 }

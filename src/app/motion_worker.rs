@@ -40,8 +40,8 @@ pub enum MotionRequest {
 /// What it streams back.
 #[derive(Debug, Clone)]
 pub enum MotionReply {
-    /// A restart: forget the earlier samples of this id.
-    Started { id: u64 },
+    /// The motion (re)started; `fresh`: from a new state at t = 0 (forget the samples).
+    Started { id: u64, fresh: bool },
     Frame {
         id: u64,
         sample: Sample,
@@ -176,7 +176,7 @@ impl Motion {
                         }
                     }
                 }
-                self.reply(MotionReply::Started { id });
+                self.reply(MotionReply::Started { id, fresh: !keep });
                 self.send_state();
                 self.running = true;
             }

@@ -4,7 +4,7 @@
 //!
 //! A part file is plain text: three header lines (which part, the diagram's spec as
 //! JSON, the number of lines), then one `L` row per line solved followed by a `T` row per
-//! transition on it. Numbers are written in Rust's shortest round-trip form (NaN and
+//! transition on it, then an end line (a part cut short lacks it). Numbers are written in Rust's shortest round-trip form (NaN and
 //! inf included), so the merge reproduces every value bit for bit.
 
 use crate::continuation::{EventKind, LineResult, PhaseSpec, Transition};
@@ -86,8 +86,12 @@ pub fn part_text(spec: &PhaseSpec, shard: Shard, lines: &[(usize, LineResult)]) 
             );
         }
     }
+    out += END;
     Ok(out)
 }
+
+/// The last line of a complete part file (a part cut short lacks it).
+const END: &str = "# end\n";
 
 /// One part file read back.
 struct Part {
@@ -103,6 +107,9 @@ fn parse_part(file: &Path) -> Result<Part> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let name = file.display();
+    let Some(text) = text.strip_suffix(END) else {
+        bail!("{name} is cut short (no end line): write it again with phase --shard");
+    };
     let mut rows = text.lines().enumerate();
     let mut header = |what: &str| -> Result<String> {
         match rows.next() {

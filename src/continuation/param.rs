@@ -193,6 +193,9 @@ pub fn grid(from: f64, to: f64, count: usize) -> Vec<f64> {
     let tol = 4.0 * f64::EPSILON * from.abs().max(to.abs());
     (0..count)
         .map(|i| {
+            if i == 0 {
+                return from;
+            }
             if i == count - 1 {
                 return to;
             }
@@ -224,6 +227,11 @@ mod tests {
         assert_eq!(thirds[1], 1.0 / 3.0);
         assert_eq!(thirds[2], 2.0 / 3.0);
         assert_eq!(grid(2.0, 5.0, 1), vec![2.0]);
+        // both ends exactly as given, even where they are no short decimal
+        let g = grid(1e-17, 1.0, 5);
+        assert_eq!((g[0], g[4]), (1e-17, 1.0));
+        let g = grid(0.1 + 0.2, 1.0, 3);
+        assert_eq!(g[0], 0.1 + 0.2);
         // spacing stays even to rounding
         let g = grid(0.01, 1.0, 50);
         for w in g.windows(2) {

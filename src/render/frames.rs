@@ -58,10 +58,11 @@ pub fn render(
     settings: &RenderSettings,
     stop: Option<CancelToken>,
 ) -> Result<RenderReport> {
-    let claim = claim_dir(&settings.out, settings.force)?;
+    // the GIF path first: a bad one must not cost an earlier render its frames
     if let Some(gif) = &settings.gif {
         check_gif(gif, &settings.out, settings.force)?;
     }
+    let claim = claim_dir(&settings.out, settings.force)?;
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
     let stop = stop.unwrap_or_default();
@@ -152,13 +153,17 @@ pub fn render(
         }
     }
     let interrupted = stop.is_cancelled() && failure.is_none();
-    // ends the solver thread promptly: its next send fails and it cancels itself
-    stop.cancel();
+    if failure.is_some() {
+        // ends the solver thread promptly (a normal end has no solver left to stop, and
+        // a Ctrl-C after it must still mean "stop", not "quit at once")
+        stop.cancel();
+    }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     let solved = worker.join();
-    let written = writer.finish();
+    let keep_gif = failure.is_none() && (interrupted || solved.is_ok());
+    let written = writer.finish(keep_gif);
     drop(claim);
     if let Some(e) = failure {
         // the writer's own error says more than "the frame writer stopped"

@@ -31,10 +31,11 @@ pub fn render_morph(
     settings: &RenderSettings,
     stop: Option<CancelToken>,
 ) -> Result<MorphReport> {
-    let claim = claim_dir(&settings.out, settings.force)?;
+    // the GIF path first: a bad one must not cost an earlier render its frames
     if let Some(gif) = &settings.gif {
         check_gif(gif, &settings.out, settings.force)?;
     }
+    let claim = claim_dir(&settings.out, settings.force)?;
     let stop = stop.unwrap_or_default();
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
@@ -152,7 +153,9 @@ pub fn render_morph(
         }
     }
     let interrupted = stop.is_cancelled() && failure.is_none();
-    stop.cancel();
+    if failure.is_some() {
+        stop.cancel();
+    }
     drop(rx);
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -160,7 +163,8 @@ pub fn render_morph(
     let solved = worker
         .join()
         .map_err(|_| anyhow::anyhow!("solver thread panicked"))?;
-    let written = writer.finish();
+    let keep_gif = failure.is_none() && (interrupted || solved.is_ok());
+    let written = writer.finish(keep_gif);
     drop(claim);
     if let Some(e) = failure {
         return Err(written.err().unwrap_or(e));

@@ -43,10 +43,11 @@ pub fn render_motion(
     settings: &RenderSettings,
     stop: Option<CancelToken>,
 ) -> Result<MotionReport> {
-    let claim = claim_dir(&settings.out, settings.force)?;
+    // the GIF path first: a bad one must not cost an earlier render its frames
     if let Some(gif) = &settings.gif {
         check_gif(gif, &settings.out, settings.force)?;
     }
+    let claim = claim_dir(&settings.out, settings.force)?;
     let stop = stop.unwrap_or_default();
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
@@ -141,7 +142,7 @@ pub fn render_motion(
         written += 1;
     }
     let interrupted = stop.is_cancelled() && failure.is_none();
-    let done = writer.finish();
+    let done = writer.finish(failure.is_none());
     drop(claim);
     if let Some(e) = failure {
         return Err(done.err().unwrap_or(e));

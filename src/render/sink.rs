@@ -85,17 +85,19 @@ pub fn claim_dir(dir: &Path, force: bool) -> Result<ClaimedDir> {
 /// Creates the lock file with this process's id; a lock left by a process that no
 /// longer runs is taken over, a live one is refused.
 fn take_lock(lock: &Path) -> Result<()> {
+    // the lock appears with its content at once: written under a private name, then
+    // hard-linked to the lock's name (which fails if a lock exists)
+    let own = crate::output::temp_name(lock);
+    std::fs::write(&own, format!("{}\n", std::process::id())).context("is not writable")?;
+    let result = take_lock_from(lock, &own);
+    let _ = std::fs::remove_file(&own);
+    result
+}
+
+fn take_lock_from(lock: &Path, own: &Path) -> Result<()> {
     for _ in 0..2 {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(lock)
-        {
-            Ok(mut f) => {
-                f.write_all(format!("{}\n", std::process::id()).as_bytes())
-                    .context("is not writable")?;
-                return Ok(());
-            }
+        match std::fs::hard_link(own, lock) {
+            Ok(()) => return Ok(()),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                 let text = std::fs::read_to_string(lock).unwrap_or_default();
                 match text.trim().parse::<u32>() {
@@ -125,17 +127,26 @@ pub fn check_gif(gif: &Path, frames: &Path, force: bool) -> Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    if !parent.is_dir() {
-        bail!("folder of --gif {} does not exist", gif.display());
-    }
-    if let (Ok(p), Ok(f)) = (parent.canonicalize(), frames.canonicalize())
-        && p.starts_with(&f)
-    {
+    // inside the frame folder, lexically (the folder may not exist yet) or once both
+    // resolve (through links)
+    let lexical = std::path::absolute(parent)
+        .ok()
+        .zip(std::path::absolute(frames).ok())
+        .is_some_and(|(p, f)| p.starts_with(f));
+    let resolved = parent
+        .canonicalize()
+        .ok()
+        .zip(frames.canonicalize().ok())
+        .is_some_and(|(p, f)| p.starts_with(f));
+    if lexical || resolved {
         bail!(
             "--gif {} is inside the frame folder {}; write it elsewhere",
             gif.display(),
             frames.display()
         );
+    }
+    if !parent.is_dir() {
+        bail!("folder of --gif {} does not exist", gif.display());
     }
     if gif.exists() && !force {
         bail!("--gif {} exists (use --force to replace it)", gif.display());
@@ -165,6 +176,8 @@ pub struct FrameWriter {
     handle: Option<std::thread::JoinHandle<Result<usize>>>,
     held: Arc<AtomicUsize>,
     peak: Arc<AtomicUsize>,
+    /// The GIF's temporary file and destination, renamed by `finish` only.
+    gif: Option<(PathBuf, PathBuf)>,
 }
 
 /// A GIF being streamed to a temporary file beside its destination.
@@ -187,6 +200,7 @@ impl FrameWriter {
             tmp: crate::output::temp_name(dest),
             fps,
         });
+        let gif_paths = gif.as_ref().map(|g| (g.tmp.clone(), g.dest.clone()));
         let (tx, rx) = crossbeam_channel::bounded::<Job>(QUEUE_FRAMES);
         let held = Arc::new(AtomicUsize::new(0));
         let peak = Arc::new(AtomicUsize::new(0));
@@ -203,6 +217,7 @@ impl FrameWriter {
             handle: Some(handle),
             held,
             peak,
+            gif: gif_paths,
         })
     }
 
@@ -218,16 +233,30 @@ impl FrameWriter {
         }
     }
 
-    /// Waits for every queued frame to be written, then completes the GIF.
-    pub fn finish(mut self) -> Result<WriterStats> {
+    /// Waits for every queued frame to be written. The GIF replaces its destination
+    /// only when `keep_gif` (the render succeeded or was stopped by the user) and it
+    /// holds at least one frame; otherwise its temporary file is removed and an earlier
+    /// GIF stays.
+    pub fn finish(mut self, keep_gif: bool) -> Result<WriterStats> {
         drop(self.tx.take());
-        let frames = match self.handle.take().map(|h| h.join()) {
-            Some(Ok(r)) => r?,
-            Some(Err(_)) => bail!("the frame writer panicked"),
-            None => 0,
+        let joined = match self.handle.take().map(|h| h.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(anyhow::anyhow!("the frame writer panicked")),
+            None => Ok(0),
         };
+        if let Some((tmp, dest)) = self.gif.take() {
+            let keep = keep_gif && joined.as_ref().is_ok_and(|&n| n > 0);
+            if keep {
+                std::fs::rename(&tmp, &dest).with_context(|| {
+                    let _ = std::fs::remove_file(&tmp);
+                    format!("cannot move {} to {}", tmp.display(), dest.display())
+                })?;
+            } else {
+                let _ = std::fs::remove_file(&tmp);
+            }
+        }
         Ok(WriterStats {
-            frames,
+            frames: joined?,
             peak_frames_held: self.peak.load(Ordering::SeqCst),
         })
     }
@@ -238,6 +267,9 @@ impl Drop for FrameWriter {
         drop(self.tx.take());
         if let Some(h) = self.handle.take() {
             let _ = h.join();
+        }
+        if let Some((tmp, _)) = self.gif.take() {
+            let _ = std::fs::remove_file(tmp);
         }
     }
 }
@@ -284,15 +316,10 @@ fn write_all(
         Ok(count)
     })();
     if let (Some(mut f), Some(g)) = (gif_file, gif) {
-        let done = result.is_ok()
-            && f.flush().is_ok()
-            && f.get_ref().sync_all().is_ok()
-            && std::fs::rename(&g.tmp, &g.dest).is_ok();
-        if !done {
-            let _ = std::fs::remove_file(&g.tmp);
-            if result.is_ok() {
-                bail!("cannot write {}", g.dest.display());
-            }
+        // the encoder wrote its trailer when it was dropped above; `finish` renames
+        let flushed = f.flush().is_ok() && f.get_ref().sync_all().is_ok();
+        if result.is_ok() && !flushed {
+            bail!("cannot write {}", g.tmp.display());
         }
     }
     csv.sync_all().context("cannot write data.csv")?;

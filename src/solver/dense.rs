@@ -111,14 +111,15 @@ impl Lu {
         );
     }
 
-    /// An estimate of ‖A⁻¹‖₁ from a few solves with A and Aᵀ (see `norm1_estimate`).
-    pub fn inv_norm1_estimate(&mut self) -> f64 {
+    /// An estimate of ‖A⁻¹‖∞ (largest absolute row sum) from a few solves with A and
+    /// Aᵀ: the 1-norm estimate of A⁻ᵀ (see `norm1_estimate`).
+    pub fn inv_norm_inf_estimate(&mut self) -> f64 {
         let n = self.dim();
         norm1_estimate(n, |x, transpose| {
-            if !transpose {
-                self.solve_transpose_in_place(x)
-            } else {
+            if transpose {
                 self.solve_in_place(x)
+            } else {
+                self.solve_transpose_in_place(x)
             }
         })
     }
@@ -243,15 +244,21 @@ mod tests {
             d + ((i * 31 + j * 17) % 11) as f64 / 11.0 - 0.45
         });
         let mut lu = Lu::new(a.as_ref());
-        // ‖A⁻¹‖₁ column by column
-        let mut exact = 0.0f64;
-        for j in 0..n {
-            let mut e = vec![0.0; n];
-            e[j] = 1.0;
-            lu.solve_in_place(&mut e);
-            exact = exact.max(e.iter().map(|v| v.abs()).sum());
+        // the inverse column by column, then ‖A⁻¹‖∞ as its largest absolute row sum
+        let mut inv = vec![vec![0.0; n]; n];
+        for (j, col) in inv.iter_mut().enumerate() {
+            col[j] = 1.0;
+            lu.solve_in_place(col);
         }
-        let est = lu.inv_norm1_estimate();
+        let row_sum = |i: usize| (0..n).map(|j| inv[j][i].abs()).sum::<f64>();
+        let col_sum = |j: usize| inv[j].iter().map(|v| v.abs()).sum::<f64>();
+        let exact = (0..n).map(row_sum).fold(0.0, f64::max);
+        let one = (0..n).map(col_sum).fold(0.0, f64::max);
+        assert!(
+            (exact - one).abs() > 1e-3 * exact,
+            "pick a matrix whose norms differ"
+        );
+        let est = lu.inv_norm_inf_estimate();
         assert!(est <= exact * (1.0 + 1e-12), "{est} > {exact}");
         assert!(est >= exact / 3.0, "{est} far below {exact}");
     }

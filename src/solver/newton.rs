@@ -33,7 +33,7 @@ impl Default for NewtonOptions {
 pub const CHORD_RATE: f64 = 0.2;
 
 /// A kept factorisation's determinant sign is taken for the solution's only when the
-/// bound |ΔA|·‖J_ref⁻¹ ∂J/∂A‖₁ + ‖J_ref⁻¹‖₁·max|Δdiag| of ‖J_ref⁻¹ (J − J_ref)‖₁ is below
+/// bound |ΔA|·‖J_ref⁻¹ ∂J/∂A‖∞ + ‖J_ref⁻¹‖∞·max|Δdiag| of ‖J_ref⁻¹ (J − J_ref)‖∞ is below
 /// this. ‖J_ref⁻¹ ΔJ‖ < 1 makes det(J) / det(J_ref) = det(I + J_ref⁻¹ ΔJ) positive (every
 /// eigenvalue of I + E lies within ‖E‖ of 1); the two norms are estimates (lower bounds
 /// within a small factor of the truth, rarely more than 3), hence the margin of 4.
@@ -58,7 +58,7 @@ struct Reference {
     a: f64,
     g: f64,
     theta: Vec<f64>,
-    /// est‖J_ref⁻¹‖₁ and est‖J_ref⁻¹ ∂J/∂A‖₁, computed when first needed.
+    /// est‖J_ref⁻¹‖∞ and est‖J_ref⁻¹ ∂J/∂A‖∞, computed when first needed.
     inv_norm: Option<f64>,
     inv_gain_norm: Option<f64>,
 }
@@ -292,7 +292,7 @@ impl<'a> System<'a> {
         }
     }
 
-    /// A bound (from norm estimates) of ‖J_ref⁻¹ (J(θ) − J_ref)‖₁ for the kept
+    /// A bound (from norm estimates) of ‖J_ref⁻¹ (J(θ) − J_ref)‖∞ for the kept
     /// factorisation: the gain's change acts through ∂J/∂A, the load's through the
     /// diagonal.
     fn relative_change(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> f64 {
@@ -309,10 +309,11 @@ impl<'a> System<'a> {
                 (now - then).abs()
             })
             .fold(0.0f64, f64::max);
-        let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm1_estimate());
+        let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm_inf_estimate());
         let da = (self.a - r.a).abs();
         let gain = if da > 0.0 {
             *r.inv_gain_norm.get_or_insert_with(|| {
+                // the 1-norm of (J⁻¹ ∂J/∂A)ᵀ, which is the ∞-norm of J⁻¹ ∂J/∂A
                 super::dense::norm1_estimate(n + 1, |x, transpose| {
                     if !transpose {
                         lu.solve_transpose_in_place(x);

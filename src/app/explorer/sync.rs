@@ -135,7 +135,9 @@ impl Explorer {
     fn apply_motion(&mut self, r: super::super::motion_worker::MotionReply) {
         use super::super::motion_worker::MotionReply;
         match r {
-            MotionReply::Started { id } if id == self.motion_id => {}
+            MotionReply::Started { id, fresh: true } if id == self.motion_id => {
+                self.trajectory.clear();
+            }
             MotionReply::Frame { id, sample, shape } if id == self.motion_id => {
                 if self.trajectory.len() >= 20_000 {
                     self.trajectory.drain(..10_000);
