@@ -752,3 +752,64 @@ fn with_dynamics_on_a_slider_change_moves_the_rod_to_the_new_equilibrium_in_time
     h.run_steps(2);
     assert!(h.state().trajectory.is_empty() && h.state().moving_shape.is_none());
 }
+
+#[test]
+fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    {
+        let app = h.state_mut();
+        app.settings.dynamics = true;
+        app.settings.time_scale = 0.5;
+        app.settings.play_speed = 0.2;
+    }
+    h.run_steps(2);
+    h.state_mut().playing = true;
+    // a few seconds of play: G ramps at 0.2 × 60 per s = 12 per s, i.e. 24 per τ
+    let started = std::time::Instant::now();
+    while started.elapsed() < Duration::from_secs(3) {
+        h.state_mut().wait_for_motion(Duration::from_millis(50));
+        h.run_steps(1);
+    }
+    h.state_mut().playing = false;
+    if let Some(dir) = std::env::var_os("ELASTICA_SAVE") {
+        h.run_steps(2);
+        let img = h.render().expect("render");
+        img.save(std::path::Path::new(&dir).join("ramp_window.png"))
+            .unwrap();
+    }
+    let app = h.state();
+    let moved: Vec<_> = app
+        .trajectory
+        .iter()
+        .filter(|s| s.value.is_finite())
+        .collect();
+    assert!(moved.len() > 10, "{} frames", moved.len());
+    let values: Vec<f64> = moved.iter().map(|s| s.value).collect();
+    let span = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - values.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(span > 1.0, "the parameter moved by {span}");
+    // at this rate the rod lags: its κ0 differs from the quasi-static branch's at the
+    // same G by more than the branch's own resolution
+    let branch = &app.branch;
+    let on_branch = |g: f64| {
+        branch
+            .iter()
+            .filter(|p| p.converged)
+            .min_by(|a, b| (a.value - g).abs().total_cmp(&(b.value - g).abs()))
+            .map(|p| (p.value, p.kappa0))
+            .unwrap()
+    };
+    let lag = moved
+        .iter()
+        .map(|s| {
+            let (g, k) = on_branch(s.value);
+            if (g - s.value).abs() < 0.3 {
+                (s.kappa0 - k).abs()
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0f64, f64::max);
+    assert!(lag > 0.05, "no lag behind the branch: {lag}");
+}

@@ -46,6 +46,8 @@ pub enum MotionReply {
         id: u64,
         sample: Sample,
         shape: Box<ShapeView>,
+        /// The parameters the rod moves under (they change while a slider plays).
+        params: Params,
     },
     /// The motion stopped: at rest, touching itself, run away, or no start found.
     Ended { id: u64, why: String },
@@ -177,7 +179,10 @@ impl Motion {
                     }
                 }
                 self.reply(MotionReply::Started { id, fresh: !keep });
-                self.send_state();
+                if !keep {
+                    // a fresh motion shows where it starts
+                    self.send_state();
+                }
                 self.running = true;
             }
             MotionRequest::Kick { size } => {
@@ -243,11 +248,12 @@ impl Motion {
         let smp = sample(&op, &s.params, s.t, &theta, &rate);
         let sol = self.solver.assemble(&s.params, theta, 0, smp.residual);
         let shape = ShapeView::from_solution(&sol, 300, None);
-        let id = s.id;
+        let (id, params) = (s.id, s.params);
         self.reply(MotionReply::Frame {
             id,
             sample: smp,
             shape: Box::new(shape),
+            params,
         });
     }
 
@@ -325,11 +331,12 @@ impl Motion {
             .solver
             .assemble(&s.params, s.theta.clone(), 0, residual);
         let shape = ShapeView::from_solution(&sol, 300, None);
-        let id = s.id;
+        let (id, params) = (s.id, s.params);
         self.reply(MotionReply::Frame {
             id,
             sample: smp,
             shape: Box::new(shape),
+            params,
         });
         if let Some(why) = why {
             self.running = false;

@@ -132,6 +132,8 @@ pub struct Explorer {
     screenshot_requested: bool,
     motion_worker: super::motion_worker::MotionWorker,
     motion_id: u64,
+    /// The id of the last fresh start of the motion.
+    motion_epoch: u64,
     sent_motion: Option<Params>,
     sent_scale: f64,
     /// The motion so far (dynamics on): samples in time and the moving shape.
@@ -152,6 +154,7 @@ impl Explorer {
             morph: super::morph_panel::MorphPanel::new(waker.clone()),
             motion_worker: super::motion_worker::MotionWorker::spawn(waker.clone()),
             motion_id: 0,
+            motion_epoch: 0,
             sent_motion: None,
             sent_scale: f64::NAN,
             trajectory: Vec::new(),

@@ -77,7 +77,8 @@ impl Explorer {
             .shape
             .as_ref()
             .map_or_else(|| self.settings.params(), |s| s.params);
-        let n = crate::output::num;
+        // six significant digits, written the short way (a played slider's values are long)
+        let n = |x: f64| crate::output::num(format!("{x:.5e}").parse().unwrap_or(x));
         let mut text = format!(
             "G = {} · A = {} · Ws = {} · Wa = {}",
             n(p.g),
@@ -380,6 +381,20 @@ impl Explorer {
                     ui.label(format!("t = {:.2} τ", last.t));
                 }
             });
+            // Play with dynamics on is the ramp mode: the slider moves at a rate the rod
+            // may not keep up with
+            let x = s.x_param();
+            let r = s.range(x);
+            let rate = s.play_speed * (r.max - r.min) / s.time_scale;
+            ui.label(
+                RichText::new(format!(
+                    "Play ramps {} at ε = d{}/dt = {} per τ; the branch plots show the moving rod over the branch",
+                    x.name(),
+                    x.name(),
+                    crate::output::num((rate * 1e4).round() / 1e4)
+                ))
+                .small(),
+            );
             if let Some(note) = &self.motion_note {
                 ui.label(RichText::new(note).small());
             }
@@ -504,13 +519,33 @@ impl Explorer {
                                 ]
                             })
                             .collect();
+                        // with dynamics on, the moving rod's path (it lags behind the
+                        // branch while a slider plays: the ramp mode)
+                        let moving: Vec<[f64; 2]> = if self.settings.dynamics {
+                            self.trajectory
+                                .iter()
+                                .filter(|s| s.value.is_finite())
+                                .map(|s| {
+                                    [
+                                        s.value,
+                                        if obs == Observable::Kappa0 {
+                                            s.kappa0
+                                        } else {
+                                            s.tip_y
+                                        },
+                                    ]
+                                })
+                                .collect()
+                        } else {
+                            Vec::new()
+                        };
                         let plot = BranchPlot {
                             id,
                             points: &self.branch,
                             observable: obs,
                             x_label: x.name(),
                             current,
-                            reference: None,
+                            reference: (!moving.is_empty()).then_some(("the moving rod", moving)),
                             not_equilibria: self
                                 .settings
                                 .show_replay

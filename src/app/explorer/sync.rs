@@ -135,13 +135,24 @@ impl Explorer {
     fn apply_motion(&mut self, r: super::super::motion_worker::MotionReply) {
         use super::super::motion_worker::MotionReply;
         match r {
-            MotionReply::Started { id, fresh: true } if id == self.motion_id => {
+            // a motion is continuous across redirects: frames count from the last fresh
+            // start on (ids only grow)
+            MotionReply::Started { id, fresh: true } if id <= self.motion_id => {
+                self.motion_epoch = id;
                 self.trajectory.clear();
             }
-            MotionReply::Frame { id, sample, shape } if id == self.motion_id => {
+            MotionReply::Frame {
+                id,
+                mut sample,
+                shape,
+                params,
+            } if id >= self.motion_epoch && id <= self.motion_id => {
                 if self.trajectory.len() >= 20_000 {
                     self.trajectory.drain(..10_000);
                 }
+                // the x-axis parameter the rod moved under: its lagging path over the
+                // quasi-static branch while a slider plays
+                sample.value = self.settings.x_param().get(&params);
                 self.trajectory.push(sample);
                 self.moving_shape = Some(*shape);
             }
