@@ -785,6 +785,12 @@ fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
         .filter(|s| s.value.is_finite())
         .collect();
     assert!(moved.len() > 10, "{} frames", moved.len());
+    let seconds = started.elapsed().as_secs_f64();
+    eprintln!(
+        "motion: {} frames in {seconds:.1} s = {:.0} frames/s of screen time",
+        moved.len(),
+        moved.len() as f64 / seconds
+    );
     let values: Vec<f64> = moved.iter().map(|s| s.value).collect();
     let span = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         - values.iter().cloned().fold(f64::INFINITY, f64::min);

@@ -372,6 +372,15 @@ fn dynamics_scenarios_render_the_motion_and_say_how_it_ended() {
         assert!(rod_pixels(&img).len() > 50, "frame {i}: the rod is drawn");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+    // `dynamics = true` says the same as `kind = "dynamics"`
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("kind = \"dynamics\"", "dynamics = true");
+    assert!(elastica::render::is_motion_scenario(&text));
+    assert_eq!(
+        MotionScenario::parse("snap.toml", &text).unwrap().frames(),
+        801
+    );
     // errors name the key
     let bad = std::fs::read_to_string(path)
         .unwrap()

@@ -1,4 +1,4 @@
-//! Dynamics scenario files (`kind = "dynamics"`): the parameters, where the motion
+//! Dynamics scenario files (`kind = "dynamics"` or `dynamics = true`): the parameters, where the motion
 //! starts, the time window with the frames' time step and an optional ramp, and the
 //! frame size. Errors name the key and its line.
 
@@ -56,7 +56,9 @@ struct FrameSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Spec {
-    kind: String,
+    /// `kind = "dynamics"`, or equivalently `dynamics = true`.
+    kind: Option<String>,
+    dynamics: Option<bool>,
     title: Option<String>,
     bc: Option<String>,
     convention: Option<String>,
@@ -87,15 +89,12 @@ pub struct MotionScenario {
     pub fps: u32,
 }
 
-/// Whether a scenario text says `kind = "dynamics"`.
+/// Whether a scenario text says `kind = "dynamics"` or `dynamics = true`.
 pub fn is_motion_scenario(text: &str) -> bool {
-    toml::from_str::<toml::Table>(text)
-        .ok()
-        .and_then(|t| {
-            t.get("kind")
-                .and_then(|k| k.as_str().map(|k| k == "dynamics"))
-        })
-        .unwrap_or(false)
+    toml::from_str::<toml::Table>(text).ok().is_some_and(|t| {
+        t.get("kind").and_then(|k| k.as_str()) == Some("dynamics")
+            || t.get("dynamics").and_then(|d| d.as_bool()) == Some(true)
+    })
 }
 
 impl MotionScenario {
@@ -114,10 +113,14 @@ impl MotionScenario {
             key: key.to_string(),
             message,
         };
-        if spec.kind != "dynamics" {
+        let by_kind = spec.kind.as_deref() == Some("dynamics");
+        if !(by_kind || spec.dynamics == Some(true)) {
             return Err(bad(
                 "kind",
-                format!("must be \"dynamics\" here, got {:?}", spec.kind),
+                format!(
+                    "must be \"dynamics\" (or dynamics = true) here, got {:?}",
+                    spec.kind
+                ),
             ));
         }
         let bc: TipBc = match &spec.bc {

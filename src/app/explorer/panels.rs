@@ -581,6 +581,14 @@ impl Explorer {
                         2.0
                     };
                     let w = ui.available_width() / plots - 8.0;
+                    if plots < 3.0 {
+                        ui.label(
+                            RichText::new("no energy here: the flow is a gradient flow only with the moment-free tip and one kernel (or equal widths)")
+                                .small()
+                                .weak(),
+                        );
+                    }
+                    let h = ui.available_height().max(60.0);
                     ui.horizontal(|ui| {
                         crate::view::time_plots(
                             ui,
