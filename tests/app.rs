@@ -797,25 +797,31 @@ fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
     assert!(span > 1.0, "the parameter moved by {span}");
     // at this rate the rod lags: its κ0 differs from the quasi-static branch's at the
     // same G by more than the branch's own resolution
-    let branch = &app.branch;
+    // the quasi-static κ0 at G, interpolated linearly between the branch's points
+    let pts: Vec<(f64, f64)> = app
+        .branch
+        .iter()
+        .filter(|p| p.converged)
+        .map(|p| (p.value, p.kappa0))
+        .collect();
     let on_branch = |g: f64| {
-        branch
-            .iter()
-            .filter(|p| p.converged)
-            .min_by(|a, b| (a.value - g).abs().total_cmp(&(b.value - g).abs()))
-            .map(|p| (p.value, p.kappa0))
-            .unwrap()
+        pts.windows(2)
+            .find(|w| (w[0].0 - g) * (w[1].0 - g) <= 0.0 && w[0].0 != w[1].0)
+            .map(|w| w[0].1 + (w[1].1 - w[0].1) * (g - w[0].0) / (w[1].0 - w[0].0))
     };
+    // the interpolation error of the branch itself, for scale: halfway between points
+    let interp_err = pts
+        .windows(3)
+        .map(|w| (w[1].1 - 0.5 * (w[0].1 + w[2].1)).abs())
+        .fold(0.0f64, f64::max);
     let lag = moved
         .iter()
-        .map(|s| {
-            let (g, k) = on_branch(s.value);
-            if (g - s.value).abs() < 0.3 {
-                (s.kappa0 - k).abs()
-            } else {
-                0.0
-            }
-        })
+        .filter_map(|s| on_branch(s.value).map(|k| (s.kappa0 - k).abs()))
         .fold(0.0f64, f64::max);
+    eprintln!("lag {lag}, branch interpolation error below {interp_err}");
+    assert!(
+        lag > 10.0 * interp_err,
+        "lag {lag} not above the branch's own error {interp_err}"
+    );
     assert!(lag > 0.05, "no lag behind the branch: {lag}");
 }

@@ -116,6 +116,9 @@ struct Motion {
     state: Option<State>,
     running: bool,
     scale: f64,
+    /// Why the motion stopped itself in a state it must not go on from (touching
+    /// itself, run away): redirects then report it again instead of moving on.
+    halted: Option<String>,
 }
 
 impl Motion {
@@ -132,6 +135,7 @@ impl Motion {
             state: None,
             running: false,
             scale: 1.0,
+            halted: None,
         }
     }
 
@@ -150,6 +154,14 @@ impl Motion {
                 n,
             } => {
                 let keep = self.state.as_ref().is_some_and(|s| s.theta.len() == n + 1);
+                if keep && let Some(why) = self.halted.clone() {
+                    if let Some(s) = &mut self.state {
+                        s.id = id;
+                        s.params = params;
+                    }
+                    self.reply(MotionReply::Ended { id, why });
+                    return true;
+                }
                 if keep {
                     let s = self.state.as_mut().expect("checked");
                     s.params = params;
@@ -158,6 +170,7 @@ impl Motion {
                     self.solver.resolution = crate::model::Resolution::Fixed(n);
                     match self.solver.reach(&from) {
                         Ok((eq, _)) => {
+                            self.halted = None;
                             self.state = Some(State {
                                 id,
                                 params,
@@ -186,6 +199,9 @@ impl Motion {
                 self.running = true;
             }
             MotionRequest::Kick { size } => {
+                if self.halted.is_some() {
+                    return true;
+                }
                 if let Some(s) = &mut self.state {
                     let n = s.theta.len() - 1;
                     let op = self.solver.operator(n, &s.params);
@@ -199,6 +215,7 @@ impl Motion {
             MotionRequest::Stop => {
                 self.state = None;
                 self.running = false;
+                self.halted = None;
             }
             MotionRequest::Shutdown => return false,
         }
@@ -340,6 +357,9 @@ impl Motion {
         });
         if let Some(why) = why {
             self.running = false;
+            if !why.starts_with("at rest") {
+                self.halted = Some(why.clone());
+            }
             self.reply(MotionReply::Ended { id, why });
         }
     }

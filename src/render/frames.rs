@@ -62,12 +62,13 @@ pub fn render(
     if let Some(gif) = &settings.gif {
         check_gif(gif, &settings.out, settings.force)?;
     }
-    let claim = claim_dir(&settings.out, settings.force)?;
+    let mut claim = claim_dir(&settings.out, settings.force)?;
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
     let stop = stop.unwrap_or_default();
     let worker = spawn_solver(scenario, stop.clone());
     let gif = settings.gif.as_deref().map(|g| (g, settings.fps));
+    claim.remove_stale()?;
     let writer = FrameWriter::start(&settings.out, &data_header(scenario), gif)?;
     let bar = settings.progress.then(|| {
         let b = indicatif::ProgressBar::new(scenario.values.len() as u64);

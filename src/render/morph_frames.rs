@@ -35,7 +35,7 @@ pub fn render_morph(
     if let Some(gif) = &settings.gif {
         check_gif(gif, &settings.out, settings.force)?;
     }
-    let claim = claim_dir(&settings.out, settings.force)?;
+    let mut claim = claim_dir(&settings.out, settings.force)?;
     let stop = stop.unwrap_or_default();
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
@@ -62,6 +62,7 @@ pub fn render_morph(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    claim.remove_stale()?;
     write_atomic(
         &settings.out.join("landscape.csv"),
         crate::morph::landscape_csv(&scenario.target, std::slice::from_ref(&land)).as_bytes(),

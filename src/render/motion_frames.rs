@@ -47,7 +47,7 @@ pub fn render_motion(
     if let Some(gif) = &settings.gif {
         check_gif(gif, &settings.out, settings.force)?;
     }
-    let claim = claim_dir(&settings.out, settings.force)?;
+    let mut claim = claim_dir(&settings.out, settings.force)?;
     let stop = stop.unwrap_or_default();
     let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
@@ -93,6 +93,7 @@ pub fn render_motion(
     let header: String = lines.by_ref().take(2).map(|l| format!("{l}\n")).collect();
     let rows: Vec<String> = lines.map(|l| format!("{l}\n")).collect();
     let gif = settings.gif.as_deref().map(|g| (g, settings.fps));
+    claim.remove_stale()?;
     let writer = FrameWriter::start(&settings.out, &header, gif)?;
     let status_end = describe_end(&tr.end);
     let ramp_name = scenario.ramp.map(|(p, _)| p.name());

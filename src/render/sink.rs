@@ -20,8 +20,26 @@ pub const QUEUE_FRAMES: usize = 4;
 #[derive(Debug)]
 pub struct ClaimedDir {
     lock: PathBuf,
-    /// Files of an earlier render that `--force` removed.
+    /// Files of an earlier render that `--force` will remove (`remove_stale`).
+    stale: Vec<PathBuf>,
+    /// Files of an earlier render that were removed.
     pub removed: usize,
+}
+
+impl ClaimedDir {
+    /// Removes the earlier render's files (with `--force`): called once the new render
+    /// is ready to write its first frame, so a render that fails to start (no GPU
+    /// adapter, no equilibrium to start from) leaves the earlier one whole.
+    pub fn remove_stale(&mut self) -> Result<usize> {
+        for path in std::mem::take(&mut self.stale) {
+            if path.is_file() {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("cannot remove stale {}", path.display()))?;
+                self.removed += 1;
+            }
+        }
+        Ok(self.removed)
+    }
 }
 
 impl Drop for ClaimedDir {
@@ -51,14 +69,19 @@ fn alive(pid: u32) -> bool {
 
 /// Takes `dir` for a render: created if missing, locked against a second render, and
 /// empty unless `force` — in which case the frames, data.csv and landscape.csv of an
-/// earlier render are removed (other files are left alone), so `frame_%05d.png`
-/// never picks up a stale frame.
+/// earlier render are removed by `ClaimedDir::remove_stale` once the new render starts
+/// writing (other files are left alone), so `frame_%05d.png` never picks up a stale
+/// frame.
 pub fn claim_dir(dir: &Path, force: bool) -> Result<ClaimedDir> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))?;
     let lock = dir.join(LOCK_FILE);
     take_lock(&lock).with_context(|| format!("output folder {}", dir.display()))?;
-    let mut claim = ClaimedDir { lock, removed: 0 };
+    let mut claim = ClaimedDir {
+        lock,
+        stale: Vec::new(),
+        removed: 0,
+    };
     let entries: Vec<String> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot read output folder {}", dir.display()))?
         .filter_map(|e| e.ok())
@@ -71,14 +94,11 @@ pub fn claim_dir(dir: &Path, force: bool) -> Result<ClaimedDir> {
             dir.display()
         );
     }
-    for name in entries.iter().filter(|n| is_ours(n)) {
-        let path = dir.join(name);
-        if path.is_file() {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("cannot remove stale {}", path.display()))?;
-            claim.removed += 1;
-        }
-    }
+    claim.stale = entries
+        .iter()
+        .filter(|n| is_ours(n))
+        .map(|n| dir.join(n))
+        .collect();
     Ok(claim)
 }
 
@@ -96,7 +116,7 @@ fn take_lock(lock: &Path) -> Result<()> {
 
 fn take_lock_from(lock: &Path, own: &Path) -> Result<()> {
     for _ in 0..2 {
-        match std::fs::hard_link(own, lock) {
+        match link_or_create(own, lock) {
             Ok(()) => return Ok(()),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                 let text = std::fs::read_to_string(lock).unwrap_or_default();
@@ -117,6 +137,37 @@ fn take_lock_from(lock: &Path, own: &Path) -> Result<()> {
     bail!("cannot take the lock {}", lock.display())
 }
 
+/// `path` with `.` and `..` resolved lexically (no file system access).
+fn normalised(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// Makes `lock` a hard link of `own` (atomic: it appears with its content); where the
+/// file system has no hard links, creates it exclusively and writes the content.
+fn link_or_create(own: &Path, lock: &Path) -> std::io::Result<()> {
+    match std::fs::hard_link(own, lock) {
+        Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => {
+            let content = std::fs::read(own)?;
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(lock)?;
+            f.write_all(&content)
+        }
+        other => other,
+    }
+}
+
 /// Checks `--gif PATH` before any rendering: a file name whose folder exists, not a
 /// folder, not inside the frame folder, and not an existing file unless `force`.
 pub fn check_gif(gif: &Path, frames: &Path, force: bool) -> Result<()> {
@@ -132,7 +183,7 @@ pub fn check_gif(gif: &Path, frames: &Path, force: bool) -> Result<()> {
     let lexical = std::path::absolute(parent)
         .ok()
         .zip(std::path::absolute(frames).ok())
-        .is_some_and(|(p, f)| p.starts_with(f));
+        .is_some_and(|(p, f)| normalised(&p).starts_with(normalised(&f)));
     let resolved = parent
         .canonicalize()
         .ok()

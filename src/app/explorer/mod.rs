@@ -138,6 +138,8 @@ pub struct Explorer {
     sent_scale: f64,
     /// The motion so far (dynamics on): samples in time and the moving shape.
     pub trajectory: Vec<crate::dynamics::Sample>,
+    /// The parameters of each sample (a played slider changes them frame by frame).
+    pub trajectory_params: Vec<Params>,
     pub moving_shape: Option<ShapeView>,
     /// Why the motion stopped, while it stays stopped.
     pub motion_note: Option<String>,
@@ -158,6 +160,7 @@ impl Explorer {
             sent_motion: None,
             sent_scale: f64::NAN,
             trajectory: Vec::new(),
+            trajectory_params: Vec::new(),
             moving_shape: None,
             motion_note: None,
             worker: Worker::spawn(waker),

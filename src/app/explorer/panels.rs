@@ -386,12 +386,24 @@ impl Explorer {
             let x = s.x_param();
             let r = s.range(x);
             let rate = s.play_speed * (r.max - r.min) / s.time_scale;
+            let short = |v: f64| crate::output::num(format!("{v:.2e}").parse().unwrap_or(v));
+            // what the rod really got: the motion can fall behind the screen
+            let recent = &self.trajectory[self.trajectory.len().saturating_sub(30)..];
+            let got = match (recent.first(), recent.last()) {
+                (Some(a), Some(b)) if self.playing && b.t > a.t => {
+                    format!(
+                        "; measured {}",
+                        short((b.value - a.value).abs() / (b.t - a.t))
+                    )
+                }
+                _ => String::new(),
+            };
             ui.label(
                 RichText::new(format!(
-                    "Play ramps {} at ε = d{}/dt = {} per τ; the branch plots show the moving rod over the branch",
+                    "Play ramps {} at ε = d{}/dt = {} per τ{got}; the branch plots show the moving rod over the branch",
                     x.name(),
                     x.name(),
-                    crate::output::num((rate * 1e4).round() / 1e4)
+                    short(rate)
                 ))
                 .small(),
             );
@@ -521,13 +533,17 @@ impl Explorer {
                             .collect();
                         // with dynamics on, the moving rod's path (it lags behind the
                         // branch while a slider plays: the ramp mode)
+                        // (only samples under this branch's other parameters, placed at
+                        // their own value of the axis shown)
+                        let base = x.set(&self.settings.params(), 0.0);
                         let moving: Vec<[f64; 2]> = if self.settings.dynamics {
                             self.trajectory
                                 .iter()
-                                .filter(|s| s.value.is_finite())
-                                .map(|s| {
+                                .zip(&self.trajectory_params)
+                                .filter(|(_, p)| x.set(p, 0.0) == base)
+                                .map(|(s, p)| {
                                     [
-                                        s.value,
+                                        x.get(p),
                                         if obs == Observable::Kappa0 {
                                             s.kappa0
                                         } else {

@@ -95,6 +95,7 @@ impl Explorer {
             if self.sent_motion.take().is_some() {
                 self.motion_worker.send(MotionRequest::Stop);
                 self.trajectory.clear();
+                self.trajectory_params.clear();
                 self.moving_shape = None;
                 self.motion_note = None;
             }
@@ -140,6 +141,7 @@ impl Explorer {
             MotionReply::Started { id, fresh: true } if id <= self.motion_id => {
                 self.motion_epoch = id;
                 self.trajectory.clear();
+                self.trajectory_params.clear();
             }
             MotionReply::Frame {
                 id,
@@ -149,11 +151,13 @@ impl Explorer {
             } if id >= self.motion_epoch && id <= self.motion_id => {
                 if self.trajectory.len() >= 20_000 {
                     self.trajectory.drain(..10_000);
+                    self.trajectory_params.drain(..10_000);
                 }
-                // the x-axis parameter the rod moved under: its lagging path over the
-                // quasi-static branch while a slider plays
+                // the x-axis parameter the rod moved under (its lagging path over the
+                // quasi-static branch while a slider plays; the plot reads the params)
                 sample.value = self.settings.x_param().get(&params);
                 self.trajectory.push(sample);
+                self.trajectory_params.push(params);
                 self.moving_shape = Some(*shape);
             }
             MotionReply::Ended { id, why } if id == self.motion_id => self.motion_note = Some(why),
