@@ -141,6 +141,14 @@ fn the_gradient_flow_loses_energy_and_settles_where_newton_does() {
     }
     assert!(e[0] - e[e.len() - 1] > 1.0, "{e:?}");
     assert!(matches!(tr.end, End::Settled { .. }), "{:?}", tr.end);
+    // resolved at N = 64; the same motion on a 12-point grid is labelled under-resolved
+    assert!(tr.samples.iter().all(|s| s.resolved()));
+    let coarse = run(&p, vec![0.0; 13], &DynamicsOptions { samples: 3, ..opts }).0;
+    assert!(
+        !coarse.samples.last().unwrap().resolved(),
+        "tail {}",
+        coarse.samples.last().unwrap().tail
+    );
     let mut solver = Solver::new(Resolution::Fixed(64));
     let newton = solver.solve_from_theta(64, &p, tr.theta.clone()).unwrap();
     let far = newton

@@ -4,7 +4,7 @@
 //! new parameters), kicks the shape on request, and streams frames to the window,
 //! which never integrates and never waits.
 
-use crate::dynamics::{Sample, Stepper, l2_norm, sample, touches};
+use crate::dynamics::{Sample, Stepper, sample, touches};
 use crate::model::Params;
 use crate::solver::{Lu, Solver, System, inf_norm};
 use crate::view::ShapeView;
@@ -263,9 +263,14 @@ impl Motion {
         system.impose_boundary(&mut theta);
         let rate = crate::dynamics::interior_rate(&system, &theta);
         let smp = sample(&op, &s.params, s.t, &theta, &rate);
-        let sol = self.solver.assemble(&s.params, theta, 0, smp.residual);
-        let shape = ShapeView::from_solution(&sol, 300, None);
         let (id, params) = (s.id, s.params);
+        self.send_frame(id, params, smp, theta);
+    }
+
+    /// Sends one frame: the sample and the shape of θ under `params`.
+    fn send_frame(&mut self, id: u64, params: Params, smp: Sample, theta: Vec<f64>) {
+        let sol = self.solver.assemble(&params, theta, 0, smp.residual);
+        let shape = ShapeView::from_solution(&sol, 300, None);
         self.reply(MotionReply::Frame {
             id,
             sample: smp,
@@ -313,7 +318,6 @@ impl Motion {
                 stepper.t
             ));
         }
-        let residual = l2_norm(grid, &stepper.rate);
         // at rest: the shape barely moves over the frame and Newton from it finds a
         // stable equilibrium within 1e-7 (the trapezoidal rule leaves the stiffest modes
         // ringing at the tolerance's level, so R itself need not vanish)
@@ -344,17 +348,8 @@ impl Motion {
         s.t = stepper.t;
         s.dt = stepper.dt;
         s.theta = stepper.theta.clone();
-        let sol = self
-            .solver
-            .assemble(&s.params, s.theta.clone(), 0, residual);
-        let shape = ShapeView::from_solution(&sol, 300, None);
-        let (id, params) = (s.id, s.params);
-        self.reply(MotionReply::Frame {
-            id,
-            sample: smp,
-            shape: Box::new(shape),
-            params,
-        });
+        let (id, params, theta) = (s.id, s.params, s.theta.clone());
+        self.send_frame(id, params, smp, theta);
         if let Some(why) = why {
             self.running = false;
             if !why.starts_with("at rest") {

@@ -2,7 +2,9 @@
 //! equilibrium, as t, κ0, ỹ(1), x̃(1), E, ‖R‖ and how it ended.
 
 use super::ModelArgs;
-use crate::dynamics::{DynamicsOptions, End, has_energy, integrate, trajectory_csv};
+use crate::dynamics::{
+    DynamicsOptions, End, Start, has_energy, integrate, start_shape, trajectory_csv,
+};
 use crate::model::Resolution;
 use crate::output::{num, write_atomic};
 use crate::solver::Solver;
@@ -69,44 +71,22 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
         bail!("--kick must be finite, got {}", args.kick);
     }
     let mut solver = Solver::new(resolution);
-    let theta0 = match args.from {
-        From::Rest => {
-            let n = match resolution {
-                Resolution::Fixed(n) => n,
-                Resolution::Auto => solver.reach(&p).map(|(s, _)| s.n).unwrap_or(64),
-            };
-            vec![0.0; n + 1]
-        }
+    let start = match args.from {
+        From::Rest => Start::Rest(match resolution {
+            Resolution::Fixed(n) => n,
+            Resolution::Auto => solver.reach(&p).map(|(s, _)| s.n).unwrap_or(64),
+        }),
         From::Equilibrium => {
             let mut q = p;
-            if let Some(g) = args.from_g {
-                q.g = g;
-            }
-            if let Some(a) = args.from_a {
-                q.a = a;
-            }
+            q.g = args.from_g.unwrap_or(q.g);
+            q.a = args.from_a.unwrap_or(q.a);
             q.validate()?;
-            solver
-                .reach(&q)
-                .with_context(|| {
-                    format!(
-                        "no equilibrium to start from at G = {}, A = {}",
-                        num(q.g),
-                        num(q.a)
-                    )
-                })?
-                .0
-                .theta
+            Start::Equilibrium(q)
         }
     };
+    let theta0 = start_shape(&mut solver, start, args.kick)
+        .with_context(|| format!("no equilibrium to start from ({start:?})"))?;
     let n = theta0.len() - 1;
-    let s = solver.grid(n).nodes().to_vec();
-    // a smooth kick that satisfies θ(0) = 0 (the tip row is imposed by the stepper)
-    let theta0: Vec<f64> = theta0
-        .iter()
-        .zip(&s)
-        .map(|(t, s)| t + args.kick * s * s)
-        .collect();
     let ramp = match &args.ramp {
         None => None,
         Some(text) => {
@@ -167,6 +147,13 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
             "; no energy: the flow is not a gradient flow here (paper tip with feedback, or unequal widths)"
         }
     );
+    let unresolved = tr.samples.iter().filter(|s| !s.resolved()).count();
+    if unresolved > 0 {
+        eprintln!(
+            "WARNING: {unresolved} of {} samples are under-resolved at N = {n} (column resolved = false); a larger --N resolves them",
+            tr.samples.len()
+        );
+    }
     if let Some(path) = &args.csv {
         say!("samples written to {}", path.display());
     }

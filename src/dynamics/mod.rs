@@ -17,6 +17,33 @@ pub use trajectory::{
 use crate::model::{Params, Regime, TipBc};
 use crate::solver::Operator;
 
+/// Where a motion starts: the straight rod on a grid of degree N, or the equilibrium
+/// the solver reaches from rest at some parameters.
+#[derive(Debug, Clone, Copy)]
+pub enum Start {
+    Rest(usize),
+    Equilibrium(Params),
+}
+
+/// The initial shape of a motion, plus a smooth kick ε·s² (it keeps θ(0) = 0; the tip
+/// row is imposed by the stepper).
+pub fn start_shape(
+    solver: &mut crate::solver::Solver,
+    start: Start,
+    kick: f64,
+) -> Result<Vec<f64>, crate::solver::SolveError> {
+    let theta = match start {
+        Start::Rest(n) => vec![0.0; n + 1],
+        Start::Equilibrium(q) => solver.reach(&q)?.0.theta,
+    };
+    let nodes = solver.grid(theta.len() - 1);
+    Ok(theta
+        .iter()
+        .zip(nodes.nodes())
+        .map(|(t, s)| t + kick * s * s)
+        .collect())
+}
+
 /// Whether the flow of `p` is a gradient flow (moment-free tip, symmetric kernel).
 pub fn has_energy(p: &Params) -> bool {
     let symmetric = p.ws == 0.0 || p.wa == 0.0 || p.ws == p.wa;

@@ -109,8 +109,19 @@ pub struct Sample {
     pub energy: Option<f64>,
     /// ‖R‖ in the Clenshaw–Curtis L² norm over the interior.
     pub residual: f64,
+    /// The trailing tenth of θ's Chebyshev coefficients relative to the largest: the
+    /// shape is resolved on its grid when this is at most `AUTO_TAIL_TOL` (1e-12).
+    pub tail: f64,
     /// The ramped parameter's value (NaN without a ramp).
     pub value: f64,
+}
+
+impl Sample {
+    /// The shape passes the resolution test of its grid (what `resolved` means for an
+    /// equilibrium: trailing coefficients ≤ 1e-12 of the largest).
+    pub fn resolved(&self) -> bool {
+        self.tail <= crate::solver::AUTO_TAIL_TOL
+    }
 }
 
 /// A whole integration.
@@ -333,6 +344,7 @@ pub fn sample(
         tip_x: grid.cumulative(&cos)[n],
         energy: super::energy(op, p, theta),
         residual: l2_norm(grid, rate),
+        tail: crate::spectral::tail_size(&grid.coefficients(theta)),
         value: f64::NAN,
     }
 }
@@ -359,11 +371,12 @@ pub fn touches(grid: &crate::spectral::Grid, theta: &[f64]) -> bool {
 }
 
 /// CSV: t, κ0, ỹ(1), x̃(1), E (empty where there is none), ‖R‖, the ramped parameter
-/// (empty without a ramp), and the event on the last row.
+/// (empty without a ramp), whether the shape is resolved on its grid, and the event on
+/// the last row.
 pub fn trajectory_csv(tr: &Trajectory) -> String {
     use crate::output::num;
     let mut out = format!(
-        "# dynamics: G = {}, A = {}, Ws = {}, Wa = {}, {} tip, N = {}; time in units of tau = eta L^2 / B_p\nt,kappa0,tip_y,tip_x,E,residual,value,event\n",
+        "# dynamics: G = {}, A = {}, Ws = {}, Wa = {}, {} tip, N = {}; time in units of tau = eta L^2 / B_p\nt,kappa0,tip_y,tip_x,E,residual,value,resolved,event\n",
         num(tr.params.g),
         num(tr.params.a),
         num(tr.params.ws),
@@ -374,7 +387,7 @@ pub fn trajectory_csv(tr: &Trajectory) -> String {
     let last = tr.samples.len().saturating_sub(1);
     for (i, s) in tr.samples.iter().enumerate() {
         out += &format!(
-            "{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             num(s.t),
             num(s.kappa0),
             num(s.tip_y),
@@ -386,6 +399,7 @@ pub fn trajectory_csv(tr: &Trajectory) -> String {
             } else {
                 num(s.value)
             },
+            s.resolved(),
             if i == last { tr.end.name() } else { "" }
         );
     }

@@ -5,7 +5,7 @@
 
 use super::offscreen::Offscreen;
 use super::scenario::Scenario;
-use super::sink::{FrameWriter, QUEUE_FRAMES, check_gif, claim_dir};
+use super::sink::{ClaimedDir, FrameWriter, QUEUE_FRAMES, check_gif, claim_dir};
 use crate::continuation::{BranchPoint, CancelToken, SweepOptions, natural};
 use crate::output::num;
 use crate::solver::{Solution, Solver};
@@ -38,6 +38,17 @@ pub struct RenderReport {
     pub peak_frames_held: usize,
 }
 
+/// The start of every render: the GIF path checked (a bad one must not cost an earlier
+/// render its frames), the folder claimed, the offscreen target made.
+pub(super) fn open_output(settings: &RenderSettings) -> Result<(ClaimedDir, Offscreen)> {
+    if let Some(gif) = &settings.gif {
+        check_gif(gif, &settings.out, settings.force)?;
+    }
+    let claim = claim_dir(&settings.out, settings.force)?;
+    let target = Offscreen::new(settings.width, settings.height)?;
+    Ok((claim, target))
+}
+
 /// What the solver thread streams: the whole branch first (whole-branch mode), then
 /// one item per frame.
 enum Msg {
@@ -58,12 +69,7 @@ pub fn render(
     settings: &RenderSettings,
     stop: Option<CancelToken>,
 ) -> Result<RenderReport> {
-    // the GIF path first: a bad one must not cost an earlier render its frames
-    if let Some(gif) = &settings.gif {
-        check_gif(gif, &settings.out, settings.force)?;
-    }
-    let mut claim = claim_dir(&settings.out, settings.force)?;
-    let mut target = Offscreen::new(settings.width, settings.height)?;
+    let (mut claim, mut target) = open_output(settings)?;
     let started = std::time::Instant::now();
     let stop = stop.unwrap_or_default();
     let worker = spawn_solver(scenario, stop.clone());

@@ -3,10 +3,10 @@
 //! path) while frames are drawn and written. Also the landscape picture of
 //! `elastica morph-landscape`.
 
-use super::frames::{RenderSettings, encode_png};
+use super::frames::{RenderSettings, encode_png, open_output};
 use super::morph_scenario::MorphScenario;
 use super::offscreen::{Offscreen, RenderError};
-use super::sink::{FrameWriter, QUEUE_FRAMES, check_gif, claim_dir};
+use super::sink::{FrameWriter, QUEUE_FRAMES};
 use crate::continuation::CancelToken;
 use crate::morph::{Landscape, MorphParams, MorphSolution, Morpher, landscape};
 use crate::output::{num, write_atomic};
@@ -31,13 +31,8 @@ pub fn render_morph(
     settings: &RenderSettings,
     stop: Option<CancelToken>,
 ) -> Result<MorphReport> {
-    // the GIF path first: a bad one must not cost an earlier render its frames
-    if let Some(gif) = &settings.gif {
-        check_gif(gif, &settings.out, settings.force)?;
-    }
-    let mut claim = claim_dir(&settings.out, settings.force)?;
+    let (mut claim, mut target) = open_output(settings)?;
     let stop = stop.unwrap_or_default();
-    let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
     let morpher = Arc::new(Morpher::new(scenario.target.clone(), scenario.resolution));
     let bar = settings.progress.then(|| {

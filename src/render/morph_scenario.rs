@@ -2,7 +2,7 @@
 //! (K, W) points the marker travels, as in the paper's SI video 4. Errors name the key
 //! and the line.
 
-use super::scenario::{ScenarioError, line_of};
+use super::scenario::{ScenarioError, parse_spec, value_error};
 use crate::model::Resolution;
 use crate::morph::{Axis, LandscapeSpec, MorphTip, Target};
 use serde::Deserialize;
@@ -80,20 +80,8 @@ pub fn is_morph_scenario(text: &str) -> bool {
 
 impl MorphScenario {
     pub fn parse(file: &str, text: &str) -> Result<Self, ScenarioError> {
-        let spec: Spec = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
-            file: file.to_string(),
-            line: e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-                .unwrap_or(0),
-            message: e.message().to_string(),
-        })?;
-        let bad = |key: &str, message: String| ScenarioError::Value {
-            file: file.to_string(),
-            line: line_of(text, key),
-            key: key.to_string(),
-            message,
-        };
+        let spec: Spec = parse_spec(file, text)?;
+        let bad = value_error(file, text);
         if spec.kind != "morph" {
             return Err(bad(
                 "kind",

@@ -2,12 +2,11 @@
 //! the frames' times), then each frame shows κ0(t), ỹ(1)(t), E(t) with a marker and the
 //! rod at that time; data.csv holds the samples.
 
-use super::frames::RenderSettings;
+use super::frames::{RenderSettings, open_output};
 use super::motion_scenario::MotionScenario;
-use super::offscreen::Offscreen;
-use super::sink::{FrameWriter, check_gif, claim_dir};
+use super::sink::FrameWriter;
 use crate::continuation::CancelToken;
-use crate::dynamics::{DynamicsOptions, End, integrate, trajectory_csv};
+use crate::dynamics::{DynamicsOptions, End, Start, integrate, start_shape, trajectory_csv};
 use crate::model::Resolution;
 use crate::solver::Solver;
 use crate::view::{MotionFrame, RodStyle, ShapeView, motion_frame};
@@ -43,34 +42,15 @@ pub fn render_motion(
     settings: &RenderSettings,
     stop: Option<CancelToken>,
 ) -> Result<MotionReport> {
-    // the GIF path first: a bad one must not cost an earlier render its frames
-    if let Some(gif) = &settings.gif {
-        check_gif(gif, &settings.out, settings.force)?;
-    }
-    let mut claim = claim_dir(&settings.out, settings.force)?;
+    let (mut claim, mut target) = open_output(settings)?;
     let stop = stop.unwrap_or_default();
-    let mut target = Offscreen::new(settings.width, settings.height)?;
     let started = std::time::Instant::now();
     let mut solver = Solver::new(Resolution::Fixed(scenario.n));
-    let n = scenario.n;
-    let theta0 = match &scenario.start {
-        None => vec![0.0; n + 1],
-        Some(q) => {
-            solver
-                .reach(q)
-                .with_context(|| {
-                    format!("no equilibrium to start from at G = {}, A = {}", q.g, q.a)
-                })?
-                .0
-                .theta
-        }
-    };
-    let s = solver.grid(n).nodes().to_vec();
-    let theta0: Vec<f64> = theta0
-        .iter()
-        .zip(&s)
-        .map(|(t, s)| t + scenario.kick * s * s)
-        .collect();
+    let start = scenario
+        .start
+        .map_or(Start::Rest(scenario.n), Start::Equilibrium);
+    let theta0 = start_shape(&mut solver, start, scenario.kick)
+        .with_context(|| format!("no equilibrium to start from ({start:?})"))?;
     let opts = DynamicsOptions {
         t_end: scenario.duration,
         samples: scenario.frames(),

@@ -2,7 +2,7 @@
 //! starts, the time window with the frames' time step and an optional ramp, and the
 //! frame size. Errors name the key and its line.
 
-use super::scenario::{ScenarioError, frame_size, line_of};
+use super::scenario::{ScenarioError, frame_size, parse_spec, value_error};
 use crate::continuation::SweepParam;
 use crate::model::{Params, TipBc};
 use serde::Deserialize;
@@ -99,20 +99,8 @@ pub fn is_motion_scenario(text: &str) -> bool {
 
 impl MotionScenario {
     pub fn parse(file: &str, text: &str) -> Result<Self, ScenarioError> {
-        let spec: Spec = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
-            file: file.to_string(),
-            line: e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-                .unwrap_or(0),
-            message: e.message().to_string(),
-        })?;
-        let bad = |key: &str, message: String| ScenarioError::Value {
-            file: file.to_string(),
-            line: line_of(text, key),
-            key: key.to_string(),
-            message,
-        };
+        let spec: Spec = parse_spec(file, text)?;
+        let bad = value_error(file, text);
         let by_kind = spec.kind.as_deref() == Some("dynamics");
         if !(by_kind || spec.dynamics == Some(true)) {
             return Err(bad(

@@ -135,23 +135,8 @@ impl Scenario {
 
     /// Parses scenario text; `file` names it in errors.
     pub fn parse(file: &str, text: &str) -> Result<Self, ScenarioError> {
-        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
-                .unwrap_or(0);
-            ScenarioError::Syntax {
-                file: file.to_string(),
-                line,
-                message: e.message().to_string(),
-            }
-        })?;
-        let bad = |key: &str, message: String| ScenarioError::Value {
-            file: file.to_string(),
-            line: line_of(text, key),
-            key: key.to_string(),
-            message,
-        };
+        let spec: ScenarioSpec = parse_spec(file, text)?;
+        let bad = value_error(file, text);
         if let Some(kind) = spec.kind.as_deref().filter(|k| *k != "branch") {
             return Err(bad(
                 "kind",
@@ -378,6 +363,34 @@ pub(crate) fn frame_size(
 }
 
 /// Line number (1-based) of the first line assigning `key`, or 0.
+/// The TOML of any scenario kind, deserialised; a syntax or type error names its line.
+pub(crate) fn parse_spec<T: serde::de::DeserializeOwned>(
+    file: &str,
+    text: &str,
+) -> Result<T, ScenarioError> {
+    toml::from_str(text).map_err(|e| ScenarioError::Syntax {
+        file: file.to_string(),
+        line: e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1)
+            .unwrap_or(0),
+        message: e.message().to_string(),
+    })
+}
+
+/// The error for a bad value of `key`, at the line where the key is written.
+pub(crate) fn value_error<'a>(
+    file: &'a str,
+    text: &'a str,
+) -> impl Fn(&str, String) -> ScenarioError + 'a {
+    move |key, message| ScenarioError::Value {
+        file: file.to_string(),
+        line: line_of(text, key),
+        key: key.to_string(),
+        message,
+    }
+}
+
 pub(crate) fn line_of(text: &str, key: &str) -> usize {
     text.lines()
         .position(|l| {

@@ -81,23 +81,23 @@ pub fn video_frame(ui: &mut Ui, f: &VideoFrame<'_>) {
                 } else {
                     format!("{} = {:.4}\nno equilibrium", f.param, p.value)
                 };
-                let pos = top + vec2(size.x * 0.55, 12.0);
-                let painter = ui.painter();
-                let galley = painter.layout_no_wrap(
-                    text,
-                    FontId::monospace(15.0),
-                    ui.visuals().text_color(),
-                );
-                let rect = Align2::LEFT_TOP.anchor_size(pos, galley.size()).expand(6.0);
-                painter.rect_filled(rect, 4.0, ui.visuals().extreme_bg_color);
-                painter.rect_stroke(
-                    rect,
-                    4.0,
-                    ui.visuals().widgets.noninteractive.bg_stroke,
-                    egui::StrokeKind::Inside,
-                );
-                painter.galley(pos, galley, ui.visuals().text_color());
+                value_box(ui, top + vec2(size.x * 0.55, 12.0), text);
             }
         });
     });
+}
+
+/// Values in a framed monospace box with its top left at `pos` (frames and the window).
+pub(super) fn value_box(ui: &Ui, pos: egui::Pos2, text: String) {
+    let painter = ui.painter();
+    let galley = painter.layout_no_wrap(text, FontId::monospace(15.0), ui.visuals().text_color());
+    let rect = Align2::LEFT_TOP.anchor_size(pos, galley.size()).expand(6.0);
+    painter.rect_filled(rect, 4.0, ui.visuals().extreme_bg_color);
+    painter.rect_stroke(
+        rect,
+        4.0,
+        ui.visuals().widgets.noninteractive.bg_stroke,
+        egui::StrokeKind::Inside,
+    );
+    painter.galley(pos, galley, ui.visuals().text_color());
 }

@@ -5,7 +5,7 @@ use super::colors::Palette;
 use super::rod::{RodStyle, draw_rod};
 use super::shape::ShapeView;
 use crate::dynamics::Sample;
-use egui::{Align2, FontId, Ui, vec2};
+use egui::{Ui, vec2};
 use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points};
 
 /// One frame of a trajectory.
@@ -123,25 +123,13 @@ pub fn motion_frame(ui: &mut Ui, f: &MotionFrame<'_>) {
                 if let Some(e) = s.energy {
                     text += &format!("\nE = {e:.5}");
                 }
+                if !s.resolved() {
+                    text += &format!("\nUNDER-RESOLVED (tail {:.0e})", s.tail);
+                }
                 if !f.status.is_empty() {
                     text += &format!("\n{}", f.status);
                 }
-                let pos = top + vec2(size.x * 0.5, 12.0);
-                let painter = ui.painter();
-                let galley = painter.layout_no_wrap(
-                    text,
-                    FontId::monospace(15.0),
-                    ui.visuals().text_color(),
-                );
-                let rect = Align2::LEFT_TOP.anchor_size(pos, galley.size()).expand(6.0);
-                painter.rect_filled(rect, 4.0, ui.visuals().extreme_bg_color);
-                painter.rect_stroke(
-                    rect,
-                    4.0,
-                    ui.visuals().widgets.noninteractive.bg_stroke,
-                    egui::StrokeKind::Inside,
-                );
-                painter.galley(pos, galley, ui.visuals().text_color());
+                super::frame::value_box(ui, top + vec2(size.x * 0.5, 12.0), text);
             }
         });
     });

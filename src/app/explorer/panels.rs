@@ -379,6 +379,12 @@ impl Explorer {
                     .clicked();
                 if let Some(last) = self.trajectory.last() {
                     ui.label(format!("t = {:.2} τ", last.t));
+                    if !last.resolved() {
+                        ui.colored_label(
+                            egui::Color32::from_rgb(200, 40, 40),
+                            "UNDER-RESOLVED at this N",
+                        );
+                    }
                 }
             });
             // Play with dynamics on is the ramp mode: the slider moves at a rate the rod
