@@ -81,34 +81,25 @@ impl Lu {
 
     /// Solves A x = b in place (b overwritten by x).
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
-        let n = b.len();
-        let stack = MemStack::new(&mut self.buf);
-        let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
-        let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
-        solve::solve_in_place(
-            self.lu.as_ref(),
-            self.lu.as_ref(),
-            perm,
-            rhs,
-            Par::Seq,
-            stack,
-        );
+        self.solve_with(b, false);
     }
 
     /// Solves Aᵀ x = b in place.
     pub fn solve_transpose_in_place(&mut self, b: &mut [f64]) {
+        self.solve_with(b, true);
+    }
+
+    fn solve_with(&mut self, b: &mut [f64], transpose: bool) {
         let n = b.len();
         let stack = MemStack::new(&mut self.buf);
         let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
         let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
-        solve::solve_transpose_in_place(
-            self.lu.as_ref(),
-            self.lu.as_ref(),
-            perm,
-            rhs,
-            Par::Seq,
-            stack,
-        );
+        let (l, u) = (self.lu.as_ref(), self.lu.as_ref());
+        if transpose {
+            solve::solve_transpose_in_place(l, u, perm, rhs, Par::Seq, stack);
+        } else {
+            solve::solve_in_place(l, u, perm, rhs, Par::Seq, stack);
+        }
     }
 
     /// An estimate of ‖A⁻¹‖∞ (largest absolute row sum) from a few solves with A and
