@@ -21,7 +21,9 @@ pub use continuation::{
     ArclengthBounds, Branch, BranchPoint, CancelToken, Event, EventKind, PhaseKind, PhaseSpec,
     Range, SweepOptions, SweepParam, arclength, equilibria, natural,
 };
-pub use model::{Convention, Params, Regime, Resolution, TipBc};
+pub use model::{
+    Convention, DEFAULT_STIFFNESS, DEFAULT_THICKNESS, Params, Regime, Resolution, TipBc,
+};
 pub use morph::{
     Axis, Landscape, LandscapeSpec, MorphParams, MorphSolution, MorphTip, Morpher, Target,
     landscape,

@@ -33,6 +33,10 @@ const HYSTERESIS: Params = Params {
     global: false,
     bc: TipBc::Paper,
     convention: elastica::Convention::Stated,
+    // the stated model: no contact, the coil passes through itself
+    h: 0.0,
+    wall: false,
+    stiffness: elastica::DEFAULT_STIFFNESS,
 };
 
 #[test]

@@ -56,6 +56,10 @@ pub struct Settings {
     pub dynamics: bool,
     /// Simulated time per second of screen time (τ/s).
     pub time_scale: f64,
+    /// Rod thickness h for self-contact (0: off, the model as stated).
+    pub thickness: f64,
+    /// The clamp's wall is solid.
+    pub wall: bool,
 }
 
 impl Default for Settings {
@@ -100,6 +104,8 @@ impl Default for Settings {
             export_dir: ".".into(),
             dynamics: false,
             time_scale: 1.0,
+            thickness: crate::model::DEFAULT_THICKNESS,
+            wall: false,
         }
     }
 }
@@ -196,6 +202,9 @@ impl Settings {
             global: self.regime == Regime::Global,
             bc: self.bc,
             convention: self.convention,
+            h: self.thickness,
+            wall: self.wall,
+            ..Params::default()
         }
     }
 
@@ -231,6 +240,8 @@ impl Settings {
         fix("alpha", &mut self.alpha, &finite, d.alpha);
         fix("play speed", &mut self.play_speed, &positive, d.play_speed);
         fix("time scale", &mut self.time_scale, &positive, d.time_scale);
+        let thickness = |v: f64| (0.0..=crate::model::MAX_THICKNESS).contains(&v);
+        fix("thickness", &mut self.thickness, &thickness, d.thickness);
         let m = &mut self.morph;
         let md = &d.morph;
         fix("morphing G", &mut m.g, &finite, md.g);
@@ -287,6 +298,8 @@ impl Settings {
             alpha: p.alpha,
             bc: p.bc,
             convention: p.convention,
+            thickness: p.h,
+            wall: p.wall,
             x_axis: sc.param,
             color_by: sc.color_by,
             ..Settings::default()

@@ -144,6 +144,17 @@ pub struct ModelArgs {
     /// Kernel strength.
     #[arg(long, value_enum, default_value = "stated")]
     pub convention: values::ConventionArg,
+    /// Rod thickness h = d/L for self-contact, in [0, 0.2]; 0 turns contact off (the
+    /// model as stated, where the centreline may pass through itself).
+    #[arg(long = "h", default_value_t = crate::model::DEFAULT_THICKNESS)]
+    pub h: f64,
+    /// Make the clamp's wall x = 0 solid: the rod may not pass behind it.
+    #[arg(long)]
+    pub wall: bool,
+    /// Dimensionless contact penalty stiffness k̂ (k = k̂/h²) to start from; the solver
+    /// raises it tenfold until the penetration is below 1 % of h.
+    #[arg(long, default_value_t = crate::model::DEFAULT_STIFFNESS)]
+    pub stiffness: f64,
 }
 
 impl ModelArgs {
@@ -160,6 +171,9 @@ impl ModelArgs {
             global: false,
             bc,
             convention: self.convention.into(),
+            h: self.h,
+            wall: self.wall,
+            stiffness: self.stiffness,
         };
         if regime == Some(Regime::Global) {
             p.global = true;

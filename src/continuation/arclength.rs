@@ -64,7 +64,11 @@ pub fn arclength(
         residual: f64::NAN,
     });
     let auto = solver.resolution == crate::model::Resolution::Auto;
-    let sol = if auto { solver.refine(sol) } else { sol };
+    let sol = if auto {
+        solver.refine(sol)
+    } else {
+        solver.check_contact(sol)
+    };
     let zero = vec![0.0; sol.n + 1];
     let mut node =
         tangent_at(solver, base, param, bounds.from, sol, &zero, dir).ok_or(no_tangent)?;
@@ -167,6 +171,9 @@ pub fn arclength(
                 Err(kept) => *kept,
             }
         } else {
+            // a touching state on a fixed grid is still compared with a finer one
+            let mut next = next;
+            next.sol = solver.check_contact(next.sol);
             next
         };
         record(&mut branch, solver, opts, &next, false, on_point);
@@ -226,10 +233,7 @@ fn record(
     let mut pt = BranchPoint::from_solution(node.lambda, &node.sol, false, stability);
     pt.fold = fold;
     on_point(&pt, Some(&node.sol));
-    branch.points.push(pt);
-    branch
-        .solutions
-        .push(opts.keep_solutions.then(|| node.sol.clone()));
+    branch.push_point(pt, opts.keep_solutions.then(|| node.sol.clone()));
 }
 
 /// cos of the angle between the unit tangents of two nodes.

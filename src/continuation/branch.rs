@@ -75,6 +75,15 @@ pub struct BranchPoint {
     pub self_intersecting: bool,
     /// Where it first crosses itself (s₁, s₂).
     pub crossing: Option<(f64, f64)>,
+    /// The rod touches itself or the clamp's wall (a contact equilibrium).
+    #[serde(default)]
+    pub touching: bool,
+    /// Penetration deeper than the tolerance (1 % of h): held by the penalty, not a rod.
+    #[serde(default)]
+    pub penetrating: bool,
+    /// Total contact force (0 when not touching).
+    #[serde(default)]
+    pub contact_force: f64,
 }
 
 impl BranchPoint {
@@ -107,6 +116,9 @@ impl BranchPoint {
             resolved: sol.resolved(),
             self_intersecting: crossing.is_some(),
             crossing: crossing.map(|c| (c.s1, c.s2)),
+            touching: sol.touching(),
+            penetrating: sol.contact.as_ref().is_some_and(|c| c.penetrating()),
+            contact_force: sol.contact.as_ref().map_or(0.0, |c| c.force()),
         }
     }
 
@@ -133,6 +145,9 @@ impl BranchPoint {
             resolved: false,
             self_intersecting: false,
             crossing: None,
+            touching: false,
+            penetrating: false,
+            contact_force: 0.0,
         }
     }
 
@@ -162,6 +177,10 @@ pub enum EventKind {
     Oscillating,
     /// The branch ended and the rod did not settle within the time limit.
     Unsettled,
+    /// The rod came to touch itself or the wall.
+    ContactOnset,
+    /// The rod stopped touching.
+    ContactRelease,
 }
 
 impl EventKind {
@@ -175,6 +194,8 @@ impl EventKind {
             EventKind::Diverged => "diverged",
             EventKind::Oscillating => "oscillating",
             EventKind::Unsettled => "unsettled",
+            EventKind::ContactOnset => "contact onset",
+            EventKind::ContactRelease => "contact release",
         }
     }
 
@@ -190,6 +211,8 @@ impl EventKind {
             Diverged,
             Oscillating,
             Unsettled,
+            ContactOnset,
+            ContactRelease,
         ]
         .into_iter()
         .find(|k| k.name() == name)
@@ -239,6 +262,34 @@ impl Branch {
         self.points.iter().filter(|p| !p.converged).count()
     }
 
+    /// Appends a point (and its solution when kept), with a contact onset or release
+    /// event when it touches and the last converged point did not, or the reverse.
+    pub fn push_point(&mut self, pt: BranchPoint, sol: Option<Solution>) {
+        if pt.converged
+            && let Some(last) = self.points.iter().rev().find(|p| p.converged)
+            && last.touching != pt.touching
+        {
+            self.events.push(Event {
+                kind: if pt.touching {
+                    EventKind::ContactOnset
+                } else {
+                    EventKind::ContactRelease
+                },
+                value: pt.value,
+                kappa0: pt.kappa0,
+                tip_y: pt.tip_y,
+                index: self.points.len(),
+                note: if pt.touching {
+                    format!("contact force {:.4}", pt.contact_force)
+                } else {
+                    String::new()
+                },
+            });
+        }
+        self.points.push(pt);
+        self.solutions.push(sol);
+    }
+
     pub fn events_of(&self, kind: EventKind) -> impl Iterator<Item = &Event> {
         self.events.iter().filter(move |e| e.kind == kind)
     }
@@ -252,7 +303,7 @@ impl Branch {
 /// CSV of branch points (one row each), with `param` naming the first column.
 pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
     let mut out = format!(
-        "{},kind,kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N,resolved,self_intersecting\n",
+        "{},kind,kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N,resolved,self_intersecting,touching,penetrating,contact_force\n",
         param
     );
     for p in points {
@@ -261,7 +312,7 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             .map(|s| s.unstable.to_string())
             .unwrap_or_default();
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{},{},{},{}\n",
             num(p.value),
             p.kind.name(),
             num(p.kappa0),
@@ -275,7 +326,10 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             p.residual,
             p.n,
             p.resolved,
-            p.self_intersecting
+            p.self_intersecting,
+            p.touching,
+            p.penetrating,
+            num(p.contact_force)
         ));
     }
     out

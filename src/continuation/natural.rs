@@ -88,7 +88,7 @@ pub fn natural(
     let auto = solver.resolution == Resolution::Auto;
     let mut cur = match start {
         Some(s) if auto => solver.refine(s),
-        Some(s) => s,
+        Some(s) => solver.check_contact(s),
         None => solver.reach(&first).map_err(SweepError::Start)?.0,
     };
     let mut cur_v = values[0];
@@ -222,7 +222,8 @@ fn regrid(
     cur: &Solution,
 ) -> Solution {
     if !auto {
-        return sol;
+        // a touching state on a fixed grid is still compared with a finer one
+        return solver.check_contact(sol);
     }
     let from = cur.n;
     let sol = solver.refine(sol);
@@ -276,10 +277,7 @@ fn push(
     };
     let pt = BranchPoint::from_solution(v, sol, jump, stability);
     on_point(&pt, Some(sol));
-    branch.points.push(pt);
-    branch
-        .solutions
-        .push(opts.keep_solutions.then(|| sol.clone()));
+    branch.push_point(pt, opts.keep_solutions.then(|| sol.clone()));
 }
 
 /// The outcome of one natural step.

@@ -6,6 +6,21 @@ use std::fmt;
 use std::str::FromStr;
 use thiserror::Error;
 
+/// Default rod thickness h = d / L (self-contact; 0 turns it off).
+pub const DEFAULT_THICKNESS: f64 = 0.02;
+/// Largest thickness accepted.
+pub const MAX_THICKNESS: f64 = 0.2;
+/// Default dimensionless penalty stiffness k̂ of self-contact (k = k̂ / h²).
+pub const DEFAULT_STIFFNESS: f64 = 1e6;
+
+fn default_thickness() -> f64 {
+    DEFAULT_THICKNESS
+}
+
+fn default_stiffness() -> f64 {
+    DEFAULT_STIFFNESS
+}
+
 /// Smallest and largest Chebyshev degree accepted.
 pub const MIN_N: usize = 8;
 pub const MAX_N: usize = 2048;
@@ -200,6 +215,10 @@ pub enum ParamError {
     NotFinite { field: &'static str, value: f64 },
     #[error("kernel width {field} must lie in [0, 1], got {value}")]
     WidthOutOfRange { field: &'static str, value: f64 },
+    #[error("thickness h must lie in [0, {MAX_THICKNESS}] (0 turns contact off), got {0}")]
+    ThicknessOutOfRange(f64),
+    #[error("contact stiffness must be positive, got {0}")]
+    StiffnessNotPositive(f64),
     #[error("resolution N must lie in [{MIN_N}, {MAX_N}], got {0}")]
     NOutOfRange(usize),
     #[error("resolution must be an integer N or \"auto\", got {0:?}")]
@@ -252,6 +271,17 @@ pub struct Params {
     /// Kernel strength convention (stated model or the published computation's).
     #[serde(default)]
     pub convention: Convention,
+    /// Rod thickness h = d / L: points far apart along the rod stay h apart (0: no
+    /// contact, the model as stated).
+    #[serde(default = "default_thickness")]
+    pub h: f64,
+    /// The clamp's wall x = 0 is solid (the rod may not pass behind it).
+    #[serde(default)]
+    pub wall: bool,
+    /// Dimensionless penalty stiffness k̂ of contact (the solver raises it until the
+    /// penetration is below tolerance).
+    #[serde(default = "default_stiffness")]
+    pub stiffness: f64,
 }
 
 impl Default for Params {
@@ -265,6 +295,9 @@ impl Default for Params {
             global: false,
             bc: TipBc::Paper,
             convention: Convention::Stated,
+            h: DEFAULT_THICKNESS,
+            wall: false,
+            stiffness: DEFAULT_STIFFNESS,
         }
     }
 }
@@ -299,6 +332,17 @@ impl Params {
     pub fn with_convention(mut self, c: Convention) -> Self {
         self.convention = c;
         self
+    }
+
+    /// The same point with thickness `h` (0: no contact).
+    pub fn with_thickness(mut self, h: f64) -> Self {
+        self.h = h;
+        self
+    }
+
+    /// The same point without self-contact: the model as stated.
+    pub fn without_contact(self) -> Self {
+        self.with_thickness(0.0)
     }
 
     /// The regime these parameters describe.
@@ -337,6 +381,8 @@ impl Params {
             ("Ws", self.ws),
             ("Wa", self.wa),
             ("alpha", self.alpha),
+            ("h", self.h),
+            ("stiffness", self.stiffness),
         ] {
             if !value.is_finite() {
                 return Err(ParamError::NotFinite { field, value });
@@ -346,6 +392,12 @@ impl Params {
             if !(0.0..=1.0).contains(&value) {
                 return Err(ParamError::WidthOutOfRange { field, value });
             }
+        }
+        if !(0.0..=MAX_THICKNESS).contains(&self.h) {
+            return Err(ParamError::ThicknessOutOfRange(self.h));
+        }
+        if self.stiffness <= 0.0 {
+            return Err(ParamError::StiffnessNotPositive(self.stiffness));
         }
         if self.regime() == Regime::Local && self.a == -1.0 {
             return Err(ParamError::SingularLocalGain);

@@ -18,6 +18,12 @@ struct ParamsSpec {
     ws: f64,
     #[serde(rename = "Wa", default)]
     wa: f64,
+    /// Rod thickness for self-contact (0: off).
+    #[serde(default = "super::scenario::thickness")]
+    h: f64,
+    /// The clamp's wall is solid.
+    #[serde(default)]
+    wall: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -138,6 +144,9 @@ impl MotionScenario {
             Params::kernel(spec.params.g, spec.params.a, spec.params.ws, spec.params.wa);
         params.bc = bc;
         params.convention = convention;
+        super::scenario::check_thickness(spec.params.h).map_err(|m| bad("h", m))?;
+        params.h = spec.params.h;
+        params.wall = spec.params.wall;
         params
             .validate()
             .map_err(|e| bad("params", e.to_string()))?;

@@ -47,10 +47,32 @@ struct ParamsSpec {
     wa: f64,
     #[serde(default)]
     alpha: f64,
+    /// Rod thickness for self-contact (0: off).
+    #[serde(default = "thickness")]
+    h: f64,
+    /// The clamp's wall is solid.
+    #[serde(default)]
+    wall: bool,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+pub(crate) fn thickness() -> f64 {
+    crate::model::DEFAULT_THICKNESS
+}
+
+/// Checks a scenario's thickness: the message for `h` outside [0, MAX_THICKNESS].
+pub(crate) fn check_thickness(h: f64) -> Result<(), String> {
+    if (0.0..=crate::model::MAX_THICKNESS).contains(&h) {
+        Ok(())
+    } else {
+        Err(format!(
+            "must lie in [0, {}] (0 turns contact off), got {h}",
+            crate::model::MAX_THICKNESS
+        ))
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -172,7 +194,11 @@ impl Scenario {
                     .parse()
                     .map_err(|e: crate::model::ParamError| bad("convention", e.to_string()))?,
             },
+            h: p.h,
+            wall: p.wall,
+            ..Params::default()
         };
+        check_thickness(p.h).map_err(|m| bad("h", m))?;
         for (key, v) in [
             ("G", p.g),
             ("A", p.a),

@@ -1,6 +1,7 @@
 //! The nonlinear boundary-value solver: cached operators, Newton on a fixed grid,
 //! automatic resolution, and the homotopy that reaches hard points from the straight rod.
 
+pub mod contact;
 mod dense;
 mod error;
 mod geometry;
@@ -20,6 +21,6 @@ pub use newton::{
     CHORD_RATE, NewtonCounts, NewtonOptions, NewtonRun, NewtonWorkspace, SIGN_MARGIN, System,
 };
 pub use operator::Operator;
-pub use solution::{ShapePoint, Solution, Summary};
-pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, Solver};
+pub use solution::{ContactReport, ShapePoint, Solution, Summary};
+pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, CONTACT_N_TOL, Solver};
 pub use stability::{Stability, spectrum_of, stability_of};

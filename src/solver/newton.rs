@@ -1,6 +1,7 @@
 //! Newton's method with the exact Jacobian on one grid: collocation rows
 //! L θ − G(1 − s) cos θ = 0, with the clamp row θ(0) = 0 and the tip row replacing the ends.
 
+use super::contact::{ContactBasis, ContactModel, Touch, samples_for};
 use super::dense::Lu;
 use super::operator::Operator;
 use crate::model::{Params, Regime, TipBc};
@@ -61,6 +62,8 @@ struct Reference {
     /// est‖J_ref⁻¹‖∞ and est‖J_ref⁻¹ ∂J/∂A‖∞, computed when first needed.
     inv_norm: Option<f64>,
     inv_gain_norm: Option<f64>,
+    /// The contact penalty could act there (its Jacobian is then not the chord's).
+    touching: bool,
 }
 
 /// What the Newton runs of a workspace did.
@@ -124,6 +127,8 @@ pub struct System<'a> {
     a: f64,
     g: f64,
     key: JacobianKey,
+    /// Self-contact (None when h = 0).
+    contact: Option<(ContactModel, Arc<ContactBasis>)>,
 }
 
 impl<'a> System<'a> {
@@ -153,6 +158,7 @@ impl<'a> System<'a> {
             bc: p.bc,
             global,
         };
+        let contact = ContactModel::of(p).map(|m| (m, op.contact_basis(samples_for(m.h))));
         Self {
             op,
             lin,
@@ -162,7 +168,29 @@ impl<'a> System<'a> {
             a,
             g: p.g,
             key,
+            contact,
         }
+    }
+
+    /// Whether the contact penalty may act on `theta` (cheap; false without contact).
+    pub fn may_touch(&self, theta: &[f64]) -> bool {
+        self.contact
+            .as_ref()
+            .is_some_and(|(m, _)| m.may_touch(theta))
+    }
+
+    /// What the contact penalty finds at `theta` (None without contact, or when the
+    /// shape cannot touch itself or the wall).
+    pub fn touch(&self, theta: &[f64]) -> Option<Touch> {
+        let (model, basis) = self.contact.as_ref()?;
+        model
+            .may_touch(theta)
+            .then(|| Touch::find(model, basis, theta))
+    }
+
+    /// The contact samples (None without contact).
+    pub fn contact_basis(&self) -> Option<&ContactBasis> {
+        self.contact.as_ref().map(|(_, b)| b.as_ref())
     }
 
     /// R(θ) with the boundary rows in place of the end rows.
@@ -170,6 +198,9 @@ impl<'a> System<'a> {
         let mut r = crate::spectral::mat_vec(&self.lin, theta);
         for ((ri, &t), &q) in r.iter_mut().zip(theta).zip(&self.load) {
             *ri -= q * libm::cos(t);
+        }
+        if let Some(t) = self.touch(theta) {
+            t.add_residual(self.contact_basis().expect("contact"), theta, &mut r);
         }
         let n = theta.len() - 1;
         r[0] = theta[0];
@@ -210,6 +241,9 @@ impl<'a> System<'a> {
         j.copy_from(self.lin.as_ref());
         for (i, (&t, &q)) in theta.iter().zip(&self.load).enumerate() {
             j[(i, i)] += q * libm::sin(t);
+        }
+        if let Some(t) = self.touch(theta) {
+            t.add_jacobian(self.contact_basis().expect("contact"), theta, j);
         }
         for c in 0..=n {
             j[(0, c)] = if c == 0 { 1.0 } else { 0.0 };
@@ -340,6 +374,7 @@ impl<'a> System<'a> {
             theta: theta.to_vec(),
             inv_norm: None,
             inv_gain_norm: None,
+            touching: self.may_touch(theta),
         });
     }
 
@@ -360,7 +395,13 @@ impl<'a> System<'a> {
         opts: &NewtonOptions,
         ws: &mut NewtonWorkspace,
     ) -> NewtonRun {
-        let reusable = opts.chord && ws.reference.as_ref().is_some_and(|r| r.key == self.key);
+        // chord steps only away from contact: the perturbation bound knows G and A alone
+        let reusable = opts.chord
+            && ws
+                .reference
+                .as_ref()
+                .is_some_and(|r| r.key == self.key && !r.touching)
+            && !self.may_touch(&theta0);
         ws.counts.runs += 1;
         let mut run = self.iterate(theta0.clone(), opts, ws, reusable);
         if reusable && !run.out.converged {
@@ -423,6 +464,10 @@ impl<'a> System<'a> {
                 step = step.max(d.abs());
             }
             r = self.residual(&theta);
+            if chord && self.may_touch(&theta) {
+                // the step reached where contact may act: plain Newton from the start
+                break;
+            }
             let size = inf_norm(&theta).max(1.0);
             if !step.is_finite() || !size.is_finite() || size > 1e4 {
                 break;

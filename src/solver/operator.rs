@@ -1,6 +1,7 @@
 //! The linear part of the discretised equation for one (N, W_s, W_a), cached so that a
 //! change of G or A costs no kernel rebuild: L(A) = D² + A·D·K_a·K_s·D.
 
+use super::contact::ContactBasis;
 use crate::model::{Convention, kernel_matrix, kernel_matrix_dw};
 use crate::spectral::Grid;
 use faer::Mat;
@@ -30,6 +31,8 @@ pub struct Operator {
     last_linear: Mutex<Option<(u64, Arc<Mat<f64>>)>>,
     /// ‖feedback‖₁ (largest column sum), for the chord solver's perturbation bound.
     feedback_norm: OnceLock<f64>,
+    /// The contact samples of the last thickness asked for.
+    contact_basis: Mutex<Option<Arc<ContactBasis>>>,
 }
 
 impl Operator {
@@ -80,6 +83,7 @@ impl Operator {
             actuation_dw: OnceLock::new(),
             last_linear: Mutex::new(None),
             feedback_norm: OnceLock::new(),
+            contact_basis: Mutex::new(None),
         }
     }
 
@@ -109,6 +113,20 @@ impl Operator {
                 }
             })
         })
+    }
+
+    /// The contact samples for `m` points on this grid (built on first use, kept for
+    /// the last `m` asked for).
+    pub fn contact_basis(&self, m: usize) -> Arc<ContactBasis> {
+        let mut last = self.contact_basis.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(b) = last.as_ref()
+            && b.m == m
+        {
+            return b.clone();
+        }
+        let b = Arc::new(ContactBasis::new(self.grid.clone(), m));
+        *last = Some(b.clone());
+        b
     }
 
     pub fn matches(&self, n: usize, ws: f64, wa: f64) -> bool {

@@ -1,6 +1,7 @@
 //! A converged equilibrium and everything derived from it: curvature, the centreline
 //! (spectral integration from the clamp), sensing and actuation profiles, observables.
 
+use super::contact::{ContactModel, PENETRATION_TOL, Touch, Zone, samples_for};
 use super::operator::Operator;
 use crate::model::{Params, Regime};
 use crate::spectral::{lobatto_interpolate, mat_vec, tail_size};
@@ -36,6 +37,49 @@ pub struct Solution {
     pub kernel_error: f64,
     /// Sign of the Jacobian's determinant at (nearly) the solution; 0 when unknown.
     pub det_sign: f64,
+    /// Where the rod touches itself or the wall (None: nowhere, or contact off).
+    pub contact: Option<ContactReport>,
+    /// For a touching state: the largest change of κ0, ỹ(1), x̃(1) against the same
+    /// state on the next finer grid (None until compared). Contact forces make θ only
+    /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
+    /// the resolution test instead.
+    pub n_check: Option<f64>,
+}
+
+/// Self-contact at one equilibrium.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactReport {
+    /// Thickness h and the penalty stiffness k̂ the solution was found with.
+    pub h: f64,
+    pub stiffness: f64,
+    /// Deepest penetration (h − distance, or h/2 − x at the wall).
+    pub penetration: f64,
+    /// Penalty energy.
+    pub energy: f64,
+    /// Penetrating sample pairs and wall samples.
+    pub pairs: usize,
+    /// The touching stretches with their resultant forces.
+    pub zones: Vec<Zone>,
+}
+
+impl ContactReport {
+    /// Deeper than the accepted tolerance (PENETRATION_TOL·h): not a contact state of
+    /// the rod, only of the penalty.
+    pub fn penetrating(&self) -> bool {
+        self.penetration > PENETRATION_TOL * self.h
+    }
+
+    /// Total force pressing the rod onto itself (half the sum of the zone resultants'
+    /// magnitudes: each contact pushes two stretches) plus the wall's.
+    pub fn force(&self) -> f64 {
+        self.zones
+            .iter()
+            .map(|z| {
+                let f = z.fx.hypot(z.fy);
+                if z.wall { f } else { 0.5 * f }
+            })
+            .sum()
+    }
 }
 
 /// A point of the centreline at arbitrary s.
@@ -83,6 +127,12 @@ pub struct Summary {
     pub crossing: Option<super::geometry::Crossing>,
     /// Smallest distance between points at least 0.1 apart along the rod.
     pub min_gap: f64,
+    /// Rod thickness (0: contact off).
+    pub h: f64,
+    /// Where the rod touches itself or the wall, and how hard.
+    pub contact: Option<ContactReport>,
+    /// Touching deeper than 1 % of h: the penalty, not the rod, holds it.
+    pub penetrating: bool,
 }
 
 impl Solution {
@@ -128,6 +178,7 @@ impl Solution {
             tail = tail.max(tail_size(&grid.coefficients(&moment)));
         }
         let residual = *history.last().unwrap_or(&f64::NAN);
+        let contact = contact_report(&params, op, &theta);
         Self {
             params,
             n,
@@ -148,15 +199,27 @@ impl Solution {
             tail,
             kernel_error: op.kernel_error,
             det_sign: 0.0,
+            contact,
+            n_check: None,
         }
+    }
+
+    /// Touches itself or the wall.
+    pub fn touching(&self) -> bool {
+        self.contact.is_some()
     }
 
     /// Passes the resolution test of automatic resolution: the kernels integrate
     /// constants to `AUTO_KERNEL_TOL` and the trailing tenth of the Chebyshev
     /// coefficients of θ (and m_a) is below `AUTO_TAIL_TOL` of the largest.
     pub fn resolved(&self) -> bool {
-        self.tail <= super::solve::AUTO_TAIL_TOL
-            && self.kernel_error <= super::solve::AUTO_KERNEL_TOL
+        let shape = if self.touching() {
+            self.n_check
+                .is_some_and(|d| d <= super::solve::CONTACT_N_TOL)
+        } else {
+            self.tail <= super::solve::AUTO_TAIL_TOL
+        };
+        shape && self.kernel_error <= super::solve::AUTO_KERNEL_TOL
     }
 
     /// Self-intersection and smallest gap of the centreline (sampled at equal steps).
@@ -239,6 +302,9 @@ impl Solution {
             self_intersecting: check.intersects(),
             crossing: check.crossing,
             min_gap: check.min_gap,
+            h: p.h,
+            penetrating: self.contact.as_ref().is_some_and(|c| c.penetrating()),
+            contact: self.contact.clone(),
         }
     }
 
@@ -254,4 +320,22 @@ impl Solution {
             &self.moment,
         ])
     }
+}
+
+/// The contact of `theta` under the model of `params` (None when nothing touches).
+fn contact_report(params: &Params, op: &Operator, theta: &[f64]) -> Option<ContactReport> {
+    let model = ContactModel::of(params)?;
+    if !model.may_touch(theta) {
+        return None;
+    }
+    let basis = op.contact_basis(samples_for(model.h));
+    let touch = Touch::find(&model, &basis, theta);
+    touch.active().then(|| ContactReport {
+        h: model.h,
+        stiffness: model.stiffness,
+        penetration: touch.penetration,
+        energy: touch.energy,
+        pairs: touch.pair_count(),
+        zones: touch.zones(&basis.sigma),
+    })
 }

@@ -1,6 +1,7 @@
 //! The solver façade: grids and operators cached by (N, W_s, W_a), warm starts from any
 //! grid, fixed or automatic resolution.
 
+use super::contact::ContactModel;
 use super::error::SolveError;
 use super::newton::{NewtonOptions, NewtonRun, NewtonWorkspace, System};
 use super::operator::Operator;
@@ -12,6 +13,13 @@ use std::sync::Arc;
 
 /// Trailing-coefficient tolerance of automatic resolution.
 pub const AUTO_TAIL_TOL: f64 = 1e-12;
+/// A touching state is resolved when κ0, ỹ(1) and x̃(1) change by at most this on the
+/// next finer grid of the ladder.
+pub const CONTACT_N_TOL: f64 = 1e-4;
+/// Tenfold stiffness raises allowed per solve (k̂ up to 10⁴ times the start).
+const STIFFNESS_RAISES: usize = 4;
+/// The soft start of the stiffness ladder when Newton fails at full stiffness.
+const SOFT_START: f64 = 1e-4;
 /// Kernel quadrature tolerance of automatic resolution.
 pub const AUTO_KERNEL_TOL: f64 = 1e-13;
 /// A resolved solution may move down the ladder when the coefficients beyond the smaller
@@ -91,7 +99,9 @@ impl Solver {
     ) -> Result<Solution, SolveError> {
         params.validate()?;
         match self.resolution.validated()? {
-            Resolution::Fixed(n) => self.solve_on(n, params, guess),
+            Resolution::Fixed(n) => self
+                .solve_on(n, params, guess)
+                .map(|s| self.check_contact(s)),
             Resolution::Auto => self.solve_auto(params, guess),
         }
     }
@@ -132,7 +142,47 @@ impl Solver {
             return Err(crate::model::ParamError::NOutOfRange(n).into());
         }
         let op = self.operator(n, params);
-        let system = System::new(&op, params);
+        let mut p = *params;
+        let mut sol = match self.newton_at(&op, &p, theta0.clone()) {
+            Ok(sol) => sol,
+            Err(e) if ContactModel::of(&p).is_some() => {
+                // contact: a stiff penalty from a far guess; continue from a soft one
+                let top = p.stiffness;
+                p.stiffness = top * SOFT_START;
+                let mut sol = self.newton_at(&op, &p, theta0).map_err(|_| e.clone())?;
+                while p.stiffness < top {
+                    p.stiffness = (p.stiffness * 10.0).min(top);
+                    sol = self
+                        .newton_at(&op, &p, sol.theta.clone())
+                        .map_err(|_| e.clone())?;
+                }
+                sol
+            }
+            Err(e) => return Err(e),
+        };
+        // raise the stiffness until the penetration is within tolerance
+        for _ in 0..STIFFNESS_RAISES {
+            if !sol.contact.as_ref().is_some_and(|c| c.penetrating()) {
+                break;
+            }
+            p.stiffness *= 10.0;
+            match self.newton_at(&op, &p, sol.theta.clone()) {
+                Ok(next) => sol = next,
+                Err(_) => break,
+            }
+        }
+        Ok(sol)
+    }
+
+    /// One Newton run at `p` on `op`'s grid, as a `Solution`.
+    fn newton_at(
+        &mut self,
+        op: &Operator,
+        p: &Params,
+        theta0: Vec<f64>,
+    ) -> Result<Solution, SolveError> {
+        let n = op.grid.degree();
+        let system = System::new(op, p);
         let mut lu = match self.workspace.take() {
             Some(lu) if lu.dim() == n + 1 => lu,
             _ => NewtonWorkspace::new(n + 1),
@@ -153,9 +203,57 @@ impl Solver {
                 residual,
             });
         }
-        let mut sol = Solution::build(*params, &op, theta, iterations, history);
+        let mut sol = Solution::build(*p, op, theta, iterations, history);
         sol.det_sign = det_sign;
         Ok(sol)
+    }
+
+    /// A touching state compared with the same state on the next finer grid (its
+    /// `n_check`); in automatic resolution, moved up the ladder until the change is
+    /// within `CONTACT_N_TOL`. Anything else is returned as it is.
+    pub fn check_contact(&mut self, sol: Solution) -> Solution {
+        if !sol.touching() || sol.n_check.is_some() {
+            return sol;
+        }
+        let auto = self.resolution == Resolution::Auto;
+        let mut current = sol;
+        if auto && let Some(&coarser) = AUTO_LADDER.iter().rev().find(|&&m| m < current.n) {
+            // the rung below, if it agrees with this one, serves (so N comes down again)
+            if self.kernel_error(coarser, &current.params) <= AUTO_KERNEL_TOL
+                && let Ok(mut small) = self.solve_on(coarser, &current.params, Some(&current))
+                && small.touching()
+            {
+                let change = observable_change(&small, &current);
+                if change <= CONTACT_N_TOL {
+                    small.n_check = Some(change);
+                    return small;
+                }
+            }
+        }
+        loop {
+            let Some(&finer) = AUTO_LADDER.iter().find(|&&m| m > current.n) else {
+                return current;
+            };
+            let Ok(mut next) = self.solve_on(finer, &current.params, Some(&current)) else {
+                return current;
+            };
+            let change = observable_change(&next, &current);
+            if !auto {
+                current.n_check = Some(change);
+                return current;
+            }
+            next.n_check = Some(change);
+            if change <= CONTACT_N_TOL || !next.touching() {
+                if !next.touching() {
+                    // the finer grid found no contact: judge it as any other state
+                    next.n_check = None;
+                    return self.refine(next);
+                }
+                return next;
+            }
+            current = next;
+            current.n_check = None;
+        }
     }
 
     /// Wraps nodal values that another method (e.g. a bordered corrector) already
@@ -252,6 +350,9 @@ impl Solver {
     /// coefficient tail fail the test, down when a much smaller grid would pass it.
     /// Returns the best solution found; `Solution::resolved` says whether it passed.
     pub fn refine(&mut self, sol: Solution) -> Solution {
+        if sol.touching() {
+            return self.check_contact(sol);
+        }
         if sol.resolved() {
             return self.coarsen(sol);
         }
@@ -314,4 +415,12 @@ impl Solver {
             _ => sol,
         }
     }
+}
+
+/// The largest change of κ0, ỹ(1), x̃(1) between two solutions.
+fn observable_change(a: &Solution, b: &Solution) -> f64 {
+    (a.kappa0 - b.kappa0)
+        .abs()
+        .max((a.tip_y - b.tip_y).abs())
+        .max((a.tip_x - b.tip_x).abs())
 }

@@ -105,6 +105,11 @@ impl Grid {
         mat_vec(&self.cumint, f)
     }
 
+    /// The matrix of `cumulative`: (Q f)_j = ∫₀^{s_j} f ds.
+    pub fn cumulative_matrix(&self) -> &Mat<f64> {
+        &self.cumint
+    }
+
     /// Applies D to nodal values.
     pub fn derivative(&self, f: &[f64]) -> Vec<f64> {
         mat_vec(&self.d1, f)

@@ -3,7 +3,7 @@
 
 use crate::continuation::{BranchPoint, PointKind};
 use crate::model::Params;
-use crate::solver::{Crossing, Solution};
+use crate::solver::{ContactReport, Crossing, Solution};
 use serde::Serialize;
 
 /// A sampled equilibrium shape (plain vectors; cheap to send between threads).
@@ -27,8 +27,10 @@ pub struct ShapeView {
     pub stable: Option<bool>,
     /// Passed the resolution test at its N.
     pub resolved: bool,
-    /// Where the centreline first crosses itself (no contact in the model).
+    /// Where the centreline first crosses itself.
     pub crossing: Option<Crossing>,
+    /// Where the rod touches itself or the wall, with the contact forces.
+    pub contact: Option<ContactReport>,
 }
 
 impl ShapeView {
@@ -53,6 +55,7 @@ impl ShapeView {
             stable,
             resolved: sol.resolved(),
             crossing: None,
+            contact: sol.contact.clone(),
         };
         for i in 0..m {
             let t = i as f64 / (m - 1) as f64;
@@ -95,6 +98,9 @@ impl ShapeView {
             resolved: self.resolved,
             self_intersecting: self.crossing.is_some(),
             crossing: self.crossing.map(|c| (c.s1, c.s2)),
+            touching: self.contact.is_some(),
+            penetrating: self.contact.as_ref().is_some_and(|c| c.penetrating()),
+            contact_force: self.contact.as_ref().map_or(0.0, |c| c.force()),
         }
     }
 }
