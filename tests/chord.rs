@@ -102,7 +102,7 @@ fn chord_steps_give_newtons_points_on_the_benchmark_paths() {
 fn chord_steps_keep_the_determinant_sign_through_folds_jumps_and_runaways() {
     // the hysteresis path of the notes both ways: the sagging branch folds near
     // A = −3.90 and the rod jumps onto the coil; back, the coil folds near −2.37
-    let base = Params::kernel(30.0, 0.0, 0.3, 0.0);
+    let base = Params::kernel(30.0, 0.0, 0.3, 0.0).without_contact();
     compare(base, SweepParam::A, 0.0, -4.5, 64);
     compare(base, SweepParam::A, -4.5, 0.0, 64);
     // a G path whose branch ends in a runaway (A = −2.6, W = 0.2), after which the sweep
@@ -126,7 +126,7 @@ fn across_a_fold_the_kept_factorisation_does_not_lend_its_sign() {
     // stable point before the fold and the first unstable one after it have Jacobians
     // of opposite determinant sign
     let mut solver = Solver::new(Resolution::Fixed(64));
-    let base = Params::kernel(30.0, 0.0, 0.3, 0.0);
+    let base = Params::kernel(30.0, 0.0, 0.3, 0.0).without_contact();
     let opts = SweepOptions {
         stability: true,
         keep_solutions: true,

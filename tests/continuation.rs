@@ -238,7 +238,12 @@ fn positive_gains_give_smooth_branches() {
     );
     // and a unique equilibrium
     let mut s64 = Solver::new(Resolution::Fixed(64));
-    let found = equilibria(&mut s64, &Params::kernel(8.0, 1.5, 0.22, 0.0)).unwrap();
+    // the stated model (with contact, penalty-held curled states join it)
+    let found = equilibria(
+        &mut s64,
+        &Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact(),
+    )
+    .unwrap();
     assert_eq!(
         found.len(),
         1,
@@ -250,7 +255,9 @@ fn positive_gains_give_smooth_branches() {
 #[test]
 fn deflation_finds_the_three_equilibria() {
     let mut solver = Solver::new(Resolution::Fixed(32));
-    let p = Params::kernel(8.0, -1.6, 0.45, 0.0).with_bc(TipBc::Moment);
+    let p = Params::kernel(8.0, -1.6, 0.45, 0.0)
+        .with_bc(TipBc::Moment)
+        .without_contact();
     let found = equilibria(&mut solver, &p).unwrap();
     let stable = found
         .iter()
@@ -293,7 +300,7 @@ fn global_regime_kappa0_grows_with_alpha() {
     let mut solver = Solver::new(Resolution::Fixed(48));
     let b = sweep(
         &mut solver,
-        &Params::global(2.5, 0.0),
+        &Params::global(2.5, 0.0).without_contact(),
         SweepParam::Alpha,
         &grid(0.0, 10.0, 41),
         None,

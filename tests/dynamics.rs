@@ -68,7 +68,7 @@ fn a_small_perturbation_decays_at_the_leading_eigenvalue() {
 #[test]
 fn the_unstable_focus_spirals_out_with_the_period_of_its_complex_pair() {
     // W = 0.2, A = −2.6, paper tip, G = 25: an unstable focus
-    let p = Params::kernel(25.0, -2.6, 0.2, 0.0);
+    let p = Params::kernel(25.0, -2.6, 0.2, 0.0).without_contact();
     let eq = equilibrium(&p, 64);
     let mut solver = Solver::new(Resolution::Fixed(64));
     let op = solver.operator(64, &p);
@@ -252,7 +252,7 @@ fn polyline_crosses(theta: &[f64]) -> bool {
 #[test]
 fn the_run_stops_where_the_centreline_first_touches_itself() {
     // from the unstable focus the rod spirals out and curls until it passes through itself
-    let p = Params::kernel(25.0, -2.6, 0.2, 0.0);
+    let p = Params::kernel(25.0, -2.6, 0.2, 0.0).without_contact();
     let eq = equilibrium(&p, 64);
     let opts = DynamicsOptions {
         t_end: 30.0,

@@ -46,6 +46,7 @@ fn solver_never_panics_and_mostly_succeeds() {
             global,
             bc,
             convention: elastica::Convention::Stated,
+            ..Params::default()
         };
         let mut solver = Solver::new(Resolution::Fixed(n));
         match solver.reach(&p) {

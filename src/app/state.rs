@@ -355,6 +355,7 @@ pub fn builtin_presets() -> Vec<Preset> {
         preset!("straightened"),
         preset!("curled-up"),
         preset!("snap-and-hysteresis"),
+        preset!("contact-hysteresis"),
         preset!("fig2a"),
         preset!("fig2b"),
         preset!("si-video-1"),

@@ -58,10 +58,17 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         say!("tip_x       {:.12}", summary.tip_x);
         say!("iterations  {}", summary.iterations);
         say!("residual    {:.3e}", summary.residual);
+        let test = match (sol.touching(), sol.n_check) {
+            (true, Some(d)) => format!(
+                "touching: κ0, tip change by {d:.1e} on the next finer grid (tolerance {:.0e})",
+                elastica_n_tol()
+            ),
+            (true, None) => "touching: not compared with a finer grid".to_string(),
+            (false, _) => format!("trailing coefficients {:.1e}", summary.tail),
+        };
         say!(
-            "N           {} (trailing coefficients {:.1e}, kernel quadrature {:.1e}): {}",
+            "N           {} ({test}, kernel quadrature {:.1e}): {}",
             summary.n,
-            summary.tail,
             summary.kernel_error,
             if summary.resolved {
                 "resolved"
@@ -69,15 +76,57 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 "UNDER-RESOLVED"
             }
         );
-        match summary.crossing {
-            Some(c) => say!(
-                "shape       PASSES THROUGH ITSELF at s = {:.4} and s = {:.4} (no contact in this model: not a physical state)",
+        match (&summary.contact, summary.crossing) {
+            (_, Some(c)) => say!(
+                "shape       PASSES THROUGH ITSELF at s = {:.4} and s = {:.4} ({}: not a physical state)",
                 c.s1,
-                c.s2
+                c.s2,
+                if params.h > 0.0 {
+                    "through the contact penalty"
+                } else {
+                    "contact off, h = 0"
+                }
             ),
-            None => say!(
-                "shape       free of self-contact (smallest gap {:.4})",
-                summary.min_gap
+            (Some(c), None) => {
+                say!(
+                    "contact     {} at h = {} (penalty k̂ = {:e}, deepest penetration {:.2e} = {:.2} % of h{}), total force {:.6}",
+                    if c.penetrating() {
+                        "PENETRATING"
+                    } else {
+                        "rests on itself"
+                    },
+                    c.h,
+                    c.stiffness,
+                    c.penetration,
+                    100.0 * c.penetration / c.h,
+                    if c.penetrating() {
+                        ", above the 1 % tolerance"
+                    } else {
+                        ""
+                    },
+                    c.force()
+                );
+                for z in &c.zones {
+                    say!(
+                        "  {} s ∈ [{:.4}, {:.4}] at ({:.4}, {:.4}), force ({:.6}, {:.6})",
+                        if z.wall { "wall " } else { "touch" },
+                        z.s_from,
+                        z.s_to,
+                        z.x,
+                        z.y,
+                        z.fx,
+                        z.fy
+                    );
+                }
+            }
+            (None, None) => say!(
+                "shape       free of self-contact (smallest gap {:.4}{})",
+                summary.min_gap,
+                if params.h > 0.0 {
+                    format!(", thickness h = {}", params.h)
+                } else {
+                    ", contact off".to_string()
+                }
             ),
         }
         if let Some(text) = followed {
@@ -105,4 +154,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+fn elastica_n_tol() -> f64 {
+    crate::solver::CONTACT_N_TOL
 }

@@ -125,8 +125,8 @@ impl PhaseSpec {
     /// Parameters at (G, W-axis, gain-axis).
     pub fn params(&self, g: f64, w: f64, gain: f64) -> Params {
         let p = match self.kind {
-            PhaseKind::Mixed => Params::kernel(g, gain * w, w, 0.0),
-            PhaseKind::Nonlocal { ws } => Params::kernel(g, gain * ws * w, ws, w),
+            PhaseKind::Mixed => Params::kernel(g, gain * w, w, 0.0).without_contact(),
+            PhaseKind::Nonlocal { ws } => Params::kernel(g, gain * ws * w, ws, w).without_contact(),
         };
         p.with_bc(self.bc).with_convention(self.convention)
     }

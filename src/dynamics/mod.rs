@@ -72,6 +72,10 @@ pub fn energy(op: &Operator, p: &Params, theta: &[f64]) -> Option<f64> {
                 + 0.5 * p.a * kappa[i] * m[i]
                 + p.g * (1.0 - s) * libm::sin(theta[i]))
         })
-        .sum();
-    Some(e)
+        .sum::<f64>();
+    // the contact penalty's energy, where it acts
+    let contact = crate::solver::System::new(op, p)
+        .touch(theta)
+        .map_or(0.0, |t| t.energy);
+    Some(e + contact)
 }

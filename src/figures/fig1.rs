@@ -152,7 +152,9 @@ pub fn fig1b(opts: &FigureOptions) -> Result<Figure> {
     let c = opts.convention;
     let mut panel = Panel::new("θ(s)/G, G = 0.5, W = 0.2 (mixed)", "s", "θ(s)/G");
     for (i, &a) in [0.01, 0.1].iter().enumerate() {
-        let p = Params::kernel(g, a, w, 0.0).with_convention(c);
+        let p = Params::kernel(g, a, w, 0.0)
+            .with_convention(c)
+            .without_contact();
         let nonlinear: Vec<[f64; 2]> = theta_samples(&p)?
             .iter()
             .map(|&[s, t]| [s, t / g])
@@ -191,7 +193,9 @@ pub fn fig1c(opts: &FigureOptions) -> Result<Figure> {
     let c = opts.convention;
     let mut panel = Panel::new("κ0 against G, W = 0.2 (mixed)", "G", "κ0");
     for (i, &a) in [0.01, 1.0].iter().enumerate() {
-        let base = Params::kernel(0.0, a, w, 0.0).with_convention(c);
+        let base = Params::kernel(0.0, a, w, 0.0)
+            .with_convention(c)
+            .without_contact();
         let b = branch(&base, SweepParam::G, 0.0, 10.0, 81)?;
         add_branch(
             &mut panel,

@@ -25,7 +25,9 @@ fn g_branches(
         .par_iter()
         .map(|&(a, w)| {
             branch(
-                &Params::kernel(0.0, a, w, 0.0).with_convention(opts.convention),
+                &Params::kernel(0.0, a, w, 0.0)
+                    .with_convention(opts.convention)
+                    .without_contact(),
                 SweepParam::G,
                 0.0,
                 G_MAX,
@@ -55,7 +57,7 @@ fn g_branches(
     }
     // the local limit: the passive rod at G_eff = G/(1 + A), plotted against G
     let local = branch(
-        &Params::kernel(0.0, a_local, 0.0, 0.0),
+        &Params::kernel(0.0, a_local, 0.0, 0.0).without_contact(),
         SweepParam::G,
         0.0,
         G_MAX,
@@ -105,7 +107,9 @@ pub fn fig2b(opts: &FigureOptions) -> Result<Figure> {
     shapes.equal_aspect = true;
     let mut solver = Solver::new(Resolution::Auto);
     for (i, g) in [2.0, 8.0, 15.0, 30.0].iter().enumerate() {
-        let p = Params::kernel(*g, 0.92, w, 0.0).with_convention(opts.convention);
+        let p = Params::kernel(*g, 0.92, w, 0.0)
+            .with_convention(opts.convention)
+            .without_contact();
         let (sol, _) = solver.reach(&p)?;
         let pts = (0..=200)
             .map(|j| {

@@ -12,7 +12,13 @@ pub fn sifig1(_opts: &FigureOptions) -> Result<Figure> {
     let mut kg = Panel::new("κ0 against G", "G", "κ0");
     let mut yg = Panel::new("ỹ(1) against G", "G", "ỹ(1)");
     for (i, &alpha) in [0.1, 3.4, 6.7, 10.0].iter().enumerate() {
-        let b = branch(&Params::global(0.0, alpha), SweepParam::G, 0.0, 10.0, 101)?;
+        let b = branch(
+            &Params::global(0.0, alpha).without_contact(),
+            SweepParam::G,
+            0.0,
+            10.0,
+            101,
+        )?;
         let m = format!("global regime, α = {alpha}, arclength in G");
         add_branch(
             &mut kg,
@@ -34,7 +40,13 @@ pub fn sifig1(_opts: &FigureOptions) -> Result<Figure> {
     let mut ka = Panel::new("κ0 against α", "α", "κ0");
     let mut ya = Panel::new("ỹ(1) against α", "α", "ỹ(1)");
     for (i, &g) in [0.5, 2.5, 5.0, 7.5].iter().enumerate() {
-        let b = branch(&Params::global(g, 0.0), SweepParam::Alpha, 0.0, 10.0, 101)?;
+        let b = branch(
+            &Params::global(g, 0.0).without_contact(),
+            SweepParam::Alpha,
+            0.0,
+            10.0,
+            101,
+        )?;
         let m = format!("global regime, G = {g}, arclength in α");
         add_branch(
             &mut ka,

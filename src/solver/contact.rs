@@ -5,8 +5,9 @@
 //!
 //! The centreline is sampled at M midpoints σ_a = (a + ½)/M (weight ω = 1/M), r(σ_a) =
 //! Q_a·(cos θ, sin θ) with Q the interpolated spectral integral. The penalty energy is
-//! E_c = ½ k ω² Σ_{pairs} (h − |r_a − r_b|)₊² + ½ k h ω Σ_{wall} (h/2 − x_a)₊², over pairs
-//! with |σ_a − σ_b| ≥ SEPARATION·h, and k = k̂ / h². Its forces f_a = −∂E_c/∂r_a act along
+//! E_c = k ω² Σ_{pairs} ψ(h − |r_a − r_b|) + k h ω Σ_{wall} ψ(h/2 − x_a), over pairs
+//! with |σ_a − σ_b| ≥ SEPARATION·h, with k = k̂ / h² and ψ(g) ≈ ½ g₊² (its onset
+//! smoothed over ONSET·h). Its forces f_a = −∂E_c/∂r_a act along
 //! the line between the touching points, equal and opposite. The internal force carried
 //! across s is the sum of the external forces beyond it, F(s) = F_weight + Σ_{σ_a > s} f_a,
 //! and the moment balance M′ + r′ × F = 0 with M = θ′ + m_a gains t⊥(s)·F_c(s), where
@@ -31,8 +32,27 @@ const MAX_SAMPLES: usize = 8192;
 /// A contact equilibrium is accepted when its deepest penetration is at most this
 /// fraction of h; the solver raises the stiffness tenfold until it is.
 pub const PENETRATION_TOL: f64 = 0.01;
+/// The penalty's onset is smoothed over this fraction of h: ψ(g) = k g³/(6δ) for
+/// 0 < g < δ, then k(g²/2 − δg/2 + δ²/6), so that the force ψ′ and the stiffness ψ″ are
+/// continuous and Newton does not chatter as pairs enter and leave.
+pub const ONSET: f64 = 1e-3;
 /// Samples per chunk of the broad phase.
 const CHUNK: usize = 16;
+
+/// ψ(g)/k, ψ′(g)/k and ψ″(g)/k of the smoothed quadratic penalty with onset `delta`.
+fn penalty(g: f64, delta: f64) -> (f64, f64, f64) {
+    if g <= 0.0 {
+        (0.0, 0.0, 0.0)
+    } else if g < delta {
+        (g * g * g / (6.0 * delta), g * g / (2.0 * delta), g / delta)
+    } else {
+        (
+            0.5 * g * g - 0.5 * delta * g + delta * delta / 6.0,
+            g - 0.5 * delta,
+            1.0,
+        )
+    }
+}
 
 /// The number of centreline samples for thickness `h`.
 pub fn samples_for(h: f64) -> usize {
@@ -101,7 +121,7 @@ impl ContactBasis {
         let nodes = grid.nodes();
         let sigma: Vec<f64> = (0..m).map(|a| (a as f64 + 0.5) / m as f64).collect();
         let bary = |j: usize| {
-            let w = if j % 2 == 0 { 1.0 } else { -1.0 };
+            let w = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
             if j == 0 || j == n { 0.5 * w } else { w }
         };
         let mut p = Mat::<f64>::zeros(m, n + 1);
@@ -204,12 +224,14 @@ impl Touch {
         let mut penetration = 0.0f64;
         let mut energy = 0.0;
         let pair_k = k * omega * omega;
+        let delta = ONSET * h;
         for p in &pairs {
             let g = h - p.d;
             penetration = penetration.max(g);
-            energy += 0.5 * pair_k * g * g;
+            let (e, f, _) = penalty(g, delta);
+            energy += pair_k * e;
             let (ux, uy) = (p.dx / p.d, p.dy / p.d);
-            let f = [pair_k * g * ux, pair_k * g * uy];
+            let f = [pair_k * f * ux, pair_k * f * uy];
             force[p.a][0] += f[0];
             force[p.a][1] += f[1];
             force[p.b][0] -= f[0];
@@ -218,8 +240,9 @@ impl Touch {
         let wall_k = k * h * omega;
         for &(a, depth) in &wall {
             penetration = penetration.max(depth);
-            energy += 0.5 * wall_k * depth * depth;
-            force[a][0] += wall_k * depth;
+            let (e, f, _) = penalty(depth, delta);
+            energy += wall_k * e;
+            force[a][0] += wall_k * f;
         }
         Self {
             h,
@@ -321,12 +344,12 @@ impl Touch {
         let mut row = vec![[0.0; 2]; cols];
         for p in &self.pairs {
             let (ux, uy) = (p.dx / p.d, p.dy / p.d);
-            let g = self.h - p.d;
-            // K = k ω² [ −u uᵀ + (g/d)(I − u uᵀ) ]
-            let c = g / p.d;
-            let kxx = pair_k * (-ux * ux + c * (1.0 - ux * ux));
-            let kyy = pair_k * (-uy * uy + c * (1.0 - uy * uy));
-            let kxy = pair_k * (-ux * uy - c * ux * uy);
+            let (_, f, stiff) = penalty(self.h - p.d, ONSET * self.h);
+            // K = k ω² [ −ψ″ u uᵀ + (ψ′/d)(I − u uᵀ) ]
+            let c = f / p.d;
+            let kxx = pair_k * (-stiff * ux * ux + c * (1.0 - ux * ux));
+            let kyy = pair_k * (-stiff * uy * uy + c * (1.0 - uy * uy));
+            let kxy = pair_k * (-stiff * ux * uy - c * ux * uy);
             for (j, out) in row.iter_mut().enumerate() {
                 let dq = basis.q[(p.a, j)] - basis.q[(p.b, j)];
                 let (wx, wy) = (dq * tperp[j][0], dq * tperp[j][1]);
@@ -341,11 +364,12 @@ impl Touch {
             }
         }
         let wall_k = self.k * self.h * self.omega;
-        for &(a, _) in &self.wall {
-            // f = k h ω (h/2 − x_a) x̂: ∂f_x/∂θ_j = −k h ω Q_aj t⊥_j,x
+        for &(a, depth) in &self.wall {
+            // f = k h ω ψ′(h/2 − x_a) x̂: ∂f_x/∂θ_j = −k h ω ψ″ Q_aj t⊥_j,x
+            let (_, _, stiff) = penalty(depth, ONSET * self.h);
             let base = index(a) * 2 * cols;
             for (j, t) in tperp.iter().enumerate() {
-                v[base + j] -= wall_k * basis.q[(a, j)] * t[0];
+                v[base + j] -= wall_k * stiff * basis.q[(a, j)] * t[0];
             }
         }
         // Sweep the nodes from the tip, adding each sample once it lies beyond the node:

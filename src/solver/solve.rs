@@ -16,8 +16,8 @@ pub const AUTO_TAIL_TOL: f64 = 1e-12;
 /// A touching state is resolved when κ0, ỹ(1) and x̃(1) change by at most this on the
 /// next finer grid of the ladder.
 pub const CONTACT_N_TOL: f64 = 1e-4;
-/// Tenfold stiffness raises allowed per solve (k̂ up to 10⁴ times the start).
-const STIFFNESS_RAISES: usize = 4;
+/// Stiffness raises by √10 allowed per solve (k̂ up to 10⁴ times the start).
+const STIFFNESS_RAISES: usize = 8;
 /// The soft start of the stiffness ladder when Newton fails at full stiffness.
 const SOFT_START: f64 = 1e-4;
 /// Kernel quadrature tolerance of automatic resolution.
@@ -160,15 +160,28 @@ impl Solver {
             }
             Err(e) => return Err(e),
         };
-        // raise the stiffness until the penetration is within tolerance
+        // raise the stiffness (by √10 a step) until the penetration is within tolerance;
+        // a stiffer solution is kept only when it penetrates less (else the last one is
+        // returned, labelled penetrating)
         for _ in 0..STIFFNESS_RAISES {
-            if !sol.contact.as_ref().is_some_and(|c| c.penetrating()) {
+            let Some(depth) = sol
+                .contact
+                .as_ref()
+                .filter(|c| c.penetrating())
+                .map(|c| c.penetration)
+            else {
                 break;
-            }
-            p.stiffness *= 10.0;
+            };
+            p.stiffness *= 10f64.sqrt();
             match self.newton_at(&op, &p, sol.theta.clone()) {
-                Ok(next) => sol = next,
-                Err(_) => break,
+                Ok(next)
+                    if next.contact.as_ref().is_none_or(|c| c.penetration < depth)
+                        && crate::solver::can_cross(&next.theta)
+                            == crate::solver::can_cross(&sol.theta) =>
+                {
+                    sol = next
+                }
+                _ => break,
             }
         }
         Ok(sol)

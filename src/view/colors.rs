@@ -26,6 +26,8 @@ pub struct Palette {
     pub reference: Color32,
     pub sensing: Color32,
     pub actuation: Color32,
+    /// Contact points and forces.
+    pub contact: Color32,
 }
 
 fn rgb([r, g, b]: [u8; 3]) -> Color32 {
@@ -43,6 +45,7 @@ impl Default for Palette {
             reference: Color32::from_rgb(90, 90, 90),
             sensing: Color32::from_rgba_unmultiplied(44, 160, 44, 90),
             actuation: Color32::from_rgba_unmultiplied(255, 127, 14, 90),
+            contact: Color32::from_rgb(20, 130, 140),
         }
     }
 }

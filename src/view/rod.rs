@@ -318,13 +318,45 @@ pub fn draw_rod_with(
     }
     let warn = Color32::from_rgb(220, 40, 40);
     let mut notes: Vec<String> = Vec::new();
+    if shape.params.wall && shape.params.h > 0.0 {
+        // the clamp's wall x = 0, hatched on its solid side
+        let (top, bottom) = (to_screen(0.0, 1.2), to_screen(0.0, -1.2));
+        painter.line_segment([top, bottom], Stroke::new(2.0, ink));
+        let mut y = top.y;
+        while y < bottom.y {
+            painter.line_segment(
+                [pos2(top.x, y), pos2(top.x - 8.0, y + 8.0)],
+                Stroke::new(1.0, faint),
+            );
+            y += 12.0;
+        }
+    }
+    if let Some(c) = &shape.contact {
+        draw_contact(&painter, c, &to_screen, style, ink);
+        notes.push(if c.penetrating() {
+            format!(
+                "penetrates {:.1} % of h: the penalty, not the rod, holds it",
+                100.0 * c.penetration / c.h
+            )
+        } else {
+            format!(
+                "rests on itself: contact force {:.3} (h = {})",
+                c.force(),
+                c.h
+            )
+        });
+    }
     if let Some(c) = shape.crossing {
         let p = to_screen(c.x, c.y);
         let r = style.thickness * 1.6;
         painter.circle_stroke(p, r, Stroke::new(2.5, warn));
         painter.line_segment([p - vec2(r, r), p + vec2(r, r)], Stroke::new(2.0, warn));
         painter.line_segment([p + vec2(-r, r), p + vec2(r, -r)], Stroke::new(2.0, warn));
-        notes.push("passes through itself — no contact in this model".into());
+        notes.push(if shape.params.h > 0.0 {
+            "passes through itself — through the contact penalty".into()
+        } else {
+            "passes through itself — contact is off (h = 0)".into()
+        });
     }
     if !shape.resolved {
         notes.push(format!("under-resolved at N = {}", shape.n));
@@ -354,6 +386,35 @@ pub fn draw_rod_with(
         style,
         ink,
     );
+}
+
+/// Contact points (dots) and the force on each touching stretch (arrows, the longest
+/// 48 px): equal and opposite on the two stretches of a self-contact.
+fn draw_contact(
+    painter: &egui::Painter,
+    c: &crate::solver::ContactReport,
+    to_screen: &dyn Fn(f64, f64) -> Pos2,
+    style: &RodStyle,
+    ink: Color32,
+) {
+    let colour = style.palette.contact;
+    let largest = c
+        .zones
+        .iter()
+        .map(|z| z.fx.hypot(z.fy))
+        .fold(0.0f64, f64::max);
+    for z in &c.zones {
+        let p = to_screen(z.x, z.y);
+        painter.circle_filled(p, style.thickness * 0.7, colour);
+        painter.circle_stroke(p, style.thickness * 0.7, Stroke::new(1.0, ink));
+        let f = z.fx.hypot(z.fy);
+        if largest > 0.0 && f > 0.0 {
+            let len = 48.0 * (f / largest) as f32;
+            // screen y points down
+            let dir = vec2(z.fx as f32, -z.fy as f32) / f as f32;
+            painter.arrow(p, dir * len, Stroke::new(2.5, colour));
+        }
+    }
 }
 
 /// The arcs s ∈ [½ − W/2, ½ + W/2] over which one sensor (green) and one actuator

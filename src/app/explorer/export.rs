@@ -61,7 +61,7 @@ impl Explorer {
             s.n.to_string()
         };
         format!(
-            "title = \"{} regime: {} from {} to {}\"\nregime = \"{}\"\nbc = \"{}\"\nconvention = \"{}\"\nresolution = {res}\n\n[params]\nG = {:?}\nA = {:?}\nWs = {:?}\nWa = {:?}\nalpha = {:?}\n\n[sweep]\nparam = \"{}\"\nfrom = {:?}\nto = {:?}\nframes = 100\n\n[frame]\ncolor_by = \"{}\"\n",
+            "title = \"{} regime: {} from {} to {}\"\nregime = \"{}\"\nbc = \"{}\"\nconvention = \"{}\"\nresolution = {res}\n\n[params]\nG = {:?}\nA = {:?}\nWs = {:?}\nWa = {:?}\nalpha = {:?}\nh = {:?}\nwall = {}\n\n[sweep]\nparam = \"{}\"\nfrom = {:?}\nto = {:?}\nframes = 100\n\n[frame]\ncolor_by = \"{}\"\n",
             s.regime,
             x,
             r.min,
@@ -74,6 +74,8 @@ impl Explorer {
             p.ws,
             p.wa,
             p.alpha,
+            p.h,
+            p.wall,
             x,
             r.min,
             r.max,

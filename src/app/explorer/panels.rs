@@ -122,6 +122,19 @@ impl Explorer {
                     } else {
                         ui.label(text);
                     }
+                    if let Some(c) = &s.contact {
+                        ui.separator();
+                        let text = format!(
+                            "touching · force {:.4} · penetration {:.2} % of h",
+                            c.force(),
+                            100.0 * c.penetration / c.h
+                        );
+                        if c.penetrating() {
+                            ui.colored_label(red, format!("PENETRATING · {text}"));
+                        } else {
+                            ui.label(text);
+                        }
+                    }
                     if !s.resolved {
                         ui.separator();
                         ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (use auto)", s.n));
@@ -131,8 +144,14 @@ impl Explorer {
                         ui.colored_label(
                             red,
                             format!(
-                                "passes through itself at s = {:.2} / {:.2} — no contact in this model",
-                                c.s1, c.s2
+                                "passes through itself at s = {:.2} / {:.2} — {}",
+                                c.s1,
+                                c.s2,
+                                if s.params.h > 0.0 {
+                                    "through the contact penalty"
+                                } else {
+                                    "contact is off (h = 0)"
+                                }
                             ),
                         );
                     }
@@ -308,6 +327,20 @@ impl Explorer {
                     );
             });
         }
+        ui.horizontal(|ui| {
+            ui.label("thickness h");
+            ui.add(
+                egui::DragValue::new(&mut s.thickness)
+                    .range(0.0..=crate::model::MAX_THICKNESS)
+                    .speed(0.001)
+                    .max_decimals(4),
+            )
+            .on_hover_text(
+                "self-contact: points far apart along the rod stay h apart (0: off, the model as stated, where the centreline may pass through itself)",
+            );
+            ui.add_enabled(s.thickness > 0.0, egui::Checkbox::new(&mut s.wall, "wall"))
+                .on_hover_text("the clamp's wall x = 0 is solid");
+        });
         ui.horizontal(|ui| {
             ui.checkbox(&mut s.auto_n, "auto N");
             ui.add_enabled(
