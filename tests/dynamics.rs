@@ -283,7 +283,7 @@ fn a_slow_ramp_through_the_fold_jumps_late_by_eps_to_the_two_thirds() {
     use elastica::continuation::{ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength};
     // the sagging branch of the hysteresis loop (G = 30, W_s = 0.3, paper tip) folds;
     // where, at this N, from arclength continuation
-    let base = Params::kernel(30.0, -3.85, 0.3, 0.0);
+    let base = Params::kernel(30.0, -3.85, 0.3, 0.0).without_contact();
     let mut solver = Solver::new(Resolution::Fixed(64));
     let bounds = ArclengthBounds {
         from: -3.85,

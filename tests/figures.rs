@@ -44,7 +44,7 @@ fn reach(p: Params) -> elastica::Solution {
 fn branch_figures_hold_the_solvers_numbers() {
     let f = build("fig2a", &stated()).unwrap();
     for [g, k] in three(series(&f, 0, "W = 0.44")) {
-        let s = reach(Params::kernel(g, 1.0, 0.44, 0.0));
+        let s = reach(Params::kernel(g, 1.0, 0.44, 0.0).without_contact());
         assert!(
             (s.kappa0 - k).abs() < 1e-8,
             "fig2a G = {g}: {k} vs {}",
@@ -52,17 +52,17 @@ fn branch_figures_hold_the_solvers_numbers() {
         );
     }
     for [g, y] in three(series(&f, 1, "local limit")) {
-        let s = reach(Params::kernel(g, 1.0, 0.0, 0.0));
+        let s = reach(Params::kernel(g, 1.0, 0.0, 0.0).without_contact());
         assert!((s.tip_y - y).abs() < 1e-8, "fig2a local G = {g}");
     }
     let f = build("fig1c", &stated()).unwrap();
     for [g, k] in three(series(&f, 0, "nonlinear, A = 1")) {
-        let s = reach(Params::kernel(g, 1.0, 0.2, 0.0));
+        let s = reach(Params::kernel(g, 1.0, 0.2, 0.0).without_contact());
         assert!((s.kappa0 - k).abs() < 1e-8, "fig1c G = {g}");
     }
     let f = build("sifig1", &stated()).unwrap();
     for [a, k] in three(series(&f, 2, "G = 2.5")) {
-        let s = reach(Params::global(2.5, a));
+        let s = reach(Params::global(2.5, a).without_contact());
         assert!((s.kappa0 - k).abs() < 1e-8, "sifig1 α = {a}");
     }
 }
@@ -80,7 +80,7 @@ fn kernel_and_shape_figures_hold_independent_numbers() {
     // fig2b: κ0 on the A = 0.63 branch against direct solves
     let f = build("fig2b", &stated()).unwrap();
     for [g, k] in three(series(&f, 0, "A = 0.63")) {
-        let s = reach(Params::kernel(g, 0.63, 0.23, 0.0));
+        let s = reach(Params::kernel(g, 0.63, 0.23, 0.0).without_contact());
         assert!((s.kappa0 - k).abs() < 1e-8, "fig2b G = {g}");
     }
     // fig4c: the fitted lines are c x^ζ through the W* markers' range
@@ -96,7 +96,11 @@ fn paper_convention_figures_hold_the_paper_solvers_numbers() {
     };
     let f = build("fig1c", &paper).unwrap();
     for [g, k] in three(series(&f, 0, "nonlinear, A = 1")) {
-        let s = reach(Params::kernel(g, 1.0, 0.2, 0.0).with_convention(Convention::Paper));
+        let s = reach(
+            Params::kernel(g, 1.0, 0.2, 0.0)
+                .without_contact()
+                .with_convention(Convention::Paper),
+        );
         assert!((s.kappa0 - k).abs() < 1e-8, "fig1c paper G = {g}");
     }
     let c = 2.0 * (2.0 * std::f64::consts::PI).sqrt() * 0.2;
@@ -127,7 +131,7 @@ fn linear_figures_hold_the_series_numbers() {
     };
     let rel = gap(nonlinear, linear) / scale;
     assert!(rel < 3e-3 && rel > 1e-3, "relative gap {rel:e}");
-    let small = reach(Params::kernel(0.05, 0.01, 0.2, 0.0));
+    let small = reach(Params::kernel(0.05, 0.01, 0.2, 0.0).without_contact());
     let lin = SineSeries::solve(0.05, 0.01, 0.2, 160);
     let (mut worst, mut size) = (0.0f64, 0.0f64);
     for i in 0..=100 {
@@ -145,7 +149,7 @@ fn linear_figures_hold_the_series_numbers() {
     for [s, t] in three(linear) {
         assert!((series40.theta(s) / 0.5 - t).abs() < 1e-12);
     }
-    let sol = reach(Params::kernel(0.5, 0.01, 0.2, 0.0));
+    let sol = reach(Params::kernel(0.5, 0.01, 0.2, 0.0).without_contact());
     for [s, t] in three(nonlinear) {
         let theta = elastica::spectral::lobatto_interpolate(&sol.s, &sol.theta, s);
         assert!((theta / 0.5 - t).abs() < 1e-8);
@@ -198,9 +202,11 @@ fn the_paper_convention_is_the_stated_model_with_rescaled_kernels() {
     let c = |w: f64| 2.0 * (2.0 * std::f64::consts::PI).sqrt() * w;
     let mut solver = Solver::new(Resolution::Fixed(64));
     for (g, a, ws, wa) in [(8.0, 0.3, 0.22, 0.0), (4.0, 0.2, 0.1, 0.3)] {
-        let paper = Params::kernel(g, a, ws, wa).with_convention(Convention::Paper);
+        let paper = Params::kernel(g, a, ws, wa)
+            .without_contact()
+            .with_convention(Convention::Paper);
         let scale = c(ws) * if wa > 0.0 { c(wa) } else { 1.0 };
-        let stated = Params::kernel(g, a * scale, ws, wa);
+        let stated = Params::kernel(g, a * scale, ws, wa).without_contact();
         let (p, s) = (
             solver.reach(&paper).unwrap().0,
             solver.reach(&stated).unwrap().0,
@@ -213,7 +219,10 @@ fn the_paper_convention_is_the_stated_model_with_rescaled_kernels() {
             .fold(0.0, f64::max);
         assert!(worst < 1e-12, "{worst:e}");
         // and it is a different model: the stated solution at A itself differs
-        let plain = solver.reach(&Params::kernel(g, a, ws, wa)).unwrap().0;
+        let plain = solver
+            .reach(&Params::kernel(g, a, ws, wa).without_contact())
+            .unwrap()
+            .0;
         assert!((plain.kappa0 - p.kappa0).abs() > 1e-3);
     }
 }
@@ -273,7 +282,9 @@ fn figures_draw_visible_pngs_and_bad_names_list_the_valid_ones() {
 
 #[test]
 fn the_replay_converges_where_the_iteration_contracts_and_not_beyond() {
-    let base = Params::kernel(8.0, 0.0, 0.22, 0.0).with_convention(Convention::Paper);
+    let base = Params::kernel(8.0, 0.0, 0.22, 0.0)
+        .without_contact()
+        .with_convention(Convention::Paper);
     let values: Vec<f64> = (0..=10).map(|i| 0.1 * i as f64).collect();
     let pts = replay(&base, SweepParam::A, &values, &ReplayOptions::default());
     let at = |a: f64| pts.iter().find(|p| (p.value - a).abs() < 1e-9).unwrap();

@@ -350,16 +350,17 @@ fn dynamics_scenarios_render_the_motion_and_say_how_it_ended() {
     assert_eq!(sc.frames(), 801);
     let dir = temp("motion");
     let report = render_motion(&sc, &settings(&dir), None).unwrap();
-    // the snap heads for the coil and passes through itself on the way: the run stops
-    let elastica::dynamics::End::SelfContact { time } = report.end else {
+    // the snap curls up until the tip lands on the rod's middle (thickness 0.02), where
+    // it comes to rest: the run settles
+    let elastica::dynamics::End::Settled { time } = report.end else {
         panic!("{:?}", report.end);
     };
-    assert!(time > 1.0 && time < 10.0, "{time}");
+    assert!(time > 1.0 && time < 40.0, "{time}");
     let data = std::fs::read_to_string(dir.join("data.csv")).unwrap();
     let rows: Vec<&str> = data.lines().skip(2).collect();
     assert_eq!(rows.len(), report.frames);
     assert!(
-        rows.last().unwrap().ends_with("self-contact"),
+        rows.last().unwrap().ends_with("settled"),
         "{}",
         rows.last().unwrap()
     );

@@ -54,7 +54,10 @@ fn agrees_with_shooting(sol: &elastica::Solution, g: f64, tip: f64) {
 fn linear_limit_matches_closed_form() {
     let g = 1e-5;
     for a in [0.0, 0.7] {
-        let sol = solve(Params::kernel(g, a, 0.0, 0.0), Resolution::Fixed(32));
+        let sol = solve(
+            Params::kernel(g, a, 0.0, 0.0).without_contact(),
+            Resolution::Fixed(32),
+        );
         assert!(
             rel(sol.kappa0, local_kappa0(g, a)) < 1e-10,
             "{}",
@@ -66,8 +69,14 @@ fn linear_limit_matches_closed_form() {
 
 #[test]
 fn local_regime_collapses_onto_g_eff() {
-    let a = solve(Params::kernel(8.0, 1.0, 0.0, 0.0), Resolution::Fixed(64));
-    let b = solve(Params::kernel(4.0, 0.0, 0.0, 0.0), Resolution::Fixed(64));
+    let a = solve(
+        Params::kernel(8.0, 1.0, 0.0, 0.0).without_contact(),
+        Resolution::Fixed(64),
+    );
+    let b = solve(
+        Params::kernel(4.0, 0.0, 0.0, 0.0).without_contact(),
+        Resolution::Fixed(64),
+    );
     assert!((a.kappa0 - b.kappa0).abs() < 1e-12);
     assert!((a.tip_y - b.tip_y).abs() < 1e-12);
     assert!((a.tip_x - b.tip_x).abs() < 1e-12);
@@ -81,12 +90,15 @@ fn local_regime_collapses_onto_g_eff() {
 fn agrees_with_shooting_in_local_and_global_regimes() {
     for g in [0.5, 5.0, 20.0, 50.0] {
         // local regime with gain A = 0.5 is the passive rod at G_eff = G / 1.5
-        let local = solve(Params::kernel(g, 0.5, 0.0, 0.0), Resolution::Auto);
+        let local = solve(
+            Params::kernel(g, 0.5, 0.0, 0.0).without_contact(),
+            Resolution::Auto,
+        );
         agrees_with_shooting(&local, g / 1.5, 0.0);
         assert!(local.kappa0 < 0.0 && local.tip_y < 0.0, "sagging branch");
         // global regime with a prescribed tip curvature
         let alpha = 1.5;
-        let global = solve(Params::global(g, alpha), Resolution::Auto);
+        let global = solve(Params::global(g, alpha).without_contact(), Resolution::Auto);
         agrees_with_shooting(&global, g, alpha);
         let n = global.n;
         assert!((global.kappa[n] - alpha).abs() < 1e-10);
@@ -100,8 +112,8 @@ fn identity_mixed_widths_exchanged_give_the_same_matrices() {
     // mixed regime itself is checked against an independent method in
     // `kernel_regimes_agree_with_a_nystrom_method`.
     let n = Resolution::Fixed(64);
-    let s = solve(Params::kernel(8.0, 1.5, 0.22, 0.0), n);
-    let a = solve(Params::kernel(8.0, 1.5, 0.0, 0.22), n);
+    let s = solve(Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact(), n);
+    let a = solve(Params::kernel(8.0, 1.5, 0.0, 0.22).without_contact(), n);
     assert_eq!(s.params.regime(), Regime::Mixed);
     assert!((s.kappa0 - a.kappa0).abs() < 1e-12);
     assert!((s.tip_y - a.tip_y).abs() < 1e-12);
@@ -121,8 +133,8 @@ fn identity_mixed_widths_exchanged_give_the_same_matrices() {
 #[test]
 fn truncated_convolutions_do_not_commute() {
     let n = Resolution::Fixed(64);
-    let ab = solve(Params::kernel(8.0, 2.0, 0.1, 0.3), n);
-    let ba = solve(Params::kernel(8.0, 2.0, 0.3, 0.1), n);
+    let ab = solve(Params::kernel(8.0, 2.0, 0.1, 0.3).without_contact(), n);
+    let ba = solve(Params::kernel(8.0, 2.0, 0.3, 0.1).without_contact(), n);
     assert_eq!(ab.params.regime(), Regime::Nonlocal);
     assert!(
         (ab.kappa0 - ba.kappa0).abs() > 1e-3,
@@ -194,9 +206,9 @@ fn moment_operator_senses_first_then_actuates() {
 #[test]
 fn spectral_convergence_in_n() {
     for p in [
-        Params::kernel(8.0, 1.5, 0.22, 0.0),
-        Params::kernel(8.0, 2.0, 0.1, 0.3),
-        Params::kernel(5.0, 1.0, 0.5, 1.0),
+        Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact(),
+        Params::kernel(8.0, 2.0, 0.1, 0.3).without_contact(),
+        Params::kernel(5.0, 1.0, 0.5, 1.0).without_contact(),
     ] {
         let base = solve(p, Resolution::Fixed(96));
         for n in [48, 64] {
@@ -214,7 +226,7 @@ fn spectral_convergence_in_n() {
 
 #[test]
 fn automatic_resolution_for_a_narrow_kernel() {
-    let p = Params::kernel(8.0, 1.0, 0.01, 0.0);
+    let p = Params::kernel(8.0, 1.0, 0.01, 0.0).without_contact();
     let auto = solve(p, Resolution::Auto);
     let fixed = solve(p, Resolution::Fixed(256));
     assert!(
@@ -238,7 +250,7 @@ fn automatic_resolution_for_a_narrow_kernel() {
 
 #[test]
 fn narrowest_kernel_is_resolved_automatically() {
-    let p = Params::kernel(4.0, 0.5, 0.005, 0.0);
+    let p = Params::kernel(4.0, 0.5, 0.005, 0.0).without_contact();
     let auto = solve(p, Resolution::Auto);
     let finer = solve(p, Resolution::Fixed(768));
     assert!(auto.n >= 192 && auto.n <= 768, "N = {}", auto.n);
@@ -255,7 +267,10 @@ fn sine_series_matches_the_weakly_nonlinear_solution() {
     // G = A = 0.01, W = 0.2: the feedback moves κ0 by 0.34 % and ỹ(1) by more than 0.1 %;
     // the linearisation itself (cos θ ≈ 1, sin θ ≈ θ) costs ≈ 1.2e-6 relative.
     let (g, a, w) = (0.01, 0.01, 0.2);
-    let sol = solve(Params::kernel(g, a, w, 0.0), Resolution::Fixed(64));
+    let sol = solve(
+        Params::kernel(g, a, w, 0.0).without_contact(),
+        Resolution::Fixed(64),
+    );
     let series = |a: f64, m: usize| SineSeries::solve(g, a, w, m);
     // measured: ỹ(1) relative error 1.0e-6 with 64 terms
     assert!(
@@ -293,8 +308,14 @@ fn identity_global_with_zero_alpha_is_the_passive_rod() {
     // Identity: same matrices (the global regime with α = 0 builds exactly the passive
     // system); `global_with_zero_alpha_agrees_with_shooting` checks the numbers.
     for g in [2.0, 15.0] {
-        let glob = solve(Params::global(g, 0.0), Resolution::Fixed(64));
-        let passive = solve(Params::kernel(g, 0.0, 0.0, 0.0), Resolution::Fixed(64));
+        let glob = solve(
+            Params::global(g, 0.0).without_contact(),
+            Resolution::Fixed(64),
+        );
+        let passive = solve(
+            Params::kernel(g, 0.0, 0.0, 0.0).without_contact(),
+            Resolution::Fixed(64),
+        );
         assert!((glob.kappa0 - passive.kappa0).abs() < 1e-12);
         assert!((glob.tip_y - passive.tip_y).abs() < 1e-12);
     }
@@ -303,7 +324,7 @@ fn identity_global_with_zero_alpha_is_the_passive_rod() {
 #[test]
 fn global_with_zero_alpha_agrees_with_shooting() {
     for g in [2.0, 15.0, 40.0] {
-        let glob = solve(Params::global(g, 0.0), Resolution::Auto);
+        let glob = solve(Params::global(g, 0.0).without_contact(), Resolution::Auto);
         agrees_with_shooting(&glob, g, 0.0);
         assert!(glob.kappa[glob.n].abs() < 1e-10);
     }
@@ -324,7 +345,7 @@ fn kernel_regimes_agree_with_a_nystrom_method() {
     ];
     for (g, a, ws, wa) in points {
         for bc in [TipBc::Paper, TipBc::Moment] {
-            let p = Params::kernel(g, a, ws, wa).with_bc(bc);
+            let p = Params::kernel(g, a, ws, wa).without_contact().with_bc(bc);
             let sol = solve(p, Resolution::Fixed(64));
             let moment = bc == TipBc::Moment;
             let fine = nystrom(g, a, ws, wa, moment, 12, 16);
@@ -350,11 +371,11 @@ fn kernel_regimes_agree_with_a_nystrom_method() {
 #[test]
 fn tip_conditions_coincide_locally_and_differ_nonlocally() {
     let n = Resolution::Fixed(64);
-    let local = Params::kernel(8.0, 1.5, 0.0, 0.0);
+    let local = Params::kernel(8.0, 1.5, 0.0, 0.0).without_contact();
     let a = solve(local, n);
     let b = solve(local.with_bc(TipBc::Moment), n);
     assert!((a.kappa0 - b.kappa0).abs() < 1e-12 && (a.tip_y - b.tip_y).abs() < 1e-12);
-    let mixed = Params::kernel(8.0, 1.5, 0.22, 0.0);
+    let mixed = Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact();
     let c = solve(mixed, n);
     let d = solve(mixed.with_bc(TipBc::Moment), n);
     assert!(
@@ -376,7 +397,9 @@ fn width_derivative_of_the_residual_matches_finite_differences() {
     // both tip conditions.
     let mut solver = Solver::new(Resolution::Fixed(64));
     for bc in [TipBc::Paper, TipBc::Moment] {
-        let p = Params::kernel(8.0, 2.0, 0.2, 0.3).with_bc(bc);
+        let p = Params::kernel(8.0, 2.0, 0.2, 0.3)
+            .without_contact()
+            .with_bc(bc);
         let sol = solver.reach(&p).unwrap().0;
         let theta = sol.theta.clone();
         let n = sol.n;
@@ -448,13 +471,13 @@ fn width_derivative_of_the_residual_matches_finite_differences() {
         }
     }
     // no kernels in the global regime; at a zero width a finite one-sided secant
-    let glob = Params::global(4.0, 0.5);
+    let glob = Params::global(4.0, 0.5).without_contact();
     let theta = solver.reach(&glob).unwrap().0.theta;
     for param in [SweepParam::Ws, SweepParam::Wa] {
         let lin = linearize(&mut solver, &glob, param, &theta);
         assert!(lin.r_lambda.iter().all(|&v| v == 0.0));
     }
-    let mixed = Params::kernel(8.0, 1.5, 0.22, 0.0);
+    let mixed = Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact();
     let theta = solver.reach(&mixed).unwrap().0.theta;
     let lin = linearize(&mut solver, &mixed, SweepParam::Wa, &theta);
     assert!(lin.r_lambda.iter().all(|v| v.is_finite()));
@@ -467,11 +490,14 @@ fn newton_converges_quadratically_from_a_warm_start() {
     let mut solver = Solver::new(Resolution::Fixed(64));
     solver.newton.chord = false;
     let start = solver
-        .reach(&Params::kernel(8.0, 1.5, 0.22, 0.0))
+        .reach(&Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact())
         .unwrap()
         .0;
     let sol = solver
-        .solve(&Params::kernel(9.0, 1.5, 0.22, 0.0), Some(&start))
+        .solve(
+            &Params::kernel(9.0, 1.5, 0.22, 0.0).without_contact(),
+            Some(&start),
+        )
         .unwrap();
     let h = &sol.residual_history;
     // keep the part above the rounding floor
@@ -489,7 +515,10 @@ fn newton_converges_quadratically_from_a_warm_start() {
 
 #[test]
 fn shape_is_arclength_parametrised_and_interpolates() {
-    let sol = solve(Params::kernel(8.0, 1.5, 0.22, 0.0), Resolution::Fixed(64));
+    let sol = solve(
+        Params::kernel(8.0, 1.5, 0.22, 0.0).without_contact(),
+        Resolution::Fixed(64),
+    );
     let pts = sol.sample(2001);
     let length: f64 = pts
         .windows(2)
@@ -528,14 +557,20 @@ fn shape_is_arclength_parametrised_and_interpolates() {
 fn bad_input_is_a_named_error() {
     let mut s = Solver::new(Resolution::Fixed(32));
     for (p, field) in [
-        (Params::kernel(f64::NAN, 0.0, 0.0, 0.0), "G"),
-        (Params::kernel(1.0, f64::INFINITY, 0.0, 0.0), "A"),
-        (Params::kernel(1.0, 0.0, -0.1, 0.0), "Ws"),
-        (Params::kernel(1.0, 0.0, 0.0, 1.5), "Wa"),
+        (
+            Params::kernel(f64::NAN, 0.0, 0.0, 0.0).without_contact(),
+            "G",
+        ),
+        (
+            Params::kernel(1.0, f64::INFINITY, 0.0, 0.0).without_contact(),
+            "A",
+        ),
+        (Params::kernel(1.0, 0.0, -0.1, 0.0).without_contact(), "Ws"),
+        (Params::kernel(1.0, 0.0, 0.0, 1.5).without_contact(), "Wa"),
         (
             Params {
                 alpha: f64::NAN,
-                ..Params::global(1.0, 0.0)
+                ..Params::global(1.0, 0.0).without_contact()
             },
             "alpha",
         ),
@@ -544,7 +579,9 @@ fn bad_input_is_a_named_error() {
         assert!(matches!(e, SolveError::Param(_)), "{e}");
         assert!(e.to_string().contains(field), "{e}");
     }
-    let e = s.reach(&Params::kernel(1.0, -1.0, 0.0, 0.0)).unwrap_err();
+    let e = s
+        .reach(&Params::kernel(1.0, -1.0, 0.0, 0.0).without_contact())
+        .unwrap_err();
     assert!(e.to_string().contains("A = -1"), "{e}");
     let e = Solver::new(Resolution::Fixed(4))
         .solve(&Params::default(), None)
@@ -560,7 +597,7 @@ fn bad_input_is_a_named_error() {
 fn non_convergence_is_typed_and_never_returns_a_shape() {
     let mut s = Solver::new(Resolution::Fixed(32));
     s.newton.max_iterations = 2;
-    match s.solve(&Params::kernel(30.0, 0.0, 0.0, 0.0), None) {
+    match s.solve(&Params::kernel(30.0, 0.0, 0.0, 0.0).without_contact(), None) {
         Err(SolveError::NotConverged {
             iterations,
             residual,

@@ -40,7 +40,7 @@ fn direct(p: &Params) -> Solution {
 #[test]
 fn auto_resolution_holds_along_a_width_sweep_in_both_directions() {
     // The case that used to end on N = 24 with ỹ(1) 27 % off.
-    let base = Params::kernel(8.0, 1.6, 1.0, 0.0);
+    let base = Params::kernel(8.0, 1.6, 1.0, 0.0).without_contact();
     for (from, to) in [(1.0, 0.01), (0.01, 1.0)] {
         let b = sweep(&base, SweepParam::Ws, &values(from, to, 100), None);
         assert_eq!(b.failed_count(), 0);
@@ -73,7 +73,7 @@ fn auto_resolution_holds_along_a_width_sweep_in_both_directions() {
 
 #[test]
 fn arclength_holds_resolution_too() {
-    let base = Params::kernel(8.0, 1.6, 1.0, 0.0);
+    let base = Params::kernel(8.0, 1.6, 1.0, 0.0).without_contact();
     for (from, to) in [(1.0, 0.01), (0.01, 1.0)] {
         let bounds = ArclengthBounds {
             from,
@@ -107,7 +107,7 @@ fn arclength_holds_resolution_too() {
 
 #[test]
 fn a_fixed_grid_far_too_small_is_labelled_and_auto_resolves_it() {
-    let p = Params::kernel(1.0, 1.0, 1e-4, 0.0);
+    let p = Params::kernel(1.0, 1.0, 1e-4, 0.0).without_contact();
     let coarse = Solver::new(Resolution::Fixed(64)).solve(&p, None).unwrap();
     assert!(!coarse.resolved(), "tail {}", coarse.tail);
     assert!(coarse.tail > 1e-3);
@@ -124,7 +124,9 @@ fn a_fixed_grid_far_too_small_is_labelled_and_auto_resolves_it() {
 }
 
 fn hysteresis_base() -> Params {
-    Params::kernel(20.0, 0.0, 0.3, 0.0).with_bc(TipBc::Paper)
+    Params::kernel(20.0, 0.0, 0.3, 0.0)
+        .without_contact()
+        .with_bc(TipBc::Paper)
 }
 
 #[test]
@@ -203,7 +205,7 @@ fn hysteresis_jumps_land_on_stable_states_and_the_coil_is_flagged() {
 
 #[test]
 fn a_runaway_is_recorded_as_such_and_the_later_jump_is_exact() {
-    let base = Params::kernel(0.5, -2.6, 0.2, 0.0);
+    let base = Params::kernel(0.5, -2.6, 0.2, 0.0).without_contact();
     let b = sweep(&base, SweepParam::G, &values(0.5, 30.0, 60), None);
     // no jump onto an unstable state, ever
     for e in b.events_of(EventKind::Jump) {
@@ -249,7 +251,7 @@ fn impose_boundary(system: &System, theta: &mut [f64]) {
 #[test]
 fn the_runaway_agrees_with_an_independent_explicit_integration() {
     // Start: the last stable state before the runaway, relaxed at the next G.
-    let base = Params::kernel(18.9, -2.6, 0.2, 0.0);
+    let base = Params::kernel(18.9, -2.6, 0.2, 0.0).without_contact();
     let mut solver = Solver::new(Resolution::Fixed(32));
     let start = solver.reach(&base).unwrap().0;
     let p = SweepParam::G.set(&base, 19.2);
@@ -325,7 +327,7 @@ fn relaxing_from_an_unstable_focus_never_settles_there() {
     // W = 0.2, A = −2.6, paper tip, G = 25: the only equilibrium is an unstable focus
     // (../shared/notes: λ = 1.577 ± 1.971i). Started exactly on it, the rod must leave it:
     // it is never reported as where the rod settles.
-    let p = Params::kernel(25.0, -2.6, 0.2, 0.0);
+    let p = Params::kernel(25.0, -2.6, 0.2, 0.0).without_contact();
     let mut solver = Solver::new(Resolution::Auto);
     let all = elastica::continuation::equilibria(&mut solver, &p).unwrap();
     assert_eq!(all.len(), 1);

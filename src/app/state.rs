@@ -380,7 +380,7 @@ mod tests {
     #[test]
     fn every_preset_parses_and_is_valid() {
         let presets = builtin_presets();
-        assert_eq!(presets.len(), 9);
+        assert_eq!(presets.len(), 10);
         for p in presets {
             let mut s = p.settings.clone();
             s.enforce_regime();
