@@ -161,7 +161,7 @@ fn the_penetration_falls_as_the_stiffness_grows_and_the_force_converges() {
         // penetration ∝ k^(−1/2) for a quadratic penalty between curved surfaces: a
         // factor 10^(1/4) = 1.78 per step
         let ratio = w[0].0 / w[1].0;
-        assert!((1.4..2.3).contains(&ratio), "penetration ratio {ratio}");
+        assert!((1.6..2.1).contains(&ratio), "penetration ratio {ratio}");
     }
     let df: Vec<f64> = rows.windows(2).map(|w| (w[1].1 - w[0].1).abs()).collect();
     assert!(df[3] < df[0], "force changes {df:?}");

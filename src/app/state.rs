@@ -240,7 +240,7 @@ impl Settings {
         fix("alpha", &mut self.alpha, &finite, d.alpha);
         fix("play speed", &mut self.play_speed, &positive, d.play_speed);
         fix("time scale", &mut self.time_scale, &positive, d.time_scale);
-        let thickness = |v: f64| (0.0..=crate::model::MAX_THICKNESS).contains(&v);
+        let thickness = |v: f64| crate::model::check_thickness(v).is_ok();
         fix("thickness", &mut self.thickness, &thickness, d.thickness);
         let m = &mut self.morph;
         let md = &d.morph;

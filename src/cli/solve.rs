@@ -61,7 +61,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         let test = match (sol.touching(), sol.n_check) {
             (true, Some(d)) => format!(
                 "touching: κ0, tip change by {d:.1e} on the next finer grid (tolerance {:.0e})",
-                elastica_n_tol()
+                crate::solver::CONTACT_N_TOL
             ),
             (true, None) => "touching: not compared with a finer grid".to_string(),
             (false, _) => format!("trailing coefficients {:.1e}", summary.tail),
@@ -154,8 +154,4 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-fn elastica_n_tol() -> f64 {
-    crate::solver::CONTACT_N_TOL
 }

@@ -138,8 +138,9 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
         if crossing > 0 {
             notes.push(format!(
-                "{crossing} of {} points pass through themselves (no contact in this model)",
-                branch.points.len()
+                "{crossing} of {} points pass through themselves ({})",
+                branch.points.len(),
+                contact_words(&base)
             ));
         }
         let fig = crate::figures::sweep_figure(&branch, &title, notes);
@@ -184,7 +185,18 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
     if crossing > 0 {
         say!(
-            "  {crossing} points pass through themselves (column self_intersecting): equilibria of the equations, not of a real rod (the model has no contact)"
+            "  {crossing} points pass through themselves (column self_intersecting): equilibria of the equations, not of a real rod ({})",
+            contact_words(&base)
+        );
+    }
+    let touching = branch.points.iter().filter(|p| p.touching).count();
+    let penetrating = branch.points.iter().filter(|p| p.penetrating).count();
+    if touching > 0 {
+        say!("  {touching} points rest on themselves (column touching)");
+    }
+    if penetrating > 0 {
+        say!(
+            "  WARNING: {penetrating} points penetrate deeper than 1 % of h (column penetrating): the penalty, not the rod, holds them"
         );
     }
     let jumps: Vec<_> = branch.events_of(EventKind::Jump).collect();
@@ -210,4 +222,13 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         say_raw!("{csv}");
     }
     Ok(())
+}
+
+/// Why a shape can pass through itself: contact off, or through the penalty.
+fn contact_words(p: &crate::model::Params) -> &'static str {
+    if p.h > 0.0 {
+        "through the contact penalty"
+    } else {
+        "contact is off, h = 0"
+    }
 }

@@ -184,6 +184,19 @@ pub enum EventKind {
 }
 
 impl EventKind {
+    pub const ALL: [EventKind; 10] = [
+        EventKind::Jump,
+        EventKind::Fold,
+        EventKind::Branch,
+        EventKind::FoldNotLocated,
+        EventKind::Resolution,
+        EventKind::Diverged,
+        EventKind::Oscillating,
+        EventKind::Unsettled,
+        EventKind::ContactOnset,
+        EventKind::ContactRelease,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             EventKind::Jump => "jump",
@@ -201,21 +214,7 @@ impl EventKind {
 
     /// The kind whose `name` this is.
     pub fn from_name(name: &str) -> Option<Self> {
-        use EventKind::*;
-        [
-            Jump,
-            Fold,
-            Branch,
-            FoldNotLocated,
-            Resolution,
-            Diverged,
-            Oscillating,
-            Unsettled,
-            ContactOnset,
-            ContactRelease,
-        ]
-        .into_iter()
-        .find(|k| k.name() == name)
+        Self::ALL.into_iter().find(|k| k.name() == name)
     }
 }
 

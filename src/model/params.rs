@@ -13,6 +13,15 @@ pub const MAX_THICKNESS: f64 = 0.2;
 /// Default dimensionless penalty stiffness k̂ of self-contact (k = k̂ / h²).
 pub const DEFAULT_STIFFNESS: f64 = 1e6;
 
+/// Checks a thickness: h ∈ [0, MAX_THICKNESS].
+pub fn check_thickness(h: f64) -> Result<(), ParamError> {
+    if (0.0..=MAX_THICKNESS).contains(&h) {
+        Ok(())
+    } else {
+        Err(ParamError::ThicknessOutOfRange(h))
+    }
+}
+
 fn default_thickness() -> f64 {
     DEFAULT_THICKNESS
 }
@@ -393,9 +402,7 @@ impl Params {
                 return Err(ParamError::WidthOutOfRange { field, value });
             }
         }
-        if !(0.0..=MAX_THICKNESS).contains(&self.h) {
-            return Err(ParamError::ThicknessOutOfRange(self.h));
-        }
+        check_thickness(self.h)?;
         if self.stiffness <= 0.0 {
             return Err(ParamError::StiffnessNotPositive(self.stiffness));
         }

@@ -65,14 +65,7 @@ pub(crate) fn thickness() -> f64 {
 
 /// Checks a scenario's thickness: the message for `h` outside [0, MAX_THICKNESS].
 pub(crate) fn check_thickness(h: f64) -> Result<(), String> {
-    if (0.0..=crate::model::MAX_THICKNESS).contains(&h) {
-        Ok(())
-    } else {
-        Err(format!(
-            "must lie in [0, {}] (0 turns contact off), got {h}",
-            crate::model::MAX_THICKNESS
-        ))
-    }
+    crate::model::check_thickness(h).map_err(|e| e.to_string())
 }
 
 #[derive(Debug, Clone, Deserialize)]

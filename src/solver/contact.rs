@@ -88,11 +88,7 @@ impl ContactModel {
     /// away from the wall. Both bounds keep a margin of 0.1 rad for the interpolant's
     /// overshoot between nodes.
     pub fn may_touch(&self, theta: &[f64]) -> bool {
-        let (lo, hi) = theta
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-                (a.min(t), b.max(t))
-            });
+        let (lo, hi) = super::geometry::theta_span(theta);
         if !(lo.is_finite() && hi.is_finite()) {
             return true;
         }
@@ -120,17 +116,15 @@ impl ContactBasis {
         let n = grid.degree();
         let nodes = grid.nodes();
         let sigma: Vec<f64> = (0..m).map(|a| (a as f64 + 0.5) / m as f64).collect();
-        let bary = |j: usize| {
-            let w = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
-            if j == 0 || j == n { 0.5 * w } else { w }
-        };
         let mut p = Mat::<f64>::zeros(m, n + 1);
         for (a, &t) in sigma.iter().enumerate() {
             if let Some(j) = nodes.iter().position(|&s| s == t) {
                 p[(a, j)] = 1.0;
                 continue;
             }
-            let c: Vec<f64> = (0..=n).map(|j| bary(j) / (t - nodes[j])).collect();
+            let c: Vec<f64> = (0..=n)
+                .map(|j| crate::spectral::lobatto_weight(j, n) / (t - nodes[j]))
+                .collect();
             let den: f64 = c.iter().sum();
             for (j, cj) in c.iter().enumerate() {
                 p[(a, j)] = cj / den;

@@ -55,12 +55,17 @@ pub fn crossing(s: &[f64], x: &[f64], y: &[f64], theta: &[f64]) -> Option<Crossi
 
 /// A curve can cross itself only when its tangent angle spans at least π.
 pub fn can_cross(theta: &[f64]) -> bool {
-    let (lo, hi) = theta
+    let (lo, hi) = theta_span(theta);
+    hi - lo >= std::f64::consts::PI
+}
+
+/// The smallest and largest nodal angle.
+pub(crate) fn theta_span(theta: &[f64]) -> (f64, f64) {
+    theta
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
             (a.min(t), b.max(t))
-        });
-    hi - lo >= std::f64::consts::PI
+        })
 }
 
 fn smallest_gap(s: &[f64], x: &[f64], y: &[f64]) -> f64 {

@@ -6,6 +6,7 @@ use super::dense::Lu;
 use super::operator::Operator;
 use crate::model::{Params, Regime, TipBc};
 use faer::Mat;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 /// Stopping rules for Newton's method.
@@ -129,6 +130,9 @@ pub struct System<'a> {
     key: JacobianKey,
     /// Self-contact (None when h = 0).
     contact: Option<(ContactModel, Arc<ContactBasis>)>,
+    /// The contact found at the last θ the residual saw: Newton asks for the Jacobian
+    /// at the same θ next, and the search need not run twice.
+    last_touch: RefCell<Option<(Vec<f64>, Arc<Touch>)>>,
 }
 
 impl<'a> System<'a> {
@@ -169,6 +173,7 @@ impl<'a> System<'a> {
             g: p.g,
             key,
             contact,
+            last_touch: RefCell::new(None),
         }
     }
 
@@ -188,6 +193,20 @@ impl<'a> System<'a> {
             .then(|| Touch::find(model, basis, theta))
     }
 
+    /// `touch`, reusing the search of the last call at the same θ.
+    fn touch_at(&self, theta: &[f64]) -> Option<(Arc<Touch>, &ContactBasis)> {
+        let basis = self.contact_basis()?;
+        let mut last = self.last_touch.borrow_mut();
+        if let Some((at, t)) = last.as_ref()
+            && at.as_slice() == theta
+        {
+            return Some((t.clone(), basis));
+        }
+        let t = Arc::new(self.touch(theta)?);
+        *last = Some((theta.to_vec(), t.clone()));
+        Some((t, basis))
+    }
+
     /// The contact samples (None without contact).
     pub fn contact_basis(&self) -> Option<&ContactBasis> {
         self.contact.as_ref().map(|(_, b)| b.as_ref())
@@ -199,8 +218,8 @@ impl<'a> System<'a> {
         for ((ri, &t), &q) in r.iter_mut().zip(theta).zip(&self.load) {
             *ri -= q * libm::cos(t);
         }
-        if let Some(t) = self.touch(theta) {
-            t.add_residual(self.contact_basis().expect("contact"), theta, &mut r);
+        if let Some((t, basis)) = self.touch_at(theta) {
+            t.add_residual(basis, theta, &mut r);
         }
         let n = theta.len() - 1;
         r[0] = theta[0];
@@ -242,8 +261,8 @@ impl<'a> System<'a> {
         for (i, (&t, &q)) in theta.iter().zip(&self.load).enumerate() {
             j[(i, i)] += q * libm::sin(t);
         }
-        if let Some(t) = self.touch(theta) {
-            t.add_jacobian(self.contact_basis().expect("contact"), theta, j);
+        if let Some((t, basis)) = self.touch_at(theta) {
+            t.add_jacobian(basis, theta, j);
         }
         for c in 0..=n {
             j[(0, c)] = if c == 0 { 1.0 } else { 0.0 };

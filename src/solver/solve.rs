@@ -176,8 +176,7 @@ impl Solver {
             match self.newton_at(&op, &p, sol.theta.clone()) {
                 Ok(next)
                     if next.contact.as_ref().is_none_or(|c| c.penetration < depth)
-                        && crate::solver::can_cross(&next.theta)
-                            == crate::solver::can_cross(&sol.theta) =>
+                        && (next.crossing().is_none() || sol.crossing().is_some()) =>
                 {
                     sol = next
                 }
@@ -255,17 +254,15 @@ impl Solver {
                 current.n_check = Some(change);
                 return current;
             }
-            next.n_check = Some(change);
-            if change <= CONTACT_N_TOL || !next.touching() {
-                if !next.touching() {
-                    // the finer grid found no contact: judge it as any other state
-                    next.n_check = None;
-                    return self.refine(next);
-                }
+            if !next.touching() {
+                // the finer grid found no contact: judge it as any other state
+                return self.refine(next);
+            }
+            if change <= CONTACT_N_TOL {
+                next.n_check = Some(change);
                 return next;
             }
             current = next;
-            current.n_check = None;
         }
     }
 

@@ -132,15 +132,17 @@ pub fn lobatto_interpolate(nodes: &[f64], f: &[f64], t: f64) -> f64 {
         if d == 0.0 {
             return fj;
         }
-        let mut wj = if j % 2 == 0 { 1.0 } else { -1.0 };
-        if j == 0 || j == n {
-            wj *= 0.5;
-        }
-        let c = wj / d;
+        let c = lobatto_weight(j, n) / d;
         num += c * fj;
         den += c;
     }
     num / den
+}
+
+/// The barycentric weight of node j of N + 1 Lobatto nodes: (−1)^j, halved at both ends.
+pub(crate) fn lobatto_weight(j: usize, n: usize) -> f64 {
+    let w = if j.is_multiple_of(2) { 1.0 } else { -1.0 };
+    if j == 0 || j == n { 0.5 * w } else { w }
 }
 
 /// y = M x for a dense matrix and a slice, through faer's matrix-vector kernel (SIMD

@@ -6,4 +6,4 @@ mod grid;
 
 pub use chebyshev::{evaluate_series, tail_size};
 pub use grid::{Grid, lobatto_interpolate};
-pub(crate) use grid::{clenshaw_curtis_weights, mat_vec};
+pub(crate) use grid::{clenshaw_curtis_weights, lobatto_weight, mat_vec};

@@ -317,7 +317,8 @@ pub fn draw_rod_with(
         painter.circle_stroke(*tip, style.thickness * 0.9, Stroke::new(1.5, ink));
     }
     let warn = Color32::from_rgb(220, 40, 40);
-    let mut notes: Vec<String> = Vec::new();
+    // (text, colour): warnings in red, plain facts in ink
+    let mut notes: Vec<(String, Color32)> = Vec::new();
     if shape.params.wall && shape.params.h > 0.0 {
         // the clamp's wall x = 0, hatched on its solid side
         let (top, bottom) = (to_screen(0.0, 1.2), to_screen(0.0, -1.2));
@@ -334,15 +335,21 @@ pub fn draw_rod_with(
     if let Some(c) = &shape.contact {
         draw_contact(&painter, c, &to_screen, style, ink);
         notes.push(if c.penetrating() {
-            format!(
-                "penetrates {:.1} % of h: the penalty, not the rod, holds it",
-                100.0 * c.penetration / c.h
+            (
+                format!(
+                    "penetrates {:.1} % of h: the penalty, not the rod, holds it",
+                    100.0 * c.penetration / c.h
+                ),
+                warn,
             )
         } else {
-            format!(
-                "rests on itself: contact force {:.3} (h = {})",
-                c.force(),
-                c.h
+            (
+                format!(
+                    "rests on itself: contact force {:.3} (h = {})",
+                    c.force(),
+                    c.h
+                ),
+                ink,
             )
         });
     }
@@ -352,19 +359,22 @@ pub fn draw_rod_with(
         painter.circle_stroke(p, r, Stroke::new(2.5, warn));
         painter.line_segment([p - vec2(r, r), p + vec2(r, r)], Stroke::new(2.0, warn));
         painter.line_segment([p + vec2(-r, r), p + vec2(r, -r)], Stroke::new(2.0, warn));
-        notes.push(if shape.params.h > 0.0 {
-            "passes through itself — through the contact penalty".into()
-        } else {
-            "passes through itself — contact is off (h = 0)".into()
-        });
+        notes.push((
+            if shape.params.h > 0.0 {
+                "passes through itself — through the contact penalty".into()
+            } else {
+                "passes through itself — contact is off (h = 0)".into()
+            },
+            warn,
+        ));
     }
     if !shape.resolved {
-        notes.push(format!("under-resolved at N = {}", shape.n));
+        notes.push((format!("under-resolved at N = {}", shape.n), warn));
     }
     if shape.stable == Some(false) {
-        notes.push("unstable state".into());
+        notes.push(("unstable state".into(), warn));
     }
-    for (i, text) in notes.iter().enumerate() {
+    for (i, (text, colour)) in notes.iter().enumerate() {
         painter.text(
             pos2(
                 plot_rect.min.x + 10.0,
@@ -373,7 +383,7 @@ pub fn draw_rod_with(
             Align2::LEFT_BOTTOM,
             text,
             FontId::proportional(15.0),
-            warn,
+            *colour,
         );
     }
     colour_bar(
