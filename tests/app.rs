@@ -135,10 +135,16 @@ fn main_view_snapshot_through_wgpu() {
         .expect("stored snapshot (regenerate with UPDATE_SNAPSHOTS=1)")
         .to_rgba8();
     assert_eq!(want.dimensions(), image.dimensions());
-    // Tolerance: text and lines may shift by a pixel; the fps readout changes.
+    // Tolerance: text and lines may shift by a pixel. The status bar (the bottom 30 rows)
+    // is left out: its solve time and frame rate change from run to run and shift the
+    // text after them (862 pixels between a loaded and an idle run); its content is
+    // checked through its labels elsewhere.
+    let status_bar = image.height() - 30;
     let differing = want
-        .pixels()
+        .enumerate_pixels()
         .zip(image.pixels())
+        .filter(|((_, y, _), _)| *y < status_bar)
+        .map(|((_, _, a), b)| (a, b))
         .filter(|(a, b)| {
             a.0.iter()
                 .zip(b.0.iter())
