@@ -1,6 +1,10 @@
 //! Self-contact (rod thickness h): the penalty against independent numbers — the stated
 //! model where nothing touches, finite differences of the residual, the stiffness
-//! sequence, the hysteresis loop of a rod resting on itself, and the snap in time.
+//! sequence, the hysteresis loop of a rod resting on itself, the snap in time, and an
+//! independent constrained minimisation.
+
+// the dense algebra of the independent minimisation reads best with index loops
+#![allow(clippy::needless_range_loop)]
 
 use elastica::continuation::{
     ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength, natural,
@@ -158,14 +162,20 @@ fn the_penetration_falls_as_the_stiffness_grows_and_the_force_converges() {
         guess = s.theta.clone();
     }
     for w in rows.windows(2) {
-        // penetration ∝ k^(−1/2) for a quadratic penalty between curved surfaces: a
-        // factor 10^(1/4) = 1.78 per step
+        // penetration ∝ k^(−1/2) for a quadratic penalty between two curved stretches
+        // (10^(1/4) = 1.78 per step), k^(−2/3) for the rod's end on a stretch
+        // (10^(1/3) = 2.15): measured 1.94, 2.14, 1.84, 1.72
         let ratio = w[0].0 / w[1].0;
-        assert!((1.6..2.1).contains(&ratio), "penetration ratio {ratio}");
+        assert!((1.6..2.3).contains(&ratio), "penetration ratio {ratio}");
     }
+    // the force settles (0.7691, 0.7699, 0.7687, 0.7653, 0.7634) while the penetration
+    // falls 13-fold: each change below 0.5 % of it (the active samples change in steps,
+    // so the changes do not shrink monotonically)
     let df: Vec<f64> = rows.windows(2).map(|w| (w[1].1 - w[0].1).abs()).collect();
-    assert!(df[3] < df[0], "force changes {df:?}");
-    assert!(df[3] < 0.02 * rows[4].1, "force converges: {df:?}");
+    assert!(
+        df.iter().all(|d| *d < 0.005 * rows[4].1),
+        "force changes {df:?}"
+    );
     // at the default stiffness the tolerance holds
     assert!(rows[0].0 <= PENETRATION_TOL * 0.02);
 }
@@ -298,5 +308,319 @@ fn the_snap_in_time_lands_on_itself_and_rests() {
         "{} against {}",
         rest.kappa0,
         coil.kappa0
+    );
+}
+
+/// The smallest distance between points of `sol` at least `sep` apart along the rod
+/// (801 equal steps).
+fn gap_beyond(sol: &Solution, sep: f64) -> f64 {
+    let pts = sol.sample(801);
+    let mut best = f64::INFINITY;
+    for (i, a) in pts.iter().enumerate() {
+        for b in &pts[i + 1..] {
+            if b.s - a.s >= sep {
+                best = best.min((a.x - b.x).hypot(a.y - b.y));
+            }
+        }
+    }
+    best
+}
+
+/// Solves A x = b (A symmetric positive definite) by Cholesky; None when A is not.
+fn cholesky_solve(a: &[Vec<f64>], b: &[f64]) -> Option<Vec<f64>> {
+    let n = b.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s: f64 = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            if i == j {
+                if s <= 0.0 {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    let mut y = vec![0.0; n];
+    for i in 0..n {
+        y[i] = (b[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        x[i] = (y[i] - (i + 1..n).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
+    }
+    Some(x)
+}
+
+/// An independent discretisation of the variational case (moment-free tip, one kernel
+/// W, gain A): K rigid links of angle θ_k, curvature at the joints, the Gaussian kernel
+/// by the rectangle rule on the joints, the weight on the link midpoints, and the hard
+/// constraint |r_a − r_b| ≥ h between link ends at least 4h apart along the rod enforced
+/// by a penalty μ/2·(h − d)₊² whose stiffness is continued to 1e9.
+struct Links {
+    k: usize,
+    h: f64,
+    g: f64,
+    /// ½ θᵀ Q θ: bending plus feedback.
+    q: Vec<Vec<f64>>,
+}
+
+impl Links {
+    fn new(k: usize, g: f64, a: f64, w: f64, h: f64) -> Self {
+        let d = 1.0 / k as f64;
+        // joints j = 0..k−1 at s = jΔ (joint 0 is the clamp, θ = 0 before it, half weight)
+        let weight = |j: usize| if j == 0 { 0.5 * d } else { d };
+        let span = |j: usize| if j == 0 { 0.5 * d } else { d };
+        // κ_j = (θ_j − θ_{j−1}) / span_j: the rows of B
+        let b = |j: usize, i: usize| -> f64 {
+            if i == j {
+                1.0 / span(j)
+            } else if j > 0 && i == j - 1 {
+                -1.0 / span(j)
+            } else {
+                0.0
+            }
+        };
+        let kernel =
+            |x: f64| (-x * x / (2.0 * w * w)).exp() / ((2.0 * std::f64::consts::PI).sqrt() * w);
+        // M = W + A W K W on the joints
+        let m: Vec<Vec<f64>> = (0..k)
+            .map(|i| {
+                (0..k)
+                    .map(|j| {
+                        let s = (i as f64 - j as f64) * d;
+                        let diag = if i == j { weight(i) } else { 0.0 };
+                        diag + a * weight(i) * kernel(s) * weight(j)
+                    })
+                    .collect()
+            })
+            .collect();
+        // B is bidiagonal: θ_i enters κ_i and κ_{i+1}
+        let rows = |i: usize| [i, i + 1].into_iter().filter(move |&p| p < k);
+        let mut q = vec![vec![0.0; k]; k];
+        for (i, qi) in q.iter_mut().enumerate() {
+            for (j, qij) in qi.iter_mut().enumerate() {
+                *qij = rows(i)
+                    .flat_map(|p| rows(j).map(move |r| (p, r)))
+                    .map(|(p, r)| b(p, i) * m[p][r] * b(r, j))
+                    .sum();
+            }
+        }
+        Self { k, h, g, q }
+    }
+
+    fn ends(&self, theta: &[f64]) -> Vec<[f64; 2]> {
+        let d = 1.0 / self.k as f64;
+        let mut r = vec![[0.0; 2]; self.k + 1];
+        for (i, t) in theta.iter().enumerate() {
+            r[i + 1] = [r[i][0] + d * t.cos(), r[i][1] + d * t.sin()];
+        }
+        r
+    }
+
+    /// Pairs of link ends at least 4h apart along the rod, closer than h.
+    fn pairs(&self, r: &[[f64; 2]]) -> Vec<(usize, usize, f64, [f64; 2])> {
+        let gap = (4.0 * self.h * self.k as f64).ceil() as usize;
+        let mut out = Vec::new();
+        for a in 0..r.len() {
+            for b in a + gap..r.len() {
+                let dx = [r[a][0] - r[b][0], r[a][1] - r[b][1]];
+                let dist = dx[0].hypot(dx[1]);
+                if dist < self.h {
+                    out.push((a, b, dist, [dx[0] / dist, dx[1] / dist]));
+                }
+            }
+        }
+        out
+    }
+
+    fn energy(&self, theta: &[f64], mu: f64) -> f64 {
+        let d = 1.0 / self.k as f64;
+        let mut e = 0.0;
+        for i in 0..self.k {
+            for j in 0..self.k {
+                e += 0.5 * theta[i] * self.q[i][j] * theta[j];
+            }
+            e += d * self.g * (1.0 - (i as f64 + 0.5) * d) * theta[i].sin();
+        }
+        let r = self.ends(theta);
+        for (_, _, dist, _) in self.pairs(&r) {
+            e += 0.5 * mu * (self.h - dist).powi(2);
+        }
+        e
+    }
+
+    fn gradient(&self, theta: &[f64], mu: f64) -> Vec<f64> {
+        let d = 1.0 / self.k as f64;
+        let mut g: Vec<f64> = (0..self.k)
+            .map(|i| {
+                (0..self.k).map(|j| self.q[i][j] * theta[j]).sum::<f64>()
+                    + d * self.g * (1.0 - (i as f64 + 0.5) * d) * theta[i].cos()
+            })
+            .collect();
+        let r = self.ends(theta);
+        for (a, b, dist, u) in self.pairs(&r) {
+            // ∂r_a/∂θ_k = Δ t⊥_k for k < a
+            let f = -mu * (self.h - dist);
+            for (k, gk) in g.iter_mut().enumerate().take(b).skip(a) {
+                let tp = [-theta[k].sin(), theta[k].cos()];
+                // Δ = r_a − r_b: ∂Δ/∂θ_k = −Δ t⊥_k for a ≤ k < b
+                *gk += f * (u[0] * tp[0] + u[1] * tp[1]) * (-d);
+            }
+        }
+        g
+    }
+
+    /// Newton with a finite-difference Hessian of the exact gradient and backtracking on
+    /// the energy; returns the minimiser and whether its Hessian is positive definite.
+    fn minimise(&self, mut theta: Vec<f64>, mu: f64) -> (Vec<f64>, bool) {
+        let mut spd = false;
+        for _ in 0..60 {
+            let g = self.gradient(&theta, mu);
+            let eps = 1e-7;
+            let mut hess = vec![vec![0.0; self.k]; self.k];
+            for j in 0..self.k {
+                let mut up = theta.clone();
+                up[j] += eps;
+                let gu = self.gradient(&up, mu);
+                for i in 0..self.k {
+                    hess[i][j] = (gu[i] - g[i]) / eps;
+                }
+            }
+            for i in 0..self.k {
+                for j in 0..i {
+                    let v = 0.5 * (hess[i][j] + hess[j][i]);
+                    hess[i][j] = v;
+                    hess[j][i] = v;
+                }
+            }
+            let step = match cholesky_solve(&hess, &g) {
+                Some(s) => {
+                    spd = true;
+                    s
+                }
+                None => {
+                    spd = false;
+                    g.clone()
+                }
+            };
+            let e0 = self.energy(&theta, mu);
+            let mut t = 1.0;
+            loop {
+                let trial: Vec<f64> = theta.iter().zip(&step).map(|(a, b)| a - t * b).collect();
+                if self.energy(&trial, mu) <= e0 || t < 1e-8 {
+                    theta = trial;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if step.iter().fold(0.0f64, |m, v| m.max(v.abs())) * t < 1e-11 {
+                break;
+            }
+        }
+        (theta, spd)
+    }
+}
+
+#[test]
+fn the_variational_contact_state_is_the_constrained_energy_minimum() {
+    // moment-free tip, one kernel: the over-the-top state at G = 30, A = −1, W_s = 0.05
+    // comes back to the clamp; with a thickness 10 % above its closest approach it rests
+    // on itself there
+    use elastica::TipBc;
+    let free = Params::kernel(30.0, -1.0, 0.05, 0.0)
+        .with_bc(TipBc::Moment)
+        .without_contact();
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let over = elastica::continuation::equilibria(&mut solver, &free)
+        .unwrap()
+        .into_iter()
+        .find(|e| e.solution.kappa0 > 5.0)
+        .expect("the over-the-top state")
+        .solution;
+    let mut h = 0.02;
+    for _ in 0..30 {
+        h = 0.5 * (h + gap_beyond(&over, 4.0 * h));
+    }
+    let h = 1.1 * h;
+    // a stiff penalty (penetration 0.05 % of h), since the force is set by how far the
+    // free shape would overlap (h − 0.048 = 0.005) less the penetration
+    let mut p = free.with_thickness(h);
+    p.stiffness = 1e8;
+    let touching = solver.solve_from_theta(64, &p, over.theta.clone()).unwrap();
+    let sol = Solver::new(Resolution::Auto)
+        .solve(&p, Some(&touching))
+        .unwrap();
+    let c = sol.contact.clone().expect("it touches");
+    assert!(
+        sol.resolved() && !c.penetrating(),
+        "{:?} {c:?}",
+        sol.n_check
+    );
+    let stability = {
+        let op = solver.operator(sol.n, &p);
+        elastica::solver::stability_of(&System::new(&op, &p).jacobian(&sol.theta)).unwrap()
+    };
+    assert_eq!(stability.unstable, 0);
+    // the independent minimisation, from the contact-free shape (which penetrates)
+    let k = 200;
+    let links = Links::new(k, 30.0, -1.0, 0.05, h);
+    let mut theta: Vec<f64> = (0..k)
+        .map(|i| over.eval((i as f64 + 0.5) / k as f64).theta)
+        .collect();
+    {
+        // without contact the two discretisations agree (9e-5 at K = 200, 3e-4 at 100)
+        let (free_links, _) = links.minimise(theta.clone(), 0.0);
+        let r = links.ends(&free_links);
+        assert!(
+            (r[k][0] - over.tip_x).abs() < 5e-4 && (r[k][1] - over.tip_y).abs() < 5e-4,
+            "free: links tip {:?}, Newton ({}, {})",
+            r[k],
+            over.tip_x,
+            over.tip_y
+        );
+    }
+    let mut spd = false;
+    for mu in [1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9] {
+        (theta, spd) = links.minimise(theta, mu);
+    }
+    assert!(
+        spd,
+        "the minimiser's Hessian is positive definite: a minimum"
+    );
+    let r = links.ends(&theta);
+    let pairs = links.pairs(&r);
+    // the resultant on the far stretch (the clamp side takes the reaction)
+    let resultant = pairs.iter().fold([0.0, 0.0], |f, p| {
+        let m = 1e9 * (h - p.2);
+        [f[0] - m * p.3[0], f[1] - m * p.3[1]]
+    });
+    let force = resultant[0].hypot(resultant[1]);
+    let depth = pairs.iter().map(|p| h - p.2).fold(0.0, f64::max);
+    let far = pairs.iter().map(|p| p.1 as f64 / k as f64).sum::<f64>() / pairs.len() as f64;
+    let tip = r[k];
+    let zone = c.zones.iter().find(|z| z.s_from > 0.1).unwrap();
+    eprintln!(
+        "h = {h:.5}, penetration {:.2e}: Newton tip ({:.5}, {:.5}), contact at s = {:.4}, force {:.4}; links tip ({:.5}, {:.5}), contact at s = {far:.4}, force {force:.4}, depth {depth:.1e}",
+        c.penetration,
+        sol.tip_x,
+        sol.tip_y,
+        0.5 * (zone.s_from + zone.s_to),
+        c.force(),
+        tip[0],
+        tip[1]
+    );
+    assert!(depth < 1e-3 * h, "the constraint holds: {depth}");
+    // measured: tip within 5e-4, contact 0.002 apart, force 2.076 against 2.114 (the links
+    // converge from above: 2.196 at K = 100). Sampling the rod without its ends (the
+    // clamp and the tip) put the contact 0.0016 off and the force at 1.29: caught here.
+    assert!((tip[0] - sol.tip_x).abs() < 1.5e-3 && (tip[1] - sol.tip_y).abs() < 1.5e-3);
+    assert!((far - 0.5 * (zone.s_from + zone.s_to)).abs() < 0.01);
+    assert!(
+        (force - c.force()).abs() < 0.05 * c.force(),
+        "{force} against {}",
+        c.force()
     );
 }

@@ -301,6 +301,7 @@ fn case_names() -> Vec<String> {
             "figure_all",
             "dynamics_snap",
             "phase_small",
+            "contact_solve",
         ]
         .map(String::from),
     );
@@ -398,6 +399,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if wanted(args, "dynamics_snap") {
         dynamics_snap()?;
     }
+    if wanted(args, "contact_solve") {
+        contact_solve(repeats)?;
+    }
     if wanted(args, "phase_small") {
         // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.
         let spec = PhaseSpec {
@@ -425,6 +429,62 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         timed("phase_small", 0, repeats.min(5), || {
             let lines = spec.run(&|| {})?;
             Ok(lines.iter().map(|l| l.points).sum())
+        })?;
+    }
+    Ok(())
+}
+
+/// One warm solve at N = 64 of a touching state (G = 30, W_s = 0.3, paper tip, h = 0.02:
+/// the coil resting on itself at A = −4.0, from the one at A = −3.99) against the same
+/// solve of a state that touches nothing (the sagging branch at A = −3.8 from −3.79).
+/// Each includes the penetration check and the contact report; the factorisation kept
+/// between solves is dropped, so both are plain Newton.
+fn contact_solve(repeats: usize) -> Result<()> {
+    let n = 64;
+    let mut solver = Solver::new(Resolution::Fixed(n));
+    let base = Params::kernel(30.0, 0.0, 0.3, 0.0);
+    let opts = SweepOptions {
+        stability: false,
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    let values = crate::continuation::grid(-3.79, -3.99, 21);
+    let b = natural(
+        &mut solver,
+        &Params { a: -3.79, ..base },
+        SweepParam::A,
+        &values,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )?;
+    let sag = b
+        .solutions
+        .first()
+        .cloned()
+        .flatten()
+        .context("contact_solve: no sag")?;
+    let coil = b
+        .solutions
+        .last()
+        .cloned()
+        .flatten()
+        .context("contact_solve: no coil")?;
+    if sag.touching() || !coil.touching() {
+        anyhow::bail!("contact_solve: the states are not the ones named");
+    }
+    for (name, at, from) in [
+        ("contact_solve", -4.0, &coil),
+        ("contact_free_solve", -3.8, &sag),
+    ] {
+        let p = Params { a: at, ..base };
+        timed(name, n, repeats, || {
+            solver.forget_factorization();
+            let s = solver.solve_from_theta(n, &p, from.theta.clone())?;
+            if s.touching() != from.touching() {
+                anyhow::bail!("{name}: the solve left its branch");
+            }
+            Ok(1)
         })?;
     }
     Ok(())

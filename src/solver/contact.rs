@@ -3,9 +3,10 @@
 //! option, on points behind the clamp's wall x = 0), entering the moment balance through
 //! the internal force exactly as the weight does.
 //!
-//! The centreline is sampled at M midpoints σ_a = (a + ½)/M (weight ω = 1/M), r(σ_a) =
-//! Q_a·(cos θ, sin θ) with Q the interpolated spectral integral. The penalty energy is
-//! E_c = k ω² Σ_{pairs} ψ(h − |r_a − r_b|) + k h ω Σ_{wall} ψ(h/2 − x_a), over pairs
+//! The centreline is sampled at M points σ_a = a/(M − 1), both ends included (the tip
+//! and the clamp can touch; trapezoid weights w_a), r(σ_a) = Q_a·(cos θ, sin θ) with Q
+//! the interpolated spectral integral. The penalty energy is
+//! E_c = k Σ_{pairs} w_a w_b ψ(h − |r_a − r_b|) + k h Σ_{wall} w_a ψ(h/2 − x_a), over pairs
 //! with |σ_a − σ_b| ≥ SEPARATION·h, with k = k̂ / h² and ψ(g) ≈ ½ g₊² (its onset
 //! smoothed over ONSET·h). Its forces f_a = −∂E_c/∂r_a act along
 //! the line between the touching points, equal and opposite. The internal force carried
@@ -103,8 +104,10 @@ impl ContactModel {
 pub struct ContactBasis {
     grid: Arc<Grid>,
     pub m: usize,
-    /// Sample positions σ_a.
+    /// Sample positions σ_a = a/(M − 1), both ends included.
     pub sigma: Vec<f64>,
+    /// Their trapezoid weights (1/(M − 1), halved at the ends).
+    weight: Vec<f64>,
     /// r(σ_a) = Q_a · (cos θ, sin θ): interpolated cumulative integral, M × (N + 1).
     q: Mat<f64>,
     /// For each node i, the first sample beyond it (σ_a > s_i).
@@ -115,7 +118,18 @@ impl ContactBasis {
     pub fn new(grid: Arc<Grid>, m: usize) -> Self {
         let n = grid.degree();
         let nodes = grid.nodes();
-        let sigma: Vec<f64> = (0..m).map(|a| (a as f64 + 0.5) / m as f64).collect();
+        // the ends are samples: a contact at the tip or at the clamp acts there
+        let step = 1.0 / (m - 1) as f64;
+        let sigma: Vec<f64> = (0..m).map(|a| a as f64 * step).collect();
+        let weight: Vec<f64> = (0..m)
+            .map(|a| {
+                if a == 0 || a == m - 1 {
+                    0.5 * step
+                } else {
+                    step
+                }
+            })
+            .collect();
         let mut p = Mat::<f64>::zeros(m, n + 1);
         for (a, &t) in sigma.iter().enumerate() {
             if let Some(j) = nodes.iter().position(|&s| s == t) {
@@ -133,31 +147,26 @@ impl ContactBasis {
         let q = &p * grid.cumulative_matrix();
         let first = nodes
             .iter()
-            .map(|&s| {
-                // σ_a > s ⇔ a > s·M − ½
-                let x = s * m as f64 - 0.5;
-                if x < 0.0 {
-                    0
-                } else {
-                    ((x.floor() as usize) + 1).min(m)
-                }
-            })
+            // σ_a > s ⇔ a > s·(M − 1)
+            .map(|&s| (((s * (m - 1) as f64).floor() as usize) + 1).min(m))
             .collect();
         Self {
             grid,
             m,
             sigma,
+            weight,
             q,
             first,
         }
     }
 }
 
-/// One penetrating pair of samples a < b: Δ = r_a − r_b, d = |Δ| < h.
+/// One penetrating pair of samples a < b: Δ = r_a − r_b, d = |Δ| < h; w = k w_a w_b.
 #[derive(Debug, Clone, Copy)]
 struct Pair {
     a: usize,
     b: usize,
+    w: f64,
     dx: f64,
     dy: f64,
     d: f64,
@@ -167,16 +176,14 @@ struct Pair {
 #[derive(Debug, Clone)]
 pub struct Touch {
     h: f64,
-    k: f64,
-    omega: f64,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     /// The centreline at the nodes.
     node_x: Vec<f64>,
     node_y: Vec<f64>,
     pairs: Vec<Pair>,
-    /// Samples behind the wall and their depth h/2 − x.
-    wall: Vec<(usize, f64)>,
+    /// Samples behind the wall, their depth h/2 − x and their stiffness k h w_a.
+    wall: Vec<(usize, f64, f64)>,
     /// Force on each sample (zero where none acts).
     pub force: Vec<[f64; 2]>,
     /// Deepest penetration (h − d, or h/2 − x at the wall); 0 when nothing touches.
@@ -197,18 +204,21 @@ impl Touch {
         let node_y = basis.grid.cumulative(&sin);
         let h = model.h;
         let k = model.k();
-        let omega = 1.0 / m as f64;
-        let gap = (SEPARATION * h * m as f64).ceil() as usize;
-        let pairs = if model.may_touch(theta) {
+        let gap = (SEPARATION * h * (m - 1) as f64).ceil() as usize;
+        let mut pairs = if model.may_touch(theta) {
             close_pairs(&x, &y, h, gap)
         } else {
             Vec::new()
         };
-        let wall: Vec<(usize, f64)> = if model.wall {
+        let w = &basis.weight;
+        for p in &mut pairs {
+            p.w = k * w[p.a] * w[p.b];
+        }
+        let wall: Vec<(usize, f64, f64)> = if model.wall {
             (gap.min(m)..m)
                 .filter_map(|a| {
                     let depth = 0.5 * h - x[a];
-                    (depth > 0.0).then_some((a, depth))
+                    (depth > 0.0).then_some((a, depth, k * h * w[a]))
                 })
                 .collect()
         } else {
@@ -217,22 +227,20 @@ impl Touch {
         let mut force = vec![[0.0; 2]; m];
         let mut penetration = 0.0f64;
         let mut energy = 0.0;
-        let pair_k = k * omega * omega;
         let delta = ONSET * h;
         for p in &pairs {
             let g = h - p.d;
             penetration = penetration.max(g);
             let (e, f, _) = penalty(g, delta);
-            energy += pair_k * e;
+            energy += p.w * e;
             let (ux, uy) = (p.dx / p.d, p.dy / p.d);
-            let f = [pair_k * f * ux, pair_k * f * uy];
+            let f = [p.w * f * ux, p.w * f * uy];
             force[p.a][0] += f[0];
             force[p.a][1] += f[1];
             force[p.b][0] -= f[0];
             force[p.b][1] -= f[1];
         }
-        let wall_k = k * h * omega;
-        for &(a, depth) in &wall {
+        for &(a, depth, wall_k) in &wall {
             penetration = penetration.max(depth);
             let (e, f, _) = penalty(depth, delta);
             energy += wall_k * e;
@@ -240,8 +248,6 @@ impl Touch {
         }
         Self {
             h,
-            k,
-            omega,
             x,
             y,
             node_x,
@@ -334,13 +340,13 @@ impl Touch {
             .iter()
             .map(|&t| [-libm::sin(t), libm::cos(t)])
             .collect();
-        let pair_k = self.k * self.omega * self.omega;
         let mut row = vec![[0.0; 2]; cols];
         for p in &self.pairs {
             let (ux, uy) = (p.dx / p.d, p.dy / p.d);
             let (_, f, stiff) = penalty(self.h - p.d, ONSET * self.h);
-            // K = k ω² [ −ψ″ u uᵀ + (ψ′/d)(I − u uᵀ) ]
+            // K = k w_a w_b [ −ψ″ u uᵀ + (ψ′/d)(I − u uᵀ) ]
             let c = f / p.d;
+            let pair_k = p.w;
             let kxx = pair_k * (-stiff * ux * ux + c * (1.0 - ux * ux));
             let kyy = pair_k * (-stiff * uy * uy + c * (1.0 - uy * uy));
             let kxy = pair_k * (-stiff * ux * uy - c * ux * uy);
@@ -357,9 +363,8 @@ impl Touch {
                 }
             }
         }
-        let wall_k = self.k * self.h * self.omega;
-        for &(a, depth) in &self.wall {
-            // f = k h ω ψ′(h/2 − x_a) x̂: ∂f_x/∂θ_j = −k h ω ψ″ Q_aj t⊥_j,x
+        for &(a, depth, wall_k) in &self.wall {
+            // f = k h w_a ψ′(h/2 − x_a) x̂: ∂f_x/∂θ_j = −k h w_a ψ″ Q_aj t⊥_j,x
             let (_, _, stiff) = penalty(depth, ONSET * self.h);
             let base = index(a) * 2 * cols;
             for (j, t) in tperp.iter().enumerate() {
@@ -508,6 +513,7 @@ fn close_pairs(x: &[f64], y: &[f64], h: f64, gap: usize) -> Vec<Pair> {
                         pairs.push(Pair {
                             a,
                             b,
+                            w: 0.0,
                             dx,
                             dy,
                             d: d2.sqrt(),
