@@ -175,6 +175,69 @@ fn ui_roundtrip() -> Result<()> {
     Ok(())
 }
 
+/// The mixed_A_sweep path at 1601 points (ΔA = 0.001) with and without the stability
+/// classification, at N = 64 and 128: the classification's cost as a ratio, and how
+/// many points the tracker decomposed in full.
+fn stability_sweep(args: &BenchArgs, repeats: usize) -> Result<()> {
+    let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+    let values: Vec<f64> = (0..=1600).map(|i| 1.6 * i as f64 / 1600.0).collect();
+    for n in [64, 128] {
+        let name = if n == 64 {
+            "stability_sweep".to_string()
+        } else {
+            format!("stability_sweep_N{n}")
+        };
+        if !wanted(args, &name) {
+            continue;
+        }
+        let mut solver = Solver::new(Resolution::Fixed(n));
+        let start = solver.reach(&base)?.0;
+        // one sweep's time per point; with and without are interleaved so that the
+        // machine's slow spells fall on both
+        let once = |solver: &mut Solver, stability: bool| -> Result<f64> {
+            let opts = SweepOptions {
+                stability,
+                ..SweepOptions::default()
+            };
+            let t = Instant::now();
+            let b = natural(
+                solver,
+                &base,
+                SweepParam::A,
+                &values,
+                Some(start.clone()),
+                &opts,
+                &mut |_, _| {},
+            )?;
+            if b.failed_count() > 0 {
+                anyhow::bail!("{name}: {} points did not converge", b.failed_count());
+            }
+            Ok(t.elapsed().as_secs_f64() * 1e6 / values.len() as f64)
+        };
+        once(&mut solver, true)?;
+        let before = solver.tracker.counts;
+        let (mut with, mut without) = (Vec::new(), Vec::new());
+        for _ in 0..repeats {
+            without.push(once(&mut solver, false)?);
+            with.push(once(&mut solver, true)?);
+        }
+        let after = solver.tracker.counts;
+        let (with, without) = (median(with), median(without));
+        let per = |a: usize, b: usize| {
+            ((a - b) as f64 / (repeats * values.len()) as f64 * 1e3).round() / 1e3
+        };
+        let line = serde_json::json!({
+            "case": name, "N": n, "solves": values.len(),
+            "us_per_solve": with, "us_per_solve_without_stability": without,
+            "ratio": (with / without * 100.0).round() / 100.0,
+            "per_point": { "full_decompositions": per(after.full, before.full),
+                           "followed": per(after.followed, before.followed) },
+        });
+        say!("{line}");
+    }
+    Ok(())
+}
+
 /// Frames per second of `elastica render` for si-video-3 at 1280×720, solver included.
 fn render_frames() -> Result<()> {
     let path =
@@ -294,6 +357,8 @@ fn case_names() -> Vec<String> {
     names.extend(
         [
             "mixed_A_sweep_arclength",
+            "stability_sweep",
+            "stability_sweep_N128",
             "morph_point",
             "ui_roundtrip",
             "render_frames",
@@ -381,6 +446,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             Ok(b.points.len())
         })?;
     }
+    stability_sweep(args, repeats.min(5))?;
     if wanted(args, "morph_point") {
         morph_point(repeats)?;
     }

@@ -2,7 +2,6 @@
 //! SIAM J. Sci. Comput. 2015) from a family of starting shapes. Each root found is divided
 //! out of the residual, so Newton from the same start is pushed to a different root.
 
-use super::stability_at;
 use crate::model::{Params, Resolution};
 use crate::solver::{Lu, Solution, SolveError, Solver, Stability, System};
 use serde::Serialize;
@@ -79,7 +78,7 @@ pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, S
     Ok(found
         .into_iter()
         .map(|solution| {
-            let stability = stability_at(solver, &solution);
+            let stability = solver.stability_alone(&solution);
             Equilibrium {
                 solution,
                 stability,

@@ -22,7 +22,7 @@ pub use phase::{Along, LineResult, MAX_PHASE_POINTS, PhaseKind, PhaseSpec, Trans
 pub use relax::{RelaxOptions, RelaxSummary, Relaxed, relax};
 
 use crate::model::ParamError;
-use crate::solver::{Solution, SolveError, Solver, Stability, stability_of};
+use crate::solver::{Solution, SolveError, Solver, Stability};
 use thiserror::Error;
 
 /// Why a continuation could not run at all (points that fail are recorded, not errors).
@@ -40,11 +40,10 @@ pub enum SweepError {
     Start(SolveError),
 }
 
-/// Stability of a converged solution (eigenvalues of the constrained linearisation).
+/// Stability of a converged solution (eigenvalues of the constrained linearisation),
+/// followed along the branch by the solver's tracker.
 pub fn stability_at(solver: &mut Solver, sol: &Solution) -> Option<Stability> {
-    let op = solver.operator(sol.n, &sol.params);
-    let j = crate::solver::System::new(&op, &sol.params).jacobian(&sol.theta);
-    stability_of(&j)
+    solver.stability(sol)
 }
 
 /// ‖a − b‖ in the Clenshaw–Curtis-weighted L² norm on the grid of `like`.

@@ -52,6 +52,9 @@ pub struct Solver {
     /// Newton's LU, reused by every solve on a grid of the same size (and kept as the
     /// chord steps' Jacobian for the next solve on the same operator).
     workspace: Option<NewtonWorkspace>,
+    /// Stability classifications in the order they are asked for (a branch's points
+    /// follow the eigenvalues near the axis instead of decomposing each Jacobian).
+    pub tracker: super::tracking::StabilityTracker,
 }
 
 impl Solver {
@@ -288,6 +291,21 @@ impl Solver {
 
     /// What Newton did so far on this solver's current grid size (runs, runs on a kept
     /// factorisation alone, factorisations, linear solves).
+    /// Stability of a converged solution: the eigenvalues of its constrained
+    /// linearisation, followed from the last classification where that is proven safe.
+    pub fn stability(&mut self, sol: &Solution) -> Option<super::Stability> {
+        let op = self.operator(sol.n, &sol.params);
+        let j = System::new(&op, &sol.params).jacobian(&sol.theta);
+        self.tracker.classify(&j)
+    }
+
+    /// Stability of a state unrelated to the last one classified (a full decomposition,
+    /// without the tracker's reference work).
+    pub fn stability_alone(&mut self, sol: &Solution) -> Option<super::Stability> {
+        let op = self.operator(sol.n, &sol.params);
+        super::stability_of(&System::new(&op, &sol.params).jacobian(&sol.theta))
+    }
+
     pub fn newton_counts(&self) -> super::newton::NewtonCounts {
         self.workspace
             .as_ref()

@@ -19,15 +19,33 @@ pub struct Stability {
 pub fn stability_of(j: &Mat<f64>) -> Option<Stability> {
     let eig = spectrum_of(j)?;
     let radius = eig.iter().map(|z| z.0.hypot(z.1)).fold(0.0, f64::max);
-    let tol = 64.0 * f64::EPSILON * radius;
-    let unstable = eig.iter().filter(|z| z.0 > tol).count();
-    let leading = eig.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-    Some(Stability { unstable, leading })
+    Some(summarize(&eig, radius))
 }
 
 /// The eigenvalues (re, im) of the constrained linearisation — the interior operator
 /// with the boundary values eliminated — sorted by decreasing real part.
 pub fn spectrum_of(j: &Mat<f64>) -> Option<Vec<(f64, f64)>> {
+    let s = constrained(j)?;
+    let eig = s.eigenvalues().ok()?;
+    let mut out: Vec<(f64, f64)> = eig.iter().map(|z| (z.re, z.im)).collect();
+    out.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
+    Some(out)
+}
+
+/// The count and the leading real part of a spectrum, with the count's tolerance
+/// (64 ε times the spectral radius) — shared by the full and the tracked classification.
+pub(crate) fn summarize(eig: &[(f64, f64)], radius: f64) -> Stability {
+    let tol = 64.0 * f64::EPSILON * radius;
+    Stability {
+        unstable: eig.iter().filter(|z| z.0 > tol).count(),
+        leading: eig.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max),
+    }
+}
+
+/// The interior operator S = J_II − J_IB J_BB⁻¹ J_BI ((n−2)×(n−2)) of a Jacobian whose
+/// first and last rows are the boundary conditions; `None` when J_BB is singular, a
+/// value is not finite, or the system is too small.
+pub(crate) fn constrained(j: &Mat<f64>) -> Option<Mat<f64>> {
     let n = j.nrows();
     if n < 4 {
         return None;
@@ -46,15 +64,19 @@ pub fn spectrum_of(j: &Mat<f64>) -> Option<Vec<(f64, f64)>> {
         return None;
     }
     let inv = [[a22 / det, -a12 / det], [-a21 / det, a11 / det]];
-    // X = J_BB⁻¹ J_BI (2×m): boundary values driven by the interior
-    let x = Mat::from_fn(2, m, |r, c| {
-        inv[r][0] * j[(b[0], c + 1)] + inv[r][1] * j[(b[1], c + 1)]
-    });
-    let s = Mat::from_fn(m, m, |r, c| {
-        j[(r + 1, c + 1)] - j[(r + 1, b[0])] * x[(0, c)] - j[(r + 1, b[1])] * x[(1, c)]
-    });
-    let eig = s.eigenvalues().ok()?;
-    let mut out: Vec<(f64, f64)> = eig.iter().map(|z| (z.re, z.im)).collect();
-    out.sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.total_cmp(&a.1)));
-    Some(out)
+    // column c of S: J_I,c − J_I,0 X_0c − J_I,N X_1c, where X = J_BB⁻¹ J_BI are the
+    // boundary values driven by interior value c
+    let col = |c: usize| &j.col_as_slice(c)[1..n - 1];
+    let (first, last) = (col(b[0]), col(b[1]));
+    let mut s = Mat::<f64>::zeros(m, m);
+    for c in 0..m {
+        let x0 = inv[0][0] * j[(b[0], c + 1)] + inv[0][1] * j[(b[1], c + 1)];
+        let x1 = inv[1][0] * j[(b[0], c + 1)] + inv[1][1] * j[(b[1], c + 1)];
+        let out = s.col_as_slice_mut(c);
+        for (((o, &v), &f), &l) in out.iter_mut().zip(col(c + 1)).zip(first).zip(last) {
+            *o = v - f * x0 - l * x1;
+        }
+    }
+    let finite = (0..m).all(|c| s.col(c).iter().all(|v| v.is_finite()));
+    finite.then_some(s)
 }

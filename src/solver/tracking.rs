@@ -1,0 +1,574 @@
+//! Stability along a branch without an eigen-decomposition at every point. A full
+//! decomposition sets a reference; while a Bauer–Fike bound proves that no other
+//! eigenvalue can have crossed the axis, only the rightmost one (or pair) and up to two
+//! more near the axis are followed (shift-and-invert block Krylov from the last point's
+//! subspace, then Rayleigh–Ritz), and the count and the leading real part come from them.
+//!
+//! The argument, for S = S_ref + E with S_ref = U B U⁻¹ (B block diagonal with normal
+//! 1×1 and 2×2 blocks, so Bauer–Fike holds with κ₂(U)): every eigenvalue of S lies within
+//! r = κ₂(U)·‖E‖₂ of one of S_ref, and each connected union of such discs keeps its
+//! count along S_ref + tE. The followed ("watched") eigenvalues are more than 2r from the
+//! others, and every other one is more than r from the axis, so S has exactly as many
+//! eigenvalues near the watched ones as were watched, the others keep their side of the
+//! axis, and the watched ones are the Ritz values of an invariant subspace whose residual
+//! is folded into r. ‖E‖₂ is bounded from above by √(‖E‖₁‖E‖∞) and κ₂(U) comes from U's
+//! singular values with 1 % to spare; the radius may use 90 % of what the argument
+//! allows. A full decomposition also comes at least every `FULL_EVERY` points.
+
+use super::dense::Lu;
+use super::stability::{Stability, constrained, summarize};
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::{Mat, Par};
+
+/// At most this many eigenvalues (a pair counts two) are followed between decompositions.
+pub const MAX_WATCHED: usize = 8;
+/// A full decomposition at least every this many classifications: a periodic check that
+/// does not rely on the bound.
+pub const FULL_EVERY: usize = 100;
+/// The disc radius may use at most this fraction of what the argument allows (the
+/// bound is already an upper bound; this leaves room for rounding).
+const MARGIN: f64 = 0.9;
+/// Largest Krylov space built at one point.
+const MAX_KRYLOV: usize = 32;
+
+/// How many classifications were full decompositions and how many were followed.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct TrackingCounts {
+    pub full: usize,
+    pub followed: usize,
+}
+
+/// Classifies the equilibria of one branch in order, reusing what the last one learnt.
+/// Any sequence of Jacobians is classified correctly: where the bound does not hold, the
+/// tracker decomposes in full.
+#[derive(Default)]
+pub struct StabilityTracker {
+    reference: Option<Reference>,
+    /// Storage for the factorisation of S − σI.
+    lu: Option<Lu>,
+    pub counts: TrackingCounts,
+}
+
+impl std::fmt::Debug for StabilityTracker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "StabilityTracker({:?})", self.counts)
+    }
+}
+
+/// What a full decomposition leaves for the points after it.
+struct Reference {
+    s: Mat<f64>,
+    /// κ₂ of the (column-normalised) eigenvector matrix, 1 % to spare.
+    kappa: f64,
+    /// The largest disc radius the argument allows: min(smallest |Re λ| of the others,
+    /// half their separation from the watched ones).
+    limit: f64,
+    /// Unstable eigenvalues among the others (they cannot change side within the limit).
+    others_unstable: usize,
+    /// The largest real part among the others.
+    others_right: f64,
+    /// The watched eigenvalues at the reference (both members of each pair).
+    watched: Vec<(f64, f64)>,
+    /// Spectral radius at the reference (the count's tolerance).
+    radius: f64,
+    /// The watched invariant subspace at the last point (orthonormal, m × p) and its
+    /// Ritz values.
+    basis: Mat<f64>,
+    ritz: Vec<(f64, f64)>,
+    since: usize,
+}
+
+impl StabilityTracker {
+    /// Forgets the reference: the next classification decomposes in full.
+    pub fn reset(&mut self) {
+        self.reference = None;
+    }
+
+    /// Stability of the equilibrium whose full Jacobian (boundary rows first and last) is
+    /// `j`; `None` when the eigen solver fails or the constraints are degenerate.
+    pub fn classify(&mut self, j: &Mat<f64>) -> Option<Stability> {
+        let s = constrained(j)?;
+        if let Some(st) = self.try_follow(&s) {
+            self.counts.followed += 1;
+            return Some(st);
+        }
+        self.counts.full += 1;
+        self.full(s)
+    }
+
+    fn try_follow(&mut self, s: &Mat<f64>) -> Option<Stability> {
+        let m = s.nrows();
+        let reference = self.reference.as_ref()?;
+        if reference.s.nrows() != m || reference.since + 1 >= FULL_EVERY {
+            return None;
+        }
+        let e = norm2_bound(s, Some(&reference.s));
+        let allowed = MARGIN * reference.limit;
+        if reference.kappa * e > allowed {
+            return None;
+        }
+        let floor = 64.0 * f64::EPSILON * reference.radius;
+        let tols = Tolerances {
+            // the subspace's residual only widens the discs: a small part of the room left
+            subspace: (1e-3 * (allowed / reference.kappa - e)).max(floor),
+            lead: floor,
+        };
+        let mut lu = match self.lu.take() {
+            Some(lu) if lu.dim() == m => lu,
+            _ => Lu::from_owned(Mat::identity(m, m)),
+        };
+        let followed = follow(s, &reference.basis, &reference.ritz, tols, &mut lu);
+        self.lu = Some(lu);
+        let f = followed?;
+        let reference = self.reference.as_mut()?;
+        let r = reference.kappa * (e + f.residual);
+        if r > allowed {
+            return None;
+        }
+        // each Ritz value continues a watched eigenvalue (within its disc)
+        let near = |z: &(f64, f64)| {
+            reference
+                .watched
+                .iter()
+                .any(|w| (z.0 - w.0).hypot(z.1 - w.1) <= r)
+        };
+        if f.ritz.len() != reference.watched.len() || !f.ritz.iter().all(near) {
+            return None;
+        }
+        // each one's side of the axis is certain
+        let tol = 64.0 * f64::EPSILON * reference.radius;
+        let sure = 2.0 * (tol + reference.kappa * f.residual);
+        if f.ritz.iter().any(|z| z.0.abs() <= sure) {
+            return None;
+        }
+        // the leading one is the rightmost of all
+        let leading = f.lead.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+        let others = f.ritz.len() - f.lead.len();
+        let lead_ritz = f.ritz.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+        if leading <= reference.others_right + r
+            || (leading - lead_ritz).abs() > sure
+            || (others > 0
+                && f.ritz.iter().filter(|z| z.0 >= leading - sure).count() > f.lead.len())
+        {
+            return None;
+        }
+        let tol_count = 64.0 * f64::EPSILON * reference.radius;
+        let st = Stability {
+            unstable: reference.others_unstable + f.ritz.iter().filter(|z| z.0 > tol_count).count(),
+            leading,
+        };
+        reference.basis = f.basis;
+        reference.ritz = f.ritz;
+        reference.since += 1;
+        Some(st)
+    }
+
+    /// The full decomposition; sets the reference when a small watched set separates.
+    fn full(&mut self, s: Mat<f64>) -> Option<Stability> {
+        let m = s.nrows();
+        let (re, im, u) = eigen_real(&s)?;
+        let blocks = blocks_of(&re, &im);
+        let all: Vec<(f64, f64)> = blocks.iter().flat_map(|b| b.values()).collect();
+        let radius = all.iter().map(|z| z.0.hypot(z.1)).fold(0.0, f64::max);
+        let st = summarize(&all, radius);
+        self.reference = None;
+        let Some((set, limit)) = choose_watched(&blocks) else {
+            return Some(st);
+        };
+        let (normalized, kappa) = match conditioning(&u, &blocks) {
+            Some(x) => x,
+            None => return Some(st),
+        };
+        let cols: Vec<usize> = set.iter().flat_map(|&i| blocks[i].columns()).collect();
+        let mut basis = Mat::from_fn(m, cols.len(), |r, c| normalized[(r, cols[c])]);
+        if !orthonormalize(&mut basis) {
+            return Some(st);
+        }
+        let watched: Vec<(f64, f64)> = set.iter().flat_map(|&i| blocks[i].values()).collect();
+        let rest = (0..blocks.len()).filter(|i| !set.contains(i));
+        let (mut others_unstable, mut others_right) = (0, f64::NEG_INFINITY);
+        for i in rest {
+            others_unstable += blocks[i].values().len() * usize::from(blocks[i].re > 0.0);
+            others_right = others_right.max(blocks[i].re);
+        }
+        self.reference = Some(Reference {
+            s,
+            kappa,
+            limit,
+            others_unstable,
+            others_right,
+            ritz: watched.clone(),
+            watched,
+            radius,
+            basis,
+            since: 0,
+        });
+        Some(st)
+    }
+}
+
+/// One real eigenvalue (column `col`) or a complex pair re ± i·im (columns col, col + 1
+/// hold the real and imaginary parts of the eigenvector of re + i·im).
+#[derive(Debug, Clone, Copy)]
+struct Block {
+    col: usize,
+    re: f64,
+    im: f64,
+}
+
+impl Block {
+    fn values(&self) -> Vec<(f64, f64)> {
+        if self.im == 0.0 {
+            vec![(self.re, 0.0)]
+        } else {
+            vec![(self.re, self.im), (self.re, -self.im)]
+        }
+    }
+
+    fn columns(&self) -> Vec<usize> {
+        if self.im == 0.0 {
+            vec![self.col]
+        } else {
+            vec![self.col, self.col + 1]
+        }
+    }
+}
+
+/// faer's real eigen-decomposition (sequential): real parts, imaginary parts, vectors.
+fn eigen_real(s: &Mat<f64>) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
+    let m = s.nrows();
+    let mut re = Diag::<f64>::zeros(m);
+    let mut im = Diag::<f64>::zeros(m);
+    let mut u = Mat::<f64>::zeros(m, m);
+    let req = evd::evd_scratch::<f64>(
+        m,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        Par::Seq,
+        Default::default(),
+    );
+    let mut buf = MemBuffer::new(req);
+    evd::evd_real(
+        s.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        Some(u.as_mut()),
+        Par::Seq,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .ok()?;
+    let re: Vec<f64> = re.column_vector().iter().copied().collect();
+    let im: Vec<f64> = im.column_vector().iter().copied().collect();
+    let finite = re.iter().chain(&im).all(|v| v.is_finite());
+    finite.then_some((re, im, u))
+}
+
+/// The eigenvalues grouped into real ones and conjugate pairs, by decreasing real part.
+fn blocks_of(re: &[f64], im: &[f64]) -> Vec<Block> {
+    let mut out = Vec::with_capacity(re.len());
+    let mut j = 0;
+    while j < re.len() {
+        if im[j] == 0.0 || j + 1 == re.len() {
+            out.push(Block {
+                col: j,
+                re: re[j],
+                im: 0.0,
+            });
+            j += 1;
+        } else {
+            out.push(Block {
+                col: j,
+                re: re[j],
+                im: im[j].abs(),
+            });
+            j += 2;
+        }
+    }
+    out.sort_by(|a, b| b.re.total_cmp(&a.re));
+    out
+}
+
+/// Which blocks to follow and the disc radius that allows: the rightmost block and up to
+/// two more of those nearest the axis. The rest must stay off the axis (radius below
+/// their smallest |Re λ|) and apart from the watched ones (below half the separation);
+/// the smallest set allowing at least half the best radius is taken.
+fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, f64)> {
+    let mut by_axis: Vec<usize> = (1..blocks.len()).collect();
+    by_axis.sort_by(|&a, &b| blocks[a].re.abs().total_cmp(&blocks[b].re.abs()));
+    let mut options: Vec<(Vec<usize>, f64)> = Vec::new();
+    for extra in 0..3.min(by_axis.len()) {
+        let mut set = vec![0];
+        set.extend(&by_axis[..extra]);
+        let count: usize = set.iter().map(|&i| blocks[i].values().len()).sum();
+        if count > MAX_WATCHED || set.len() == blocks.len() {
+            break;
+        }
+        let inside: Vec<(f64, f64)> = set.iter().flat_map(|&i| blocks[i].values()).collect();
+        let rest = (0..blocks.len()).filter(|i| !set.contains(i));
+        let (mut off_axis, mut sep) = (f64::INFINITY, f64::INFINITY);
+        for i in rest {
+            off_axis = off_axis.min(blocks[i].re.abs());
+            for z in blocks[i].values() {
+                for w in &inside {
+                    sep = sep.min((z.0 - w.0).hypot(z.1 - w.1));
+                }
+            }
+        }
+        options.push((set, off_axis.min(0.5 * sep)));
+    }
+    let best = options.iter().map(|o| o.1).fold(0.0, f64::max);
+    options.into_iter().find(|o| o.1 >= 0.5 * best && o.1 > 0.0)
+}
+
+/// The eigenvector matrix with unit columns (a pair's two columns scaled together) and an
+/// its 2-norm condition number (from the singular values, with 1 % to spare).
+fn conditioning(u: &Mat<f64>, blocks: &[Block]) -> Option<(Mat<f64>, f64)> {
+    let m = u.nrows();
+    let mut x = u.clone();
+    for b in blocks {
+        let cols = b.columns();
+        let norm = cols
+            .iter()
+            .map(|&c| x.col(c).iter().map(|v| v * v).sum::<f64>())
+            .sum::<f64>()
+            .sqrt();
+        if norm == 0.0 || !norm.is_finite() {
+            return None;
+        }
+        for &c in &cols {
+            x.col_mut(c).iter_mut().for_each(|v| *v /= norm);
+        }
+    }
+    // singular values are backward stable; 1 % covers their rounding
+    let sv = x.singular_values().ok()?;
+    let kappa = 1.01 * sv[0] / sv[m - 1];
+    (kappa.is_finite() && kappa >= 1.0).then_some((x, kappa))
+}
+
+/// √(‖A − B‖₁ ‖A − B‖∞) ≥ ‖A − B‖₂ (B = 0 when absent).
+fn norm2_bound(a: &Mat<f64>, b: Option<&Mat<f64>>) -> f64 {
+    let mut rows = vec![0.0; a.nrows()];
+    let mut col_max: f64 = 0.0;
+    for j in 0..a.ncols() {
+        let col = a.col_as_slice(j);
+        let mut sum = 0.0;
+        match b {
+            Some(b) => {
+                for ((row, &x), &y) in rows.iter_mut().zip(col).zip(b.col_as_slice(j)) {
+                    let d = (x - y).abs();
+                    sum += d;
+                    *row += d;
+                }
+            }
+            None => {
+                for (row, &x) in rows.iter_mut().zip(col) {
+                    sum += x.abs();
+                    *row += x.abs();
+                }
+            }
+        }
+        col_max = col_max.max(sum);
+    }
+    let row_max = rows.iter().copied().fold(0.0, f64::max);
+    (col_max * row_max).sqrt()
+}
+
+/// Modified Gram–Schmidt, twice; false when the columns are (nearly) dependent.
+fn orthonormalize(v: &mut Mat<f64>) -> bool {
+    for c in 0..v.ncols() {
+        for _ in 0..2 {
+            for k in 0..c {
+                let dot: f64 = (0..v.nrows()).map(|i| v[(i, k)] * v[(i, c)]).sum();
+                for i in 0..v.nrows() {
+                    v[(i, c)] -= dot * v[(i, k)];
+                }
+            }
+        }
+        let norm = (0..v.nrows())
+            .map(|i| v[(i, c)] * v[(i, c)])
+            .sum::<f64>()
+            .sqrt();
+        if norm < 1e-10 || !norm.is_finite() {
+            return false;
+        }
+        for i in 0..v.nrows() {
+            v[(i, c)] /= norm;
+        }
+    }
+    true
+}
+
+/// Residuals `follow` must reach: of the whole watched subspace, and of the leading
+/// block's own Ritz vectors (what `leading` is read from).
+#[derive(Debug, Clone, Copy)]
+struct Tolerances {
+    subspace: f64,
+    lead: f64,
+}
+
+/// The watched invariant subspace at a new point.
+struct Followed {
+    /// Orthonormal, m × p; its first columns span the leading block's Ritz vectors.
+    basis: Mat<f64>,
+    /// The Ritz values of the whole subspace.
+    ritz: Vec<(f64, f64)>,
+    /// ‖S V − V H‖_F.
+    residual: f64,
+    /// The leading block's values (from its own 1 × 1 or 2 × 2 Rayleigh quotient).
+    lead: Vec<(f64, f64)>,
+}
+
+/// The watched invariant subspace of `s`, from the last one (`basis`, Ritz values
+/// `last`): block Krylov of (S − σI)⁻¹ with σ just right of the rightmost last value,
+/// grown until Rayleigh–Ritz on it meets `tols`.
+fn follow(
+    s: &Mat<f64>,
+    basis: &Mat<f64>,
+    last: &[(f64, f64)],
+    tols: Tolerances,
+    lu: &mut Lu,
+) -> Option<Followed> {
+    let m = s.nrows();
+    let p = basis.ncols();
+    let right = last.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0))?;
+    let sigma = right.0 + 1e-3 * right.0.hypot(right.1).max(1.0);
+    lu.refactor_with(|a| {
+        a.copy_from(s.as_ref());
+        for i in 0..m {
+            a[(i, i)] -= sigma;
+        }
+    });
+    let mut k: Vec<Vec<f64>> = Vec::with_capacity(MAX_KRYLOV);
+    let mut block: Vec<Vec<f64>> = (0..p)
+        .map(|c| basis.col(c).iter().copied().collect())
+        .collect();
+    loop {
+        let mut added = Vec::new();
+        for mut v in block {
+            for _ in 0..2 {
+                for q in &k {
+                    let dot: f64 = q.iter().zip(&v).map(|(a, b)| a * b).sum();
+                    v.iter_mut().zip(q).for_each(|(x, y)| *x -= dot * y);
+                }
+            }
+            let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm < 1e-12 || !norm.is_finite() {
+                continue;
+            }
+            v.iter_mut().for_each(|x| *x /= norm);
+            k.push(v.clone());
+            added.push(v);
+        }
+        // Rayleigh–Ritz once two blocks beyond the start are in (one rarely suffices), or
+        // when the space stopped growing (it is invariant)
+        let exhausted = added.is_empty();
+        if (k.len() >= 3 * p || exhausted)
+            && let Some(found) = ritz_select(s, &k, last)
+            && found.residual <= tols.subspace
+            && lead_residual(s, &found) <= tols.lead
+        {
+            return Some(found);
+        }
+        if exhausted || k.len() + p > MAX_KRYLOV.min(m) {
+            return None;
+        }
+        block = added
+            .into_iter()
+            .map(|mut v| {
+                lu.solve_in_place(&mut v);
+                v
+            })
+            .collect();
+    }
+}
+
+/// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ of `f.basis`.
+fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
+    let (m, q) = (s.nrows(), f.lead.len());
+    let v1 = f.basis.subcols(0, q);
+    let sv1 = s * v1;
+    let h11 = v1.transpose() * &sv1;
+    let r = &sv1 - v1 * &h11;
+    let _ = m;
+    r.norm_l2()
+}
+
+/// Rayleigh–Ritz on the Krylov space: the Ritz values nearest `last` (as many, conjugate
+/// pairs kept whole), the leading one first, as an orthonormal real basis with its Ritz
+/// values and residual.
+fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
+    let d = k.len();
+    let m = k[0].len();
+    let kmat = Mat::from_fn(m, d, |r, c| k[c][r]);
+    let sk = s * &kmat;
+    let h = kmat.transpose() * &sk;
+    let (re, im, y) = eigen_real(&h)?;
+    let blocks = blocks_of(&re, &im);
+    let dist = |b: &Block| {
+        last.iter()
+            .map(|z| (b.re - z.0).hypot(b.im - z.1.abs()))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut order: Vec<&Block> = blocks.iter().collect();
+    order.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+    let mut chosen: Vec<&Block> = Vec::new();
+    let mut count = 0;
+    for b in order {
+        if count >= last.len() {
+            break;
+        }
+        count += b.values().len();
+        chosen.push(b);
+    }
+    if count != last.len() {
+        return None;
+    }
+    // the rightmost chosen block first: Gram–Schmidt keeps its span
+    chosen.sort_by(|a, b| b.re.total_cmp(&a.re));
+    let lead = chosen[0].values();
+    let cols: Vec<usize> = chosen.iter().flat_map(|b| b.columns()).collect();
+    let y = Mat::from_fn(d, cols.len(), |r, c| y[(r, cols[c])]);
+    let mut v = &kmat * &y;
+    if !orthonormalize(&mut v) {
+        return None;
+    }
+    let sv = s * &v;
+    let hp = v.transpose() * &sv;
+    let residual = (&sv - &v * &hp).norm_l2();
+    let q = lead.len();
+    let lead = eigenvalues_small(hp.submatrix(0, 0, q, q).to_owned())?;
+    let ritz = eigenvalues_small(hp)?;
+    Some(Followed {
+        basis: v,
+        ritz,
+        residual,
+        lead,
+    })
+}
+
+/// Eigenvalues of a small matrix (closed form up to 2 × 2).
+fn eigenvalues_small(h: Mat<f64>) -> Option<Vec<(f64, f64)>> {
+    match h.nrows() {
+        1 => Some(vec![(h[(0, 0)], 0.0)]),
+        2 => {
+            let (a, b, c, d) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
+            let (mean, half) = (0.5 * (a + d), 0.5 * (a - d));
+            let disc = half * half + b * c;
+            Some(if disc >= 0.0 {
+                let r = disc.sqrt();
+                vec![(mean + r, 0.0), (mean - r, 0.0)]
+            } else {
+                let r = (-disc).sqrt();
+                vec![(mean, r), (mean, -r)]
+            })
+        }
+        _ => {
+            let (re, im, _) = eigen_real(&h)?;
+            Some(re.into_iter().zip(im).collect())
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! Stability followed along a branch (solver::StabilityTracker) against what it replaces
+//! and against spectra known by construction: the count must be exact at every point and
+//! the leading real part equal to a full decomposition's, while most points skip the
+//! decomposition.
+
+use elastica::continuation::{
+    ArclengthBounds, Branch, SweepOptions, SweepParam, arclength, natural,
+};
+use elastica::model::TipBc;
+use elastica::solver::{StabilityTracker, System, stability_of};
+use elastica::{Params, Resolution, Solver};
+use faer::Mat;
+use faer::linalg::solvers::DenseSolveCore;
+
+fn opts() -> SweepOptions {
+    SweepOptions {
+        keep_solutions: true,
+        ..SweepOptions::default()
+    }
+}
+
+/// Every point's (tracked) stability against a full decomposition of its Jacobian;
+/// returns how many points were unstable.
+fn agrees_with_full(solver: &mut Solver, branch: &Branch, what: &str) -> usize {
+    let mut unstable = 0;
+    for (pt, sol) in branch.points.iter().zip(&branch.solutions) {
+        let Some(sol) = sol else { continue };
+        let op = solver.operator(sol.n, &sol.params);
+        let full = stability_of(&System::new(&op, &sol.params).jacobian(&sol.theta)).unwrap();
+        let got = pt.stability.expect("classified");
+        assert_eq!(got.unstable, full.unstable, "{what}: count at {}", pt.value);
+        let scale = full.leading.abs().max(1.0);
+        assert!(
+            (got.leading - full.leading).abs() <= 1e-8 * scale,
+            "{what}: leading {} vs {} at {}",
+            got.leading,
+            full.leading,
+            pt.value
+        );
+        unstable += usize::from(full.unstable > 0);
+    }
+    unstable
+}
+
+#[test]
+fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
+    for n in [64, 128] {
+        let mut solver = Solver::new(Resolution::Fixed(n));
+        let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+        let start = solver.reach(&base).unwrap().0;
+        let values: Vec<f64> = (0..=400).map(|i| 1.6 * i as f64 / 400.0).collect();
+        let before = solver.tracker.counts;
+        let b = natural(
+            &mut solver,
+            &base,
+            SweepParam::A,
+            &values,
+            Some(start),
+            &opts(),
+            &mut |_, _| {},
+        )
+        .unwrap();
+        let counts = solver.tracker.counts;
+        let (full, followed) = (counts.full - before.full, counts.followed - before.followed);
+        assert_eq!(full + followed, b.points.len());
+        // the point of the tracker: most points skip the decomposition
+        assert!(
+            followed * 10 >= 8 * b.points.len(),
+            "N = {n}: {full} full, {followed} followed"
+        );
+        assert_eq!(agrees_with_full(&mut solver, &b, "mixed A"), 0);
+    }
+}
+
+#[test]
+fn a_nonlocal_g_sweep_in_both_directions_agrees() {
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(0.1, 2.0, 0.1, 0.3);
+    let up: Vec<f64> = (0..=300).map(|i| 0.1 + 7.9 * i as f64 / 300.0).collect();
+    let start = solver.reach(&base).unwrap().0;
+    let b = natural(
+        &mut solver,
+        &base,
+        SweepParam::G,
+        &up,
+        Some(start),
+        &opts(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    agrees_with_full(&mut solver, &b, "G up");
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    let top = b.solutions.last().unwrap().clone();
+    assert!(top.is_some());
+    let b = natural(
+        &mut solver,
+        &Params { g: 8.0, ..base },
+        SweepParam::G,
+        &down,
+        top,
+        &opts(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    agrees_with_full(&mut solver, &b, "G down");
+}
+
+#[test]
+fn across_folds_and_unstable_foci_the_count_is_exact() {
+    // the stated model's hysteresis loop (paper tip, W_s = 0.3, G = 30): both folds,
+    // an unstable middle branch; and W_s = 0.2, G = 25, where the only equilibrium
+    // becomes an unstable focus (a complex pair crossing the axis)
+    let cases = [(30.0, 0.3, -4.5, 400), (25.0, 0.2, -3.0, 300)];
+    for (g, ws, to, steps) in cases {
+        let mut solver = Solver::new(Resolution::Fixed(64));
+        let mut base = Params::kernel(g, 0.0, ws, 0.0).without_contact();
+        base.bc = TipBc::Paper;
+        let start = solver.reach(&base).unwrap().0;
+        let bounds = ArclengthBounds {
+            from: 0.0,
+            to,
+            steps,
+            max_points: 20_000,
+        };
+        let before = solver.tracker.counts;
+        let b = arclength(
+            &mut solver,
+            &base,
+            SweepParam::A,
+            bounds,
+            Some(start),
+            &opts(),
+            &mut |_, _| {},
+        )
+        .unwrap();
+        let followed = solver.tracker.counts.followed - before.followed;
+        let unstable = agrees_with_full(&mut solver, &b, "arclength");
+        assert!(unstable >= 50, "G = {g}: only {unstable} unstable points");
+        assert!(
+            followed * 4 >= b.points.len(),
+            "G = {g}: {followed} of {} followed",
+            b.points.len()
+        );
+    }
+}
+
+/// A Jacobian whose constrained operator is exactly `s` (boundary rows pick θ₀, θ_N).
+fn jacobian_with(s: &Mat<f64>) -> Mat<f64> {
+    let m = s.nrows();
+    Mat::from_fn(m + 2, m + 2, |r, c| match (r, c) {
+        (0, 0) => 1.0,
+        (r, c) if r == m + 1 && c == m + 1 => 1.0,
+        (0, _) | (_, 0) => 0.0,
+        (r, c) if r == m + 1 || c == m + 1 => 0.0,
+        (r, c) => s[(r - 1, c - 1)],
+    })
+}
+
+/// S(t) = Q B(t) Q⁻¹ on t ∈ [0, 1]: a complex pair a(t) ± 2i crossing at t = 0.5, a
+/// real eigenvalue b(t) crossing at t = 0.7, one c(t) that rests far left among the
+/// unwatched until t = 0.8, then rushes across the axis (at t = 0.93) between two
+/// periodic checks, the `fixed` eigenvalues, and stiff ones; Q a fixed non-orthogonal
+/// matrix. Every count and leading value is checked against the construction.
+fn known_spectra(fixed: &[f64]) {
+    let m = 20;
+    let q = Mat::from_fn(m, m, |r, c| {
+        let x = ((r * 31 + c * 17) % 23) as f64 / 23.0 - 0.5;
+        if r == c { 1.0 + x } else { 0.3 * x }
+    });
+    let qinv = q.partial_piv_lu().inverse();
+    let mut tracker = StabilityTracker::default();
+    let steps = 400;
+    for i in 0..=steps {
+        let t = i as f64 / steps as f64;
+        let (a, b) = (-1.0 + 2.0 * t, -3.5 + 5.0 * t);
+        let c = -52.0 + 400.0 * (t - 0.8).max(0.0);
+        let mut bm = Mat::<f64>::zeros(m, m);
+        bm[(0, 0)] = a;
+        bm[(0, 1)] = 2.0;
+        bm[(1, 0)] = -2.0;
+        bm[(1, 1)] = a;
+        bm[(2, 2)] = b;
+        bm[(3, 3)] = c;
+        for k in 4..m {
+            bm[(k, k)] = match fixed.get(k - 4) {
+                Some(&f) => f,
+                None => -10.0 * (k as f64 - 1.0) * (1.0 + t * 0.1),
+            };
+        }
+        let s = &q * &bm * &qinv;
+        let st = tracker.classify(&jacobian_with(&s)).unwrap();
+        let moving = 2 * usize::from(a > 0.0) + usize::from(b > 0.0) + usize::from(c > 0.0);
+        let expected = moving + fixed.iter().filter(|&&f| f > 0.0).count();
+        if [a, b, c].iter().all(|x| x.abs() > 1e-9) {
+            assert_eq!(st.unstable, expected, "{fixed:?}, t = {t}");
+        }
+        let leading = fixed.iter().fold(a.max(b).max(c), |x, &f| x.max(f));
+        assert!(
+            (st.leading - leading).abs() < 1e-10 * leading.abs().max(1.0),
+            "{fixed:?}, t = {t}: {} vs {leading}",
+            st.leading
+        );
+    }
+    let c = tracker.counts;
+    assert_eq!(c.full + c.followed, steps + 1);
+    assert!(c.followed >= steps / 2, "{fixed:?}: {c:?}");
+}
+
+#[test]
+fn spectra_known_by_construction_cross_the_axis_and_are_counted() {
+    known_spectra(&[]);
+    // unstable eigenvalues that are not followed (the rightmost one is, +15 is not)
+    known_spectra(&[30.0, 15.0]);
+}
