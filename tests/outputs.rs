@@ -531,6 +531,115 @@ fn sharded_phase_parts_merge_into_the_unsharded_bytes() {
     common::elastica_ok(args);
     std::fs::copy(dir.join("other.csv.part-2-of-3"), part(2)).unwrap();
     let e = merge_err();
-    assert!(e.contains("different diagram"), "{e}");
+    assert!(e.contains("different grid"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sharded_landscape_parts_merge_into_the_unsharded_bytes() {
+    // two landscapes (G = 1 and 2) of 9 gains × 11 widths: 22 width lines in 3 shards
+    let dir = temp("landscape-shard");
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |extra: &[&str], out: &Path| {
+        let mut args: Vec<String> = [
+            "morph-landscape",
+            "--G",
+            "1,2",
+            "--K",
+            "0.5:2.5:9",
+            "--W",
+            "0:0.5:11",
+            "--no-png",
+        ]
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect();
+        args.push("--out".into());
+        args.push(out.display().to_string());
+        common::elastica_ok(args)
+    };
+    let full = dir.join("full");
+    run(&[], &full);
+    let merged = dir.join("merged");
+    for k in 1..=3 {
+        run(&["--shard", &format!("{k}/3")], &merged);
+    }
+    let part = |k: usize| dir.join(format!("merged.part-{k}-of-3"));
+    assert!(!merged.exists(), "a shard writes only its part");
+    let rows = |k: usize| {
+        std::fs::read_to_string(part(k))
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with('P'))
+            .count()
+    };
+    // lines dealt out in turn: 8, 7 and 7 width lines of 9 points
+    assert_eq!([rows(1), rows(2), rows(3)], [72, 63, 63]);
+    common::elastica_ok(["merge".to_string(), merged.display().to_string()]);
+    for f in ["landscape.csv", "wstar.csv", "fit.json"] {
+        let a = std::fs::read(full.join(f)).unwrap();
+        assert_eq!(a, std::fs::read(merged.join(f)).unwrap(), "{f}");
+        assert!(a.len() > 200, "{f} is nearly empty");
+    }
+    // the merge refined W* itself: the fit has interior minima for both G
+    let fit = std::fs::read_to_string(merged.join("fit.json")).unwrap();
+    assert_eq!(fit.matches("\"zeta\"").count(), 2, "{fit}");
+    let merge_err = || {
+        let out = Command::new(BIN)
+            .arg("merge")
+            .arg(&merged)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let two = std::fs::read(part(2)).unwrap();
+    std::fs::remove_file(part(2)).unwrap();
+    let e = merge_err();
+    assert!(
+        e.contains("missing") && e.contains("merged.part-2-of-3"),
+        "{e}"
+    );
+    std::fs::copy(part(1), part(2)).unwrap();
+    let e = merge_err();
+    assert!(e.contains("holds part 1 of 3"), "{e}");
+    // a line with a point missing (rows deleted but the end line kept)
+    let text = String::from_utf8(two.clone()).unwrap();
+    let cut: Vec<&str> = text.lines().collect();
+    let damaged = cut[..4]
+        .iter()
+        .chain(&cut[5..])
+        .fold(String::new(), |s, l| s + l + "\n");
+    std::fs::write(part(2), damaged).unwrap();
+    let e = merge_err();
+    assert!(
+        e.contains("merged.part-2-of-3") && e.contains("not 9"),
+        "{e}"
+    );
+    std::fs::write(part(2), &two).unwrap();
+    // a part of another landscape (different K axis)
+    let other = dir.join("other");
+    let mut args: Vec<String> = [
+        "morph-landscape",
+        "--G",
+        "1,2",
+        "--K",
+        "0.5:2.4:9",
+        "--W",
+        "0:0.5:11",
+        "--no-png",
+        "--shard",
+        "2/3",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.push(other.display().to_string());
+    common::elastica_ok(args);
+    std::fs::copy(dir.join("other.part-2-of-3"), part(2)).unwrap();
+    let e = merge_err();
+    assert!(e.contains("different grid"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -3,13 +3,15 @@
 
 use crate::model::Resolution;
 use crate::morph::{
-    Axis, Landscape, LandscapeSpec, MorphParams, MorphTip, Morpher, Target, fit_json,
-    landscape_csv, wstar_csv,
+    Axis, Landscape, LandscapePoint, LandscapeSpec, MorphParams, MorphTip, Morpher, Target,
+    fit_json, landscape_csv, wstar_csv,
 };
 use crate::output::write_atomic;
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// The target and how the tip is held, shared by both commands.
@@ -149,21 +151,73 @@ pub struct LandscapeArgs {
     /// Skip the PNG (no GPU adapter needed).
     #[arg(long)]
     pub no_png: bool,
+    /// Compute only part K of N of the width lines (every N-th, from line K−1) and write
+    /// OUT.part-K-of-N beside OUT; `elastica merge OUT` then writes what one run would.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<super::shard::Shard>,
 }
 
-fn parse_gs(text: &str) -> Result<Vec<f64>> {
-    text.split(',')
-        .map(|v| {
-            v.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|g| g.is_finite())
-                .with_context(|| format!("--G: {v:?} is not a finite number"))
+/// What defines a landscape run, as its part files record it (the merge rebuilds the
+/// same run from it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Job {
+    #[serde(rename = "G")]
+    g: String,
+    #[serde(rename = "K")]
+    k: String,
+    #[serde(rename = "W")]
+    w: String,
+    #[serde(rename = "Wa")]
+    wa: Option<f64>,
+    target: Option<String>,
+    target_csv: Option<PathBuf>,
+    tip: String,
+    #[serde(rename = "N")]
+    n: String,
+    no_png: bool,
+}
+
+impl Job {
+    fn of(args: &LandscapeArgs) -> Self {
+        Self {
+            g: args.g.clone(),
+            k: args.k.clone(),
+            w: args.w.clone(),
+            wa: args.wa,
+            target: args.target.target.clone(),
+            target_csv: args.target.target_csv.clone(),
+            tip: args
+                .target
+                .tip
+                .to_possible_value()
+                .map_or_else(String::new, |v| v.get_name().to_string()),
+            n: args.target.n.to_string(),
+            no_png: args.no_png,
+        }
+    }
+
+    fn args(&self, out: &std::path::Path) -> Result<LandscapeArgs> {
+        Ok(LandscapeArgs {
+            g: self.g.clone(),
+            k: self.k.clone(),
+            w: self.w.clone(),
+            wa: self.wa,
+            target: TargetArgs {
+                target: self.target.clone(),
+                target_csv: self.target_csv.clone(),
+                tip: super::values::TipArg::from_str(&self.tip, true)
+                    .map_err(|e| anyhow::anyhow!("tip {:?}: {e}", self.tip))?,
+                n: super::values::resolution(&self.n)?,
+            },
+            out: out.to_path_buf(),
+            no_png: self.no_png,
+            shard: None,
         })
-        .collect()
+    }
 }
 
-pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
+/// The landscapes a run computes (one per G) and the morpher they share.
+fn plan(args: &LandscapeArgs) -> Result<(Vec<LandscapeSpec>, Morpher)> {
     let gs = parse_gs(&args.g)?;
     let k = Axis::parse("K", &args.k)?;
     let w = Axis::parse("W", &args.w)?;
@@ -182,6 +236,27 @@ pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
         s.validate()?;
     }
     let morpher = Morpher::new(args.target.target()?, args.target.resolution()?);
+    Ok((specs, morpher))
+}
+
+fn parse_gs(text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|g| g.is_finite())
+                .with_context(|| format!("--G: {v:?} is not a finite number"))
+        })
+        .collect()
+}
+
+pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
+    let (specs, morpher) = plan(args)?;
+    if let Some(shard) = args.shard {
+        return run_shard(args, shard, &specs, &morpher);
+    }
+    let w = specs[0].w;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let bar = ProgressBar::new((specs.len() * w.count) as u64).with_style(
@@ -195,6 +270,143 @@ pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     write_outputs(args, &morpher, &results)
+}
+
+/// Grid line `i` of a run: landscape i / (width count), width i % (width count).
+fn line_of(specs: &[LandscapeSpec], i: usize) -> (usize, usize) {
+    let nw = specs[0].w.count;
+    (i / nw, i % nw)
+}
+
+/// Solves this shard's width lines and writes its part file (nothing else).
+fn run_shard(
+    args: &LandscapeArgs,
+    shard: super::shard::Shard,
+    specs: &[LandscapeSpec],
+    morpher: &Morpher,
+) -> Result<()> {
+    use rayon::prelude::*;
+    let total = specs.len() * specs[0].w.count;
+    let mine: Vec<usize> = (0..total).filter(|&i| shard.owns(i)).collect();
+    let bar = ProgressBar::new(mine.len() as u64).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} widths {elapsed} (eta {eta})")
+            .expect("valid template"),
+    );
+    let lines: Vec<(usize, Vec<LandscapePoint>)> = mine
+        .par_iter()
+        .map(|&i| {
+            let (ig, iw) = line_of(specs, i);
+            let w = specs[ig].w.values()[iw];
+            let line = crate::morph::width_line(morpher, &specs[ig], w, None)?;
+            bar.inc(1);
+            Ok((i, line))
+        })
+        .collect::<Result<_, crate::morph::MorphError>>()?;
+    bar.finish_and_clear();
+    let spec = serde_json::to_string(&Job::of(args))?;
+    let mut text = super::shard::header("morph-landscape", &spec, shard, total);
+    for (i, line) in &lines {
+        for p in line {
+            text += &format!(
+                "P\t{i}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n",
+                p.k,
+                p.w,
+                p.error,
+                u8::from(p.converged),
+                u8::from(p.resolved),
+                p.n,
+                u8::from(p.self_intersecting)
+            );
+        }
+    }
+    text += super::shard::END;
+    let path = shard.path(&args.out);
+    write_atomic(&path, text.as_bytes())?;
+    say!(
+        "part {} of {}: {} of {total} width lines in {}",
+        shard.k,
+        shard.n,
+        lines.len(),
+        path.display()
+    );
+    Ok(())
+}
+
+/// Joins the parts of a sharded landscape run into the files one run writes: the grid
+/// points come from the parts; W*(K) is refined (one bracketed search per gain) and
+/// fitted here, as an unsharded run does after its grid.
+pub fn merge_landscape(out: &std::path::Path, parts: &[super::shard::Part]) -> Result<()> {
+    let first = &parts[0];
+    let job: Job = serde_json::from_str(&first.spec)
+        .with_context(|| format!("{}: unreadable spec", first.file.display()))?;
+    let args = job.args(out)?;
+    let (specs, morpher) = plan(&args)?;
+    let nk = specs[0].k.count;
+    if first.total != specs.len() * specs[0].w.count {
+        bail!(
+            "{}: the line count does not fit the spec",
+            first.file.display()
+        );
+    }
+    let mut lists = Vec::with_capacity(parts.len());
+    for part in parts {
+        let mut lines: Vec<(usize, Vec<LandscapePoint>)> = Vec::new();
+        for (row, l) in &part.rows {
+            let at = || part.at(*row);
+            let f: Vec<&str> = l.split('\t').collect();
+            let num = |s: &str| {
+                s.parse::<f64>()
+                    .with_context(|| format!("{}: bad number {s:?}", at()))
+            };
+            let count = |s: &str| {
+                s.parse::<usize>()
+                    .with_context(|| format!("{}: bad count {s:?}", at()))
+            };
+            let flag = |s: &str| match s {
+                "0" => Ok(false),
+                "1" => Ok(true),
+                _ => bail!("{}: bad flag {s:?}", at()),
+            };
+            let ["P", i, k, w, e, conv, res, n, cross] = f.as_slice() else {
+                bail!("{}: unexpected row {l:?} (the file is damaged)", at());
+            };
+            let i = count(i)?;
+            let point = LandscapePoint {
+                k: num(k)?,
+                w: num(w)?,
+                error: num(e)?,
+                converged: flag(conv)?,
+                resolved: flag(res)?,
+                n: count(n)?,
+                self_intersecting: flag(cross)?,
+            };
+            match lines.last_mut() {
+                Some((j, pts)) if *j == i && pts.len() < nk => pts.push(point),
+                _ => lines.push((i, vec![point])),
+            }
+        }
+        if let Some((i, pts)) = lines.iter().find(|(_, pts)| pts.len() != nk) {
+            bail!(
+                "{}: line {i} has {} points, not {nk} (the file is damaged)",
+                part.file.display(),
+                pts.len()
+            );
+        }
+        lists.push((part.file.clone(), lines));
+    }
+    let lines = super::shard::assemble(out, first.total, lists)?;
+    let nw = specs[0].w.count;
+    let mut results = Vec::with_capacity(specs.len());
+    for (ig, spec) in specs.iter().enumerate() {
+        let points: Vec<LandscapePoint> = lines[ig * nw..(ig + 1) * nw]
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
+        results.push(crate::morph::finish(&morpher, spec, points, None)?);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    write_outputs(&args, &morpher, &results)
 }
 
 fn write_outputs(args: &LandscapeArgs, morpher: &Morpher, results: &[Landscape]) -> Result<()> {

@@ -4,7 +4,7 @@ use super::values::{AlongArg, BcArg, ConventionArg, PhaseRegimeArg};
 use crate::continuation::{LineResult, PhaseKind, PhaseSpec, Range, phase_csv};
 use crate::model::Resolution;
 use crate::output::write_atomic;
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -166,13 +166,23 @@ fn check_writable(path: &std::path::Path) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// The --out of the sharded runs: OUT.part-1-of-N … OUT.part-N-of-N beside it are
-    /// joined into OUT and its per-line summary, the same bytes one unsharded run writes.
+    /// The --out of the sharded runs (phase or morph-landscape): OUT.part-1-of-N …
+    /// OUT.part-N-of-N beside it are joined into the same files, byte for byte, that one
+    /// unsharded run writes.
     pub out: PathBuf,
 }
 
 pub fn merge(args: &MergeArgs) -> Result<()> {
-    let (spec, lines) = super::shard::merge_parts(&args.out)?;
+    let parts = super::shard::find_parts(&args.out)?;
+    match parts[0].kind.as_str() {
+        "phase" => {}
+        "morph-landscape" => return super::morph::merge_landscape(&args.out, &parts),
+        other => bail!(
+            "{}: parts of an unknown kind of grid {other:?}",
+            parts[0].file.display()
+        ),
+    }
+    let (spec, lines) = super::shard::merge_phase(&args.out, &parts)?;
     check_writable(&args.out)?;
     let summary = write_outputs(&spec, &lines, &args.out)?;
     let count: usize = lines.iter().map(|l| l.transitions.len()).sum();

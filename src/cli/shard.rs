@@ -1,11 +1,13 @@
-//! Sharded phase diagrams for a cluster's scheduler: `phase --shard K/N --out OUT` solves
-//! every N-th grid line (from line K−1) and writes `OUT.part-K-of-N`; `merge OUT` joins
-//! the N parts into exactly the files one unsharded run writes.
+//! Sharded grids for a cluster's scheduler: `phase` or `morph-landscape` with
+//! `--shard K/N --out OUT` computes every N-th grid line (from line K−1) and writes
+//! `OUT.part-K-of-N`; `merge OUT` joins the N parts into exactly the files one unsharded
+//! run writes.
 //!
-//! A part file is plain text: three header lines (which part, the diagram's spec as
-//! JSON, the number of lines), then one `L` row per line solved followed by a `T` row per
-//! transition on it, then an end line (a part cut short lacks it). Numbers are written in Rust's shortest round-trip form (NaN and
-//! inf included), so the merge reproduces every value bit for bit.
+//! A part file is plain text: three header lines (which kind of grid and which part, the
+//! grid's spec as JSON, the number of lines), then the rows of the lines this part
+//! computed, then an end line (a part cut short lacks it). Numbers are written in Rust's
+//! shortest round-trip form (NaN and inf included), so the merge reproduces every value
+//! bit for bit. This module holds the shared file layer and the phase diagram's rows.
 
 use crate::continuation::{EventKind, LineResult, PhaseSpec, Transition};
 use anyhow::{Context, Result, bail};
@@ -50,16 +52,23 @@ impl Shard {
     }
 }
 
-const MAGIC: &str = "# elastica phase part";
+const MAGIC: &str = "# elastica ";
 
-/// The text of a part file for the lines this shard solved (index, result).
+/// The three header lines of a part of a `kind` grid ("phase", "morph-landscape").
+pub fn header(kind: &str, spec: &str, shard: Shard, total: usize) -> String {
+    format!(
+        "{MAGIC}{kind} part {} of {}\n# spec {spec}\n# lines {total}\n",
+        shard.k, shard.n
+    )
+}
+
+/// The text of a phase part file for the lines this shard solved (index, result).
 pub fn part_text(spec: &PhaseSpec, shard: Shard, lines: &[(usize, LineResult)]) -> Result<String> {
-    let mut out = format!(
-        "{MAGIC} {} of {}\n# spec {}\n# lines {}\n",
-        shard.k,
-        shard.n,
-        serde_json::to_string(spec)?,
-        spec.line_count()
+    let mut out = header(
+        "phase",
+        &serde_json::to_string(spec)?,
+        shard,
+        spec.line_count(),
     );
     for (i, l) in lines {
         let error = match &l.error {
@@ -91,30 +100,39 @@ pub fn part_text(spec: &PhaseSpec, shard: Shard, lines: &[(usize, LineResult)]) 
 }
 
 /// The last line of a complete part file (a part cut short lacks it).
-const END: &str = "# end\n";
+pub const END: &str = "# end\n";
 
-/// One part file read back.
-struct Part {
-    file: PathBuf,
+/// One part file read back: its header and its rows (with their line numbers in the
+/// file, for error messages).
+pub struct Part {
+    pub file: PathBuf,
+    pub kind: String,
     k: usize,
     n: usize,
-    spec: String,
-    total: usize,
-    lines: Vec<(usize, LineResult)>,
+    pub spec: String,
+    pub total: usize,
+    pub rows: Vec<(usize, String)>,
 }
 
-fn parse_part(file: &Path) -> Result<Part> {
+impl Part {
+    /// "FILE:ROW" for messages.
+    pub fn at(&self, row: usize) -> String {
+        format!("{}:{}", self.file.display(), row + 1)
+    }
+}
+
+fn read_part(file: &Path) -> Result<Part> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let name = file.display();
     let Some(text) = text.strip_suffix(END) else {
-        bail!("{name} is cut short (no end line): write it again with phase --shard");
+        bail!("{name} is cut short (no end line): write it again with --shard");
     };
     let mut rows = text.lines().enumerate();
     let mut header = |what: &str| -> Result<String> {
         match rows.next() {
             Some((_, l)) if l.starts_with(what) => Ok(l[what.len()..].trim().to_string()),
-            _ => bail!("{name} is not an elastica phase part (no {what:?} line)"),
+            _ => bail!("{name} is not an elastica part file (no {what:?} line)"),
         }
     };
     let which = header(MAGIC)?;
@@ -122,14 +140,30 @@ fn parse_part(file: &Path) -> Result<Part> {
     let total: usize = header("# lines")?
         .parse()
         .with_context(|| format!("{name}: bad line count"))?;
-    let (k, n) = which
-        .split_once(" of ")
-        .and_then(|(k, n)| Some((k.parse().ok()?, n.parse().ok()?)))
+    let (kind, k, n) = which
+        .split_once(" part ")
+        .and_then(|(kind, rest)| {
+            let (k, n) = rest.split_once(" of ")?;
+            Some((kind.to_string(), k.parse().ok()?, n.parse().ok()?))
+        })
         .with_context(|| format!("{name}: bad part header {which:?}"))?;
+    Ok(Part {
+        file: file.to_path_buf(),
+        kind,
+        k,
+        n,
+        spec,
+        total,
+        rows: rows.map(|(i, l)| (i, l.to_string())).collect(),
+    })
+}
+
+/// The lines of a phase part.
+fn phase_lines(part: &Part) -> Result<Vec<(usize, LineResult)>> {
     let mut lines: Vec<(usize, LineResult)> = Vec::new();
     let mut pending = 0usize;
-    for (row, l) in rows {
-        let at = || format!("{name}:{}", row + 1);
+    for (row, l) in &part.rows {
+        let at = || part.at(*row);
         let f: Vec<&str> = l.split('\t').collect();
         let num = |s: &str| {
             s.parse::<f64>()
@@ -186,21 +220,62 @@ fn parse_part(file: &Path) -> Result<Part> {
         }
     }
     if pending > 0 {
-        bail!("{name} is cut short: {pending} transitions missing at its end");
+        bail!(
+            "{} is cut short: {pending} transitions missing at its end",
+            part.file.display()
+        );
     }
-    Ok(Part {
-        file: file.to_path_buf(),
-        k,
-        n,
-        spec,
-        total,
-        lines,
-    })
+    Ok(lines)
 }
 
-/// Finds OUT.part-K-of-N beside OUT, checks that they are exactly parts 1…N of one run
-/// covering every line once, and returns the spec and the lines in grid order.
-pub fn merge_parts(out: &Path) -> Result<(PhaseSpec, Vec<LineResult>)> {
+/// The spec and lines (in grid order) of a merged phase diagram.
+pub fn merge_phase(out: &Path, parts: &[Part]) -> Result<(PhaseSpec, Vec<LineResult>)> {
+    let first = &parts[0];
+    let spec: PhaseSpec = serde_json::from_str(&first.spec)
+        .with_context(|| format!("{}: unreadable spec", first.file.display()))?;
+    let lines = parts
+        .iter()
+        .map(|p| phase_lines(p).map(|l| (p.file.clone(), l)))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((spec, assemble(out, first.total, lines)?))
+}
+
+/// Every line of the grid exactly once, in order, from the parts' (index, value) lists.
+pub fn assemble<T>(
+    out: &Path,
+    total: usize,
+    parts: Vec<(PathBuf, Vec<(usize, T)>)>,
+) -> Result<Vec<T>> {
+    let n = parts.len();
+    let files: Vec<PathBuf> = parts.iter().map(|p| p.0.clone()).collect();
+    let mut lines: Vec<Option<(T, usize)>> = (0..total).map(|_| None).collect();
+    for (which, (file, list)) in parts.into_iter().enumerate() {
+        for (i, value) in list {
+            let Some(slot) = lines.get_mut(i) else {
+                bail!("{}: line {i} is beyond the grid's {total}", file.display());
+            };
+            if let Some((_, other)) = slot {
+                bail!(
+                    "line {i} is in both {} and {}: a duplicated part",
+                    files[*other].display(),
+                    file.display()
+                );
+            }
+            *slot = Some((value, which));
+        }
+    }
+    if let Some(i) = lines.iter().position(Option::is_none) {
+        bail!(
+            "line {i} is in no part (it belongs to {}, which is incomplete)",
+            Shard { k: i % n + 1, n }.path(out).display()
+        );
+    }
+    Ok(lines.into_iter().map(|l| l.expect("checked").0).collect())
+}
+
+/// Finds OUT.part-K-of-N beside OUT and checks that they are exactly parts 1…N of one
+/// run (same kind, spec and size); returns them in order.
+pub fn find_parts(out: &Path) -> Result<Vec<Part>> {
     let dir = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -230,7 +305,7 @@ pub fn merge_parts(out: &Path) -> Result<(PhaseSpec, Vec<LineResult>)> {
     }
     if counts.is_empty() {
         bail!(
-            "no part files {}.part-K-of-N found in {} (write them with phase --shard K/N --out {})",
+            "no part files {}.part-K-of-N found in {} (write them with phase or morph-landscape --shard K/N --out {})",
             name,
             dir.display(),
             out.display()
@@ -257,7 +332,7 @@ pub fn merge_parts(out: &Path) -> Result<(PhaseSpec, Vec<LineResult>)> {
         bail!("missing part(s): {}", missing.join(", "));
     }
     let parts: Vec<Part> = (1..=n)
-        .map(|k| parse_part(&named[&k].1))
+        .map(|k| read_part(&named[&k].1))
         .collect::<Result<_>>()?;
     let first = &parts[0];
     for (k, p) in (1..=n).zip(&parts) {
@@ -269,44 +344,13 @@ pub fn merge_parts(out: &Path) -> Result<(PhaseSpec, Vec<LineResult>)> {
                 p.n
             );
         }
-        if p.spec != first.spec || p.total != first.total {
+        if p.kind != first.kind || p.spec != first.spec || p.total != first.total {
             bail!(
-                "{} comes from a different diagram than {} (their specs differ)",
+                "{} comes from a different grid than {} (their specs differ)",
                 p.file.display(),
                 first.file.display()
             );
         }
     }
-    let spec: PhaseSpec = serde_json::from_str(&first.spec)
-        .with_context(|| format!("{}: unreadable spec", first.file.display()))?;
-    let mut lines: Vec<Option<(LineResult, &Path)>> = (0..first.total).map(|_| None).collect();
-    for p in &parts {
-        for (i, l) in &p.lines {
-            let slot = lines.get_mut(*i).with_context(|| {
-                format!(
-                    "{}: line {i} is beyond the grid's {}",
-                    p.file.display(),
-                    first.total
-                )
-            })?;
-            if let Some((_, other)) = slot {
-                bail!(
-                    "line {i} is in both {} and {}: a duplicated part",
-                    other.display(),
-                    p.file.display()
-                );
-            }
-            *slot = Some((l.clone(), &p.file));
-        }
-    }
-    if let Some(i) = lines.iter().position(Option::is_none) {
-        bail!(
-            "line {i} is in no part (it belongs to {}, which is incomplete)",
-            shard_path(i % n + 1).display()
-        );
-    }
-    Ok((
-        spec,
-        lines.into_iter().map(|l| l.expect("checked").0).collect(),
-    ))
+    Ok(parts)
 }

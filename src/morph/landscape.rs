@@ -205,6 +205,18 @@ pub fn landscape(
         })
         .collect::<Result<_, MorphError>>()?;
     let points: Vec<LandscapePoint> = lines.into_iter().flatten().collect();
+    finish(morpher, spec, points, cancel)
+}
+
+/// The landscape from all its points (row-major by width, as `width_line` makes them,
+/// possibly on other machines): W*(K) refined and fitted.
+pub fn finish(
+    morpher: &Morpher,
+    spec: &LandscapeSpec,
+    points: Vec<LandscapePoint>,
+    cancel: Option<&CancelToken>,
+) -> Result<Landscape, MorphError> {
+    spec.validate()?;
     let wstar = optimal_widths(morpher, spec, &points, cancel)?;
     let (kk, ww): (Vec<f64>, Vec<f64>) = wstar
         .iter()

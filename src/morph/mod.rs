@@ -15,7 +15,8 @@ mod target;
 pub use column::{Column, MorphSolution, MorphSummary, Workspace};
 pub use fit::{PowerLawFit, fit_power_law, minimise_bracketed};
 pub use landscape::{
-    Axis, Landscape, LandscapePoint, LandscapeSpec, WStar, landscape, optimal_widths, width_line,
+    Axis, Landscape, LandscapePoint, LandscapeSpec, WStar, finish, landscape, optimal_widths,
+    width_line,
 };
 pub use output::{fit_json, landscape_csv, wstar_csv};
 pub use params::{MorphError, MorphParams, MorphTip};
