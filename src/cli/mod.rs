@@ -77,7 +77,7 @@ pub enum Command {
     Equilibria(equilibria::EquilibriaArgs),
     /// Transition points over a parameter grid (paper Fig. 2C / Fig. 3).
     Phase(phase::PhaseArgs),
-    /// Join the parts of a sharded phase diagram (phase --shard K/N --out OUT) into OUT.
+    /// Join the parts of a sharded phase diagram or morphing landscape (--shard K/N --out OUT) into OUT.
     Merge(phase::MergeArgs),
     /// PNG frame sequences from a scenario file, in place of the paper's videos.
     Render(render::RenderArgs),
