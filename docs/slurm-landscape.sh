@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
 # Shape-morphing error landscapes split over a Slurm job array, then merged.
 #
+#   mkdir -p logs    # Slurm opens the --output file before the script runs
 #   sbatch --array=1-16 docs/slurm-landscape.sh      # 16 shards, one per array task
 #   sbatch --dependency=afterok:<jobid> --wrap "elastica merge results/landscape"
 #
-# Each task solves every 16th width line (lines run over the G values, then the widths)
-# and writes results/landscape.part-K-of-16; `elastica merge` checks that all 16 parts
-# of one run are there (naming any missing, duplicated or foreign part), refines W*(K)
-# and fits it as an unsharded run does, and writes results/landscape/ (landscape.csv,
-# wstar.csv, fit.json and, unless the tasks ran with --no-png, the PNGs): the same
-# bytes one unsharded run writes. Every task must get the same flags; a --target-csv
-# must be readable at the same path when the merge runs.
+# Each task solves every 16th width line (line i is width i mod (width count) of the
+# (i div (width count))-th G value) and writes results/landscape.part-K-of-16;
+# `elastica merge` checks that all 16 parts of one run are there (naming any missing,
+# duplicated, damaged or foreign part), refines W*(K) and fits it as an unsharded run
+# does, and writes results/landscape/ (landscape.csv, wstar.csv, fit.json and, unless
+# the tasks ran with --no-png, the PNGs): the same bytes one unsharded run writes. Every
+# task must get the same flags; a --target-csv must be the same file, at the same path,
+# when the merge runs (the merge checks its hash).
 #SBATCH --job-name=elastica-landscape
 #SBATCH --cpus-per-task=4
 #SBATCH --time=01:00:00

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # A phase diagram split over a Slurm job array, then merged.
 #
+#   mkdir -p logs    # Slurm opens the --output file before the script runs
 #   sbatch --array=1-16 docs/slurm-phase.sh          # 16 shards, one per array task
 #   sbatch --dependency=afterok:<jobid> --wrap "elastica merge results/phase.csv"
 #

@@ -604,7 +604,8 @@ fn sharded_landscape_parts_merge_into_the_unsharded_bytes() {
     std::fs::copy(part(1), part(2)).unwrap();
     let e = merge_err();
     assert!(e.contains("holds part 1 of 3"), "{e}");
-    // a line with a point missing (rows deleted but the end line kept)
+    // a line with a point missing (a row deleted, the end line kept): the next point
+    // is then not where the grid puts it
     let text = String::from_utf8(two.clone()).unwrap();
     let cut: Vec<&str> = text.lines().collect();
     let damaged = cut[..4]
@@ -614,7 +615,7 @@ fn sharded_landscape_parts_merge_into_the_unsharded_bytes() {
     std::fs::write(part(2), damaged).unwrap();
     let e = merge_err();
     assert!(
-        e.contains("merged.part-2-of-3") && e.contains("not 9"),
+        e.contains("merged.part-2-of-3") && e.contains("point 1 of line 1 is not at"),
         "{e}"
     );
     std::fs::write(part(2), &two).unwrap();

@@ -212,3 +212,57 @@ fn spectra_known_by_construction_cross_the_axis_and_are_counted() {
     // unstable eigenvalues that are not followed (the rightmost one is, +15 is not)
     known_spectra(&[30.0, 15.0]);
 }
+
+/// S = Q diag(values) Q⁻¹ with `pair` = (re, im) as a 2 × 2 block in front.
+fn built(values: &[f64], pair: (f64, f64)) -> Mat<f64> {
+    let m = values.len() + 2;
+    let q = Mat::from_fn(m, m, |r, c| {
+        let x = ((r * 13 + c * 29) % 19) as f64 / 19.0 - 0.5;
+        if r == c { 1.0 + x } else { 0.25 * x }
+    });
+    let qinv = q.partial_piv_lu().inverse();
+    let mut b = Mat::<f64>::zeros(m, m);
+    b[(0, 0)] = pair.0;
+    b[(0, 1)] = pair.1;
+    b[(1, 0)] = -pair.1;
+    b[(1, 1)] = pair.0;
+    for (k, &v) in values.iter().enumerate() {
+        b[(k + 2, k + 2)] = v;
+    }
+    &q * &b * &qinv
+}
+
+#[test]
+fn the_reference_is_refreshed_every_hundred_points() {
+    let s = built(&[-1.0, -5.0, -30.0, -60.0, -90.0, -120.0], (-2.0, 1.0));
+    let j = jacobian_with(&s);
+    let mut tracker = StabilityTracker::default();
+    for _ in 0..250 {
+        let st = tracker.classify(&j).unwrap();
+        assert_eq!(st.unstable, 0);
+        assert!((st.leading + 1.0).abs() < 1e-10, "{}", st.leading);
+    }
+    assert_eq!(elastica::solver::FULL_EVERY, 100);
+    assert_eq!((tracker.counts.full, tracker.counts.followed), (3, 247));
+}
+
+#[test]
+fn the_leading_value_passes_to_an_unfollowed_pair() {
+    // the followed rightmost eigenvalue moves from 1.0 to 0.9 while a pair at
+    // 0.95 ± 20i, farther from the axis than the other followed ones (−0.1, 0.2), is not
+    // followed: past t = 0.5 the pair leads
+    let mut tracker = StabilityTracker::default();
+    for i in 0..=100 {
+        let lead = 1.0 - 0.1 * i as f64 / 100.0;
+        let s = built(&[lead, -0.1, 0.2, -40.0, -80.0, -120.0], (0.95, 20.0));
+        let st = tracker.classify(&jacobian_with(&s)).unwrap();
+        assert_eq!(st.unstable, 4, "lead {lead}");
+        let expected = lead.max(0.95);
+        assert!(
+            (st.leading - expected).abs() < 1e-9,
+            "lead {lead}: {} vs {expected}",
+            st.leading
+        );
+    }
+    assert!(tracker.counts.followed > 0, "{:?}", tracker.counts);
+}

@@ -171,21 +171,33 @@ struct Job {
     wa: Option<f64>,
     target: Option<String>,
     target_csv: Option<PathBuf>,
+    /// FNV-1a of the target CSV's bytes: the merge refuses a file that changed.
+    target_csv_fnv: Option<String>,
     tip: String,
     #[serde(rename = "N")]
     n: String,
     no_png: bool,
 }
 
+/// FNV-1a (64 bit) of a file's bytes, as hex.
+fn fnv_of(path: &std::path::Path) -> Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    Ok(format!("{hash:016x}"))
+}
+
 impl Job {
-    fn of(args: &LandscapeArgs) -> Self {
-        Self {
+    fn of(args: &LandscapeArgs) -> Result<Self> {
+        Ok(Self {
             g: args.g.clone(),
             k: args.k.clone(),
             w: args.w.clone(),
             wa: args.wa,
             target: args.target.target.clone(),
             target_csv: args.target.target_csv.clone(),
+            target_csv_fnv: args.target.target_csv.as_deref().map(fnv_of).transpose()?,
             tip: args
                 .target
                 .tip
@@ -193,10 +205,18 @@ impl Job {
                 .map_or_else(String::new, |v| v.get_name().to_string()),
             n: args.target.n.to_string(),
             no_png: args.no_png,
-        }
+        })
     }
 
     fn args(&self, out: &std::path::Path) -> Result<LandscapeArgs> {
+        if let Some(path) = &self.target_csv
+            && self.target_csv_fnv.as_deref() != Some(fnv_of(path)?.as_str())
+        {
+            bail!(
+                "--target-csv {} is not the file the shards read (it changed, or resolves to another file here)",
+                path.display()
+            );
+        }
         Ok(LandscapeArgs {
             g: self.g.clone(),
             k: self.k.clone(),
@@ -303,7 +323,7 @@ fn run_shard(
         })
         .collect::<Result<_, crate::morph::MorphError>>()?;
     bar.finish_and_clear();
-    let spec = serde_json::to_string(&Job::of(args))?;
+    let spec = serde_json::to_string(&Job::of(args)?)?;
     let mut text = super::shard::header("morph-landscape", &spec, shard, total);
     for (i, line) in &lines {
         for p in line {
@@ -342,6 +362,7 @@ pub fn merge_landscape(out: &std::path::Path, parts: &[super::shard::Part]) -> R
     let args = job.args(out)?;
     let (specs, morpher) = plan(&args)?;
     let nk = specs[0].k.count;
+    let (ks, ws) = (specs[0].k.values(), specs[0].w.values());
     if first.total != specs.len() * specs[0].w.count {
         bail!(
             "{}: the line count does not fit the spec",
@@ -371,6 +392,23 @@ pub fn merge_landscape(out: &std::path::Path, parts: &[super::shard::Part]) -> R
                 bail!("{}: unexpected row {l:?} (the file is damaged)", at());
             };
             let i = count(i)?;
+            let (ig, iw) = line_of(&specs, i);
+            let j = match lines.last() {
+                Some((last, pts)) if *last == i => pts.len(),
+                _ => 0,
+            };
+            let expected = (
+                ks.get(j).copied().unwrap_or(f64::NAN),
+                ws.get(iw).copied().unwrap_or(f64::NAN),
+            );
+            if ig >= specs.len() || (num(k)?, num(w)?) != expected {
+                bail!(
+                    "{}: point {j} of line {i} is not at (K, W) = ({}, {}) of the grid (the file is damaged)",
+                    at(),
+                    expected.0,
+                    expected.1
+                );
+            }
             let point = LandscapePoint {
                 k: num(k)?,
                 w: num(w)?,

@@ -300,8 +300,19 @@ pub fn find_parts(out: &Path) -> Result<Vec<Part>> {
             continue;
         };
         let path = dir.join(&file_name);
+        if k == 0 || k > n {
+            bail!("{}: there is no part {k} of {n}", path.display());
+        }
         counts.entry(n).or_default().push(path.clone());
-        named.insert(k, (n, path));
+        if let Some((m, other)) = named.insert(k, (n, path.clone()))
+            && m == n
+        {
+            bail!(
+                "{} and {} both claim part {k} of {n}",
+                other.display(),
+                path.display()
+            );
+        }
     }
     if counts.is_empty() {
         bail!(

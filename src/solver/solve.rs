@@ -289,8 +289,6 @@ impl Solver {
         self.workspace = None;
     }
 
-    /// What Newton did so far on this solver's current grid size (runs, runs on a kept
-    /// factorisation alone, factorisations, linear solves).
     /// Stability of a converged solution: the eigenvalues of its constrained
     /// linearisation, followed from the last classification where that is proven safe.
     pub fn stability(&mut self, sol: &Solution) -> Option<super::Stability> {
@@ -306,6 +304,8 @@ impl Solver {
         super::stability_of(&System::new(&op, &sol.params).jacobian(&sol.theta))
     }
 
+    /// What Newton did so far on this solver's current grid size (runs, runs on a kept
+    /// factorisation alone, factorisations, linear solves).
     pub fn newton_counts(&self) -> super::newton::NewtonCounts {
         self.workspace
             .as_ref()

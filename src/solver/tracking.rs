@@ -24,8 +24,8 @@ use faer::{Mat, Par};
 
 /// At most this many eigenvalues (a pair counts two) are followed between decompositions.
 pub const MAX_WATCHED: usize = 8;
-/// A full decomposition at least every this many classifications: a periodic check that
-/// does not rely on the bound.
+/// A full decomposition at least every this many classifications: a refresh of the
+/// reference that does not wait for the bound to run out.
 pub const FULL_EVERY: usize = 100;
 /// The disc radius may use at most this fraction of what the argument allows (the
 /// bound is already an upper bound; this leaves room for rounding).
@@ -62,6 +62,8 @@ struct Reference {
     s: Mat<f64>,
     /// κ₂ of the (column-normalised) eigenvector matrix, 1 % to spare.
     kappa: f64,
+    /// ‖F‖₂ bound for S_ref = U B U⁻¹ + F: the computed decomposition's own error.
+    defect: f64,
     /// The largest disc radius the argument allows: min(smallest |Re λ| of the others,
     /// half their separation from the watched ones).
     limit: f64,
@@ -104,9 +106,10 @@ impl StabilityTracker {
         if reference.s.nrows() != m || reference.since + 1 >= FULL_EVERY {
             return None;
         }
-        let e = norm2_bound(s, Some(&reference.s));
+        let e = norm2_bound(s, Some(&reference.s)) + reference.defect;
         let allowed = MARGIN * reference.limit;
-        if reference.kappa * e > allowed {
+        let too_far = |r: f64| r.is_nan() || r > allowed;
+        if too_far(reference.kappa * e) {
             return None;
         }
         let floor = 64.0 * f64::EPSILON * reference.radius;
@@ -124,7 +127,7 @@ impl StabilityTracker {
         let f = followed?;
         let reference = self.reference.as_mut()?;
         let r = reference.kappa * (e + f.residual);
-        if r > allowed {
+        if too_far(r) {
             return None;
         }
         // each Ritz value continues a watched eigenvalue (within its disc)
@@ -139,7 +142,12 @@ impl StabilityTracker {
         }
         // each one's side of the axis is certain
         let tol = 64.0 * f64::EPSILON * reference.radius;
-        let sure = 2.0 * (tol + reference.kappa * f.residual);
+        // (the Ritz values are eigenvalues of S − R Vᵀ; how far that moves them is judged
+        // by the larger of the reference's and the Ritz vectors' conditioning)
+        let sure = 2.0 * (tol + reference.kappa.max(f.kappa) * f.residual);
+        if sure.is_nan() {
+            return None;
+        }
         if f.ritz.iter().any(|z| z.0.abs() <= sure) {
             return None;
         }
@@ -177,10 +185,15 @@ impl StabilityTracker {
         let Some((set, limit)) = choose_watched(&blocks) else {
             return Some(st);
         };
-        let (normalized, kappa) = match conditioning(&u, &blocks) {
+        let (normalized, kappa, smin) = match conditioning(&u, &blocks) {
             Some(x) => x,
             None => return Some(st),
         };
+        // S_ref = U B U⁻¹ + F with ‖F‖₂ ≤ ‖S U − U B‖_F / σ_min(U): part of every radius
+        let defect = decomposition_defect(&s, &normalized, &blocks) / smin;
+        if !defect.is_finite() {
+            return Some(st);
+        }
         let cols: Vec<usize> = set.iter().flat_map(|&i| blocks[i].columns()).collect();
         let mut basis = Mat::from_fn(m, cols.len(), |r, c| normalized[(r, cols[c])]);
         if !orthonormalize(&mut basis) {
@@ -190,12 +203,14 @@ impl StabilityTracker {
         let rest = (0..blocks.len()).filter(|i| !set.contains(i));
         let (mut others_unstable, mut others_right) = (0, f64::NEG_INFINITY);
         for i in rest {
-            others_unstable += blocks[i].values().len() * usize::from(blocks[i].re > 0.0);
+            let tol = 64.0 * f64::EPSILON * radius;
+            others_unstable += blocks[i].values().len() * usize::from(blocks[i].re > tol);
             others_right = others_right.max(blocks[i].re);
         }
         self.reference = Some(Reference {
             s,
             kappa,
+            defect,
             limit,
             others_unstable,
             others_right,
@@ -215,7 +230,10 @@ impl StabilityTracker {
 struct Block {
     col: usize,
     re: f64,
+    /// |Im λ| (0 for a real eigenvalue).
     im: f64,
+    /// Im λ of the eigenvalue whose vector is columns col + i·(col + 1).
+    im_signed: f64,
 }
 
 impl Block {
@@ -277,6 +295,7 @@ fn blocks_of(re: &[f64], im: &[f64]) -> Vec<Block> {
                 col: j,
                 re: re[j],
                 im: 0.0,
+                im_signed: 0.0,
             });
             j += 1;
         } else {
@@ -284,6 +303,7 @@ fn blocks_of(re: &[f64], im: &[f64]) -> Vec<Block> {
                 col: j,
                 re: re[j],
                 im: im[j].abs(),
+                im_signed: im[j],
             });
             j += 2;
         }
@@ -326,7 +346,7 @@ fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, f64)> {
 
 /// The eigenvector matrix with unit columns (a pair's two columns scaled together) and an
 /// its 2-norm condition number (from the singular values, with 1 % to spare).
-fn conditioning(u: &Mat<f64>, blocks: &[Block]) -> Option<(Mat<f64>, f64)> {
+fn conditioning(u: &Mat<f64>, blocks: &[Block]) -> Option<(Mat<f64>, f64, f64)> {
     let m = u.nrows();
     let mut x = u.clone();
     for b in blocks {
@@ -346,7 +366,31 @@ fn conditioning(u: &Mat<f64>, blocks: &[Block]) -> Option<(Mat<f64>, f64)> {
     // singular values are backward stable; 1 % covers their rounding
     let sv = x.singular_values().ok()?;
     let kappa = 1.01 * sv[0] / sv[m - 1];
-    (kappa.is_finite() && kappa >= 1.0).then_some((x, kappa))
+    (kappa.is_finite() && kappa >= 1.0).then_some((x, kappa, sv[m - 1] / 1.01))
+}
+
+/// ‖S U − U B‖_F for the computed eigenvectors U (unit columns) and the block-diagonal
+/// B of the eigenvalues: how far the computed decomposition is from exact.
+fn decomposition_defect(s: &Mat<f64>, u: &Mat<f64>, blocks: &[Block]) -> f64 {
+    let mut r = s * u;
+    for b in blocks {
+        let c = b.col;
+        if b.im == 0.0 {
+            for i in 0..u.nrows() {
+                r[(i, c)] -= b.re * u[(i, c)];
+            }
+        } else {
+            // S [x y] = [x y] [[a, b], [−b, a]] for the eigenvector x + i y of a + i b
+            // (the pair's imaginary part is stored with the sign of column c's eigenvalue)
+            let (re, im) = (b.re, b.im_signed);
+            for i in 0..u.nrows() {
+                let (x, y) = (u[(i, c)], u[(i, c + 1)]);
+                r[(i, c)] -= re * x - im * y;
+                r[(i, c + 1)] -= im * x + re * y;
+            }
+        }
+    }
+    r.norm_l2()
 }
 
 /// √(‖A − B‖₁ ‖A − B‖∞) ≥ ‖A − B‖₂ (B = 0 when absent).
@@ -420,6 +464,8 @@ struct Followed {
     residual: f64,
     /// The leading block's values (from its own 1 × 1 or 2 × 2 Rayleigh quotient).
     lead: Vec<(f64, f64)>,
+    /// κ₂ of H's eigenvector matrix (unit columns): the Ritz vectors' conditioning.
+    kappa: f64,
 }
 
 /// The watched invariant subspace of `s`, from the last one (`basis`, Ritz values
@@ -541,12 +587,16 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     let residual = (&sv - &v * &hp).norm_l2();
     let q = lead.len();
     let lead = eigenvalues_small(hp.submatrix(0, 0, q, q).to_owned())?;
-    let ritz = eigenvalues_small(hp)?;
+    let (hre, him, hy) = eigen_real(&hp)?;
+    let hblocks = blocks_of(&hre, &him);
+    let ritz: Vec<(f64, f64)> = hblocks.iter().flat_map(|b| b.values()).collect();
+    let (_, kappa, _) = conditioning(&hy, &hblocks)?;
     Some(Followed {
         basis: v,
         ritz,
         residual,
         lead,
+        kappa,
     })
 }
 
