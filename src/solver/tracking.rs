@@ -587,10 +587,16 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     let residual = (&sv - &v * &hp).norm_l2();
     let q = lead.len();
     let lead = eigenvalues_small(hp.submatrix(0, 0, q, q).to_owned())?;
-    let (hre, him, hy) = eigen_real(&hp)?;
-    let hblocks = blocks_of(&hre, &him);
-    let ritz: Vec<(f64, f64)> = hblocks.iter().flat_map(|b| b.values()).collect();
-    let (_, kappa, _) = conditioning(&hy, &hblocks)?;
+    let (ritz, kappa) = match hp.nrows() {
+        1 => (vec![(hp[(0, 0)], 0.0)], 1.0),
+        2 => ritz_2x2(&hp)?,
+        _ => {
+            let (hre, him, hy) = eigen_real(&hp)?;
+            let hblocks = blocks_of(&hre, &him);
+            let (_, kappa, _) = conditioning(&hy, &hblocks)?;
+            (hblocks.iter().flat_map(|b| b.values()).collect(), kappa)
+        }
+    };
     Some(Followed {
         basis: v,
         ritz,
@@ -598,6 +604,47 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
         lead,
         kappa,
     })
+}
+
+/// The eigenvalues of a 2 × 2 matrix and the condition number (2-norm, with 1 % to
+/// spare) of its unit eigenvector matrix — in closed form, as `conditioning` would give
+/// it (a complex pair's real and imaginary parts scaled together).
+fn ritz_2x2(h: &Mat<f64>) -> Option<(Vec<(f64, f64)>, f64)> {
+    let (a, b, c, d) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
+    let values = eigenvalues_small(h.clone())?;
+    // an eigenvector of λ: (b, λ − a) or (λ − d, c), whichever is longer
+    let vector = |re: f64, im: f64| -> [f64; 4] {
+        let first = [b, re - a, 0.0, im];
+        let second = [re - d, c, im, 0.0];
+        let norm = |v: &[f64; 4]| v.iter().map(|x| x * x).sum::<f64>();
+        if norm(&first) >= norm(&second) {
+            first
+        } else {
+            second
+        }
+    };
+    // columns of the real 2 × 2 matrix X whose condition is wanted
+    let cols: [[f64; 2]; 2] = if values[0].1 == 0.0 {
+        let unit = |v: [f64; 4]| {
+            let n = v[0].hypot(v[1]);
+            [v[0] / n, v[1] / n]
+        };
+        [
+            unit(vector(values[0].0, 0.0)),
+            unit(vector(values[1].0, 0.0)),
+        ]
+    } else {
+        let v = vector(values[0].0, values[0].1);
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        [[v[0] / n, v[1] / n], [v[2] / n, v[3] / n]]
+    };
+    let (p, q, r, s) = (cols[0][0], cols[1][0], cols[0][1], cols[1][1]);
+    let f = p * p + q * q + r * r + s * s;
+    let det = (p * s - q * r).abs();
+    let root = (f * f - 4.0 * det * det).max(0.0).sqrt();
+    let big = ((f + root) / 2.0).sqrt();
+    let kappa = 1.01 * big * big / det;
+    (kappa.is_finite() && kappa >= 1.0).then_some((values, kappa))
 }
 
 /// Eigenvalues of a small matrix (closed form up to 2 × 2).
@@ -619,6 +666,46 @@ fn eigenvalues_small(h: Mat<f64>) -> Option<Vec<(f64, f64)>> {
         _ => {
             let (re, im, _) = eigen_real(&h)?;
             Some(re.into_iter().zip(im).collect())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closed_form_2x2_agrees_with_the_general_path() {
+        let cases = [
+            [1.0, 2.0, 0.5, -3.0],
+            [-4.0, 0.1, 0.2, -4.5],
+            [0.3, -7.0, 2.0, 0.1],
+            [-1.0, 5.0, -0.2, -1.3],
+            [2.0, 1e-3, 0.0, 1.0],
+        ];
+        for [a, b, c, d] in cases {
+            let h = Mat::from_fn(2, 2, |r, col| [[a, b], [c, d]][r][col]);
+            let (values, kappa) = ritz_2x2(&h).unwrap();
+            let (re, im, y) = eigen_real(&h).unwrap();
+            let blocks = blocks_of(&re, &im);
+            let mut general: Vec<(f64, f64)> = blocks.iter().flat_map(|b| b.values()).collect();
+            let mut closed = values.clone();
+            let key = |z: &(f64, f64)| (z.0, z.1);
+            general.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+            closed.sort_by(|x, y| key(x).partial_cmp(&key(y)).unwrap());
+            for (g, c) in general.iter().zip(&closed) {
+                assert!(
+                    (g.0 - c.0).abs() < 1e-12 && (g.1 - c.1).abs() < 1e-12,
+                    "{g:?} {c:?}"
+                );
+            }
+            if im.iter().all(|&v| v == 0.0) {
+                // real eigenvectors are unique up to sign: the condition numbers agree
+                let (_, k, _) = conditioning(&y, &blocks).unwrap();
+                assert!((k - kappa).abs() < 1e-9 * k, "{k} vs {kappa}");
+            } else {
+                assert!(kappa >= 1.0 && kappa.is_finite());
+            }
         }
     }
 }
