@@ -500,6 +500,17 @@ fn sharded_phase_parts_merge_into_the_unsharded_bytes() {
         e.contains("merged.csv.part-2-of-3") && e.contains("holds part 1 of 3"),
         "{e}"
     );
+    // a line moved to another grid index is named
+    let text = String::from_utf8(two.clone()).unwrap();
+    let row = text.lines().find(|l| l.starts_with("L\t")).unwrap();
+    let index: usize = row.split('\t').nth(1).unwrap().parse().unwrap();
+    let moved = row.replacen(&format!("L\t{index}\t"), &format!("L\t{}\t", index + 3), 1);
+    std::fs::write(part(2), text.replacen(row, &moved, 1)).unwrap();
+    let e = merge_err();
+    assert!(
+        e.contains("merged.csv.part-2-of-3") && e.contains("is not at"),
+        "{e}"
+    );
     // a part cut short is named
     std::fs::write(part(2), &two[..two.len() - 20]).unwrap();
     let e = merge_err();

@@ -237,6 +237,25 @@ pub fn merge_phase(out: &Path, parts: &[Part]) -> Result<(PhaseSpec, Vec<LineRes
         .iter()
         .map(|p| phase_lines(p).map(|l| (p.file.clone(), l)))
         .collect::<Result<Vec<_>>>()?;
+    // every line where the grid puts it (its fixed values round-trip exactly)
+    let fixed = spec.fixed_values();
+    if fixed.len() != first.total {
+        bail!(
+            "{}: the line count does not fit the spec",
+            first.file.display()
+        );
+    }
+    for (file, list) in &lines {
+        for (i, l) in list {
+            if fixed.get(*i).is_some_and(|f| *f != l.fixed) {
+                bail!(
+                    "{}: line {i} is not at {:?} of the grid (the file is damaged)",
+                    file.display(),
+                    fixed[*i]
+                );
+            }
+        }
+    }
     Ok((spec, assemble(out, first.total, lines)?))
 }
 

@@ -167,6 +167,18 @@ impl PhaseSpec {
         out
     }
 
+    /// The fixed values of every line, in grid order (what `lines` pairs with each path).
+    pub fn fixed_values(&self) -> Vec<[f64; 2]> {
+        let (outer, inner) = match self.along {
+            Along::G => (self.w.values(), self.gain.values()),
+            Along::Gain => (self.g.values(), self.w.values()),
+        };
+        outer
+            .iter()
+            .flat_map(|&a| inner.iter().map(move |&b| [a, b]))
+            .collect()
+    }
+
     pub fn line_count(&self) -> usize {
         match self.along {
             Along::G => self.w.count * self.gain.count,
