@@ -427,6 +427,13 @@ fn sweep_png_draws_the_branch_in_the_window_colours() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `elastica merge OUT` that must fail (exit 2); its message.
+fn merge_error(out: &Path) -> String {
+    let run = Command::new(BIN).arg("merge").arg(out).output().unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    String::from_utf8_lossy(&run.stderr).into_owned()
+}
+
 #[test]
 fn sharded_phase_parts_merge_into_the_unsharded_bytes() {
     let dir = temp("shard");
@@ -476,15 +483,7 @@ fn sharded_phase_parts_merge_into_the_unsharded_bytes() {
             .count(),
         2 + 15
     );
-    let merge_err = || {
-        let out = Command::new(BIN)
-            .arg("merge")
-            .arg(&merged)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        String::from_utf8_lossy(&out.stderr).into_owned()
-    };
+    let merge_err = || merge_error(&merged);
     // a missing part is named
     let two = std::fs::read(part(2)).unwrap();
     std::fs::remove_file(part(2)).unwrap();
@@ -596,15 +595,7 @@ fn sharded_landscape_parts_merge_into_the_unsharded_bytes() {
     // the merge refined W* itself: the fit has interior minima for both G
     let fit = std::fs::read_to_string(merged.join("fit.json")).unwrap();
     assert_eq!(fit.matches("\"zeta\"").count(), 2, "{fit}");
-    let merge_err = || {
-        let out = Command::new(BIN)
-            .arg("merge")
-            .arg(&merged)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        String::from_utf8_lossy(&out.stderr).into_owned()
-    };
+    let merge_err = || merge_error(&merged);
     let two = std::fs::read(part(2)).unwrap();
     std::fs::remove_file(part(2)).unwrap();
     let e = merge_err();

@@ -279,10 +279,7 @@ pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
     let w = specs[0].w;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let bar = ProgressBar::new((specs.len() * w.count) as u64).with_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} widths {elapsed} (eta {eta})")
-            .expect("valid template"),
-    );
+    let bar = width_bar(specs.len() * w.count);
     let mut results = Vec::new();
     for spec in &specs {
         let l = crate::morph::landscape(&morpher, spec, &|_, _| bar.inc(1), None)?;
@@ -290,6 +287,14 @@ pub fn run_landscape(args: &LandscapeArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     write_outputs(args, &morpher, &results)
+}
+
+/// The progress bar over `len` width lines.
+fn width_bar(len: usize) -> ProgressBar {
+    ProgressBar::new(len as u64).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} widths {elapsed} (eta {eta})")
+            .expect("valid template"),
+    )
 }
 
 /// Grid line `i` of a run: landscape i / (width count), width i % (width count).
@@ -308,10 +313,7 @@ fn run_shard(
     use rayon::prelude::*;
     let total = specs.len() * specs[0].w.count;
     let mine: Vec<usize> = (0..total).filter(|&i| shard.owns(i)).collect();
-    let bar = ProgressBar::new(mine.len() as u64).with_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} widths {elapsed} (eta {eta})")
-            .expect("valid template"),
-    );
+    let bar = width_bar(mine.len());
     let lines: Vec<(usize, Vec<LandscapePoint>)> = mine
         .par_iter()
         .map(|&i| {
@@ -374,15 +376,9 @@ pub fn merge_landscape(out: &std::path::Path, parts: &[super::shard::Part]) -> R
         let mut lines: Vec<(usize, Vec<LandscapePoint>)> = Vec::new();
         for (row, l) in &part.rows {
             let at = || part.at(*row);
+            let num = |s: &str| part.num(*row, s);
+            let count = |s: &str| part.count(*row, s);
             let f: Vec<&str> = l.split('\t').collect();
-            let num = |s: &str| {
-                s.parse::<f64>()
-                    .with_context(|| format!("{}: bad number {s:?}", at()))
-            };
-            let count = |s: &str| {
-                s.parse::<usize>()
-                    .with_context(|| format!("{}: bad count {s:?}", at()))
-            };
             let flag = |s: &str| match s {
                 "0" => Ok(false),
                 "1" => Ok(true),

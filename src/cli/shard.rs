@@ -119,6 +119,18 @@ impl Part {
     pub fn at(&self, row: usize) -> String {
         format!("{}:{}", self.file.display(), row + 1)
     }
+
+    /// A number in row `row` (shortest round-trip form, NaN and inf included).
+    pub fn num(&self, row: usize, s: &str) -> Result<f64> {
+        s.parse()
+            .with_context(|| format!("{}: bad number {s:?}", self.at(row)))
+    }
+
+    /// A count or index in row `row`.
+    pub fn count(&self, row: usize, s: &str) -> Result<usize> {
+        s.parse()
+            .with_context(|| format!("{}: bad count {s:?}", self.at(row)))
+    }
 }
 
 fn read_part(file: &Path) -> Result<Part> {
@@ -164,15 +176,9 @@ fn phase_lines(part: &Part) -> Result<Vec<(usize, LineResult)>> {
     let mut pending = 0usize;
     for (row, l) in &part.rows {
         let at = || part.at(*row);
+        let num = |s: &str| part.num(*row, s);
+        let count = |s: &str| part.count(*row, s);
         let f: Vec<&str> = l.split('\t').collect();
-        let num = |s: &str| {
-            s.parse::<f64>()
-                .with_context(|| format!("{}: bad number {s:?}", at()))
-        };
-        let count = |s: &str| {
-            s.parse::<usize>()
-                .with_context(|| format!("{}: bad count {s:?}", at()))
-        };
         match f.as_slice() {
             ["L", i, f0, f1, points, failed, transitions, error] if pending == 0 => {
                 let error = match *error {

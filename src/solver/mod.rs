@@ -25,4 +25,4 @@ pub use operator::Operator;
 pub use solution::{ContactReport, ShapePoint, Solution, Summary};
 pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, CONTACT_N_TOL, Solver};
 pub use stability::{Stability, spectrum_of, stability_of};
-pub use tracking::{FULL_EVERY, MAX_WATCHED, StabilityTracker, TrackingCounts};
+pub use tracking::{FULL_EVERY, StabilityTracker, TrackingCounts};

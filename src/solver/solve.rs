@@ -292,16 +292,20 @@ impl Solver {
     /// Stability of a converged solution: the eigenvalues of its constrained
     /// linearisation, followed from the last classification where that is proven safe.
     pub fn stability(&mut self, sol: &Solution) -> Option<super::Stability> {
-        let op = self.operator(sol.n, &sol.params);
-        let j = System::new(&op, &sol.params).jacobian(&sol.theta);
+        let j = self.jacobian_of(sol);
         self.tracker.classify(&j)
     }
 
     /// Stability of a state unrelated to the last one classified (a full decomposition,
     /// without the tracker's reference work).
     pub fn stability_alone(&mut self, sol: &Solution) -> Option<super::Stability> {
+        super::stability_of(&self.jacobian_of(sol))
+    }
+
+    /// The full Jacobian (boundary rows included) of a solution, on its own grid.
+    fn jacobian_of(&mut self, sol: &Solution) -> faer::Mat<f64> {
         let op = self.operator(sol.n, &sol.params);
-        super::stability_of(&System::new(&op, &sol.params).jacobian(&sol.theta))
+        System::new(&op, &sol.params).jacobian(&sol.theta)
     }
 
     /// What Newton did so far on this solver's current grid size (runs, runs on a kept

@@ -35,11 +35,16 @@ pub fn spectrum_of(j: &Mat<f64>) -> Option<Vec<(f64, f64)>> {
 /// The count and the leading real part of a spectrum, with the count's tolerance
 /// (64 ε times the spectral radius) — shared by the full and the tracked classification.
 pub(crate) fn summarize(eig: &[(f64, f64)], radius: f64) -> Stability {
-    let tol = 64.0 * f64::EPSILON * radius;
+    let tol = count_tol(radius);
     Stability {
         unstable: eig.iter().filter(|z| z.0 > tol).count(),
         leading: eig.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max),
     }
+}
+
+/// Real parts above 64 ε times the spectral radius count as unstable.
+pub(crate) fn count_tol(radius: f64) -> f64 {
+    64.0 * f64::EPSILON * radius
 }
 
 /// The interior operator S = J_II − J_IB J_BB⁻¹ J_BI ((n−2)×(n−2)) of a Jacobian whose

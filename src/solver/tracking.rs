@@ -16,7 +16,7 @@
 //! allows. A full decomposition also comes at least every `FULL_EVERY` points.
 
 use super::dense::Lu;
-use super::stability::{Stability, constrained, summarize};
+use super::stability::{Stability, constrained, count_tol, summarize};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -83,11 +83,6 @@ struct Reference {
 }
 
 impl StabilityTracker {
-    /// Forgets the reference: the next classification decomposes in full.
-    pub fn reset(&mut self) {
-        self.reference = None;
-    }
-
     /// Stability of the equilibrium whose full Jacobian (boundary rows first and last) is
     /// `j`; `None` when the eigen solver fails or the constraints are degenerate.
     pub fn classify(&mut self, j: &Mat<f64>) -> Option<Stability> {
@@ -112,7 +107,8 @@ impl StabilityTracker {
         if too_far(reference.kappa * e) {
             return None;
         }
-        let floor = 64.0 * f64::EPSILON * reference.radius;
+        // the count's tolerance is also the rounding floor of an exact invariant subspace
+        let floor = count_tol(reference.radius);
         let tols = Tolerances {
             // the subspace's residual only widens the discs: a small part of the room left
             subspace: (1e-3 * (allowed / reference.kappa - e)).max(floor),
@@ -141,10 +137,9 @@ impl StabilityTracker {
             return None;
         }
         // each one's side of the axis is certain
-        let tol = 64.0 * f64::EPSILON * reference.radius;
         // (the Ritz values are eigenvalues of S − R Vᵀ; how far that moves them is judged
         // by the larger of the reference's and the Ritz vectors' conditioning)
-        let sure = 2.0 * (tol + reference.kappa.max(f.kappa) * f.residual);
+        let sure = 2.0 * (floor + reference.kappa.max(f.kappa) * f.residual);
         if sure.is_nan() {
             return None;
         }
@@ -162,9 +157,8 @@ impl StabilityTracker {
         {
             return None;
         }
-        let tol_count = 64.0 * f64::EPSILON * reference.radius;
         let st = Stability {
-            unstable: reference.others_unstable + f.ritz.iter().filter(|z| z.0 > tol_count).count(),
+            unstable: reference.others_unstable + summarize(&f.ritz, reference.radius).unstable,
             leading,
         };
         reference.basis = f.basis;
@@ -202,8 +196,8 @@ impl StabilityTracker {
         let watched: Vec<(f64, f64)> = set.iter().flat_map(|&i| blocks[i].values()).collect();
         let rest = (0..blocks.len()).filter(|i| !set.contains(i));
         let (mut others_unstable, mut others_right) = (0, f64::NEG_INFINITY);
+        let tol = count_tol(radius);
         for i in rest {
-            let tol = 64.0 * f64::EPSILON * radius;
             others_unstable += blocks[i].values().len() * usize::from(blocks[i].re > tol);
             others_right = others_right.max(blocks[i].re);
         }
@@ -344,8 +338,9 @@ fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, f64)> {
     options.into_iter().find(|o| o.1 >= 0.5 * best && o.1 > 0.0)
 }
 
-/// The eigenvector matrix with unit columns (a pair's two columns scaled together) and an
-/// its 2-norm condition number (from the singular values, with 1 % to spare).
+/// The eigenvector matrix with unit columns (a pair's two columns scaled together), its
+/// 2-norm condition number (from the singular values, with 1 % to spare) and its
+/// smallest singular value (1 % to spare the other way).
 fn conditioning(u: &Mat<f64>, blocks: &[Block]) -> Option<(Mat<f64>, f64, f64)> {
     let m = u.nrows();
     let mut x = u.clone();
@@ -534,13 +529,10 @@ fn follow(
 
 /// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ of `f.basis`.
 fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
-    let (m, q) = (s.nrows(), f.lead.len());
-    let v1 = f.basis.subcols(0, q);
+    let v1 = f.basis.subcols(0, f.lead.len());
     let sv1 = s * v1;
     let h11 = v1.transpose() * &sv1;
-    let r = &sv1 - v1 * &h11;
-    let _ = m;
-    r.norm_l2()
+    (&sv1 - v1 * &h11).norm_l2()
 }
 
 /// Rayleigh–Ritz on the Krylov space: the Ritz values nearest `last` (as many, conjugate
