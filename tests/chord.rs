@@ -148,12 +148,15 @@ fn across_a_fold_the_kept_factorisation_does_not_lend_its_sign() {
         &mut |_, _| {},
     )
     .unwrap();
-    let i = (1..b.points.len())
-        .find(|&i| !b.points[i - 1].is_unstable() && b.points[i].is_unstable())
+    // the located fold itself is left out: its Jacobian is singular to rounding, and
+    // plain Newton from there takes a step of order one and converges only linearly
+    let off_fold: Vec<usize> = (0..b.points.len()).filter(|&i| !b.points[i].fold).collect();
+    let k = (1..off_fold.len())
+        .find(|&k| !b.points[off_fold[k - 1]].is_unstable() && b.points[off_fold[k]].is_unstable())
         .expect("the branch turns unstable at its fold");
     let (stable, unstable) = (
-        b.solutions[i - 1].clone().unwrap(),
-        b.solutions[i].clone().unwrap(),
+        b.solutions[off_fold[k - 1]].clone().unwrap(),
+        b.solutions[off_fold[k]].clone().unwrap(),
     );
     let mut plain = Solver::new(Resolution::Fixed(64));
     plain.newton.chord = false;

@@ -106,7 +106,7 @@ fn the_contact_jacobian_is_the_derivative_of_the_residual() {
     let theta: Vec<f64> = sol
         .theta
         .iter()
-        .zip(&sol.s)
+        .zip(sol.s())
         .map(|(t, s)| t - 0.002 * s * s)
         .collect();
     assert!(system.touch(&theta).is_some_and(|t| t.active()));

@@ -29,7 +29,7 @@ fn equilibrium(p: &Params, n: usize) -> elastica::Solution {
 fn kicked(eq: &elastica::Solution, eps: f64) -> Vec<f64> {
     eq.theta
         .iter()
-        .zip(&eq.s)
+        .zip(eq.s())
         .map(|(t, s)| t + eps * s * s)
         .collect()
 }

@@ -136,7 +136,7 @@ fn linear_figures_hold_the_series_numbers() {
     let (mut worst, mut size) = (0.0f64, 0.0f64);
     for i in 0..=100 {
         let s = i as f64 / 100.0;
-        let t = elastica::spectral::lobatto_interpolate(&small.s, &small.theta, s);
+        let t = elastica::spectral::lobatto_interpolate(small.s(), &small.theta, s);
         worst = worst.max((t - lin.theta(s)).abs());
         size = size.max(t.abs());
     }
@@ -151,7 +151,7 @@ fn linear_figures_hold_the_series_numbers() {
     }
     let sol = reach(Params::kernel(0.5, 0.01, 0.2, 0.0).without_contact());
     for [s, t] in three(nonlinear) {
-        let theta = elastica::spectral::lobatto_interpolate(&sol.s, &sol.theta, s);
+        let theta = elastica::spectral::lobatto_interpolate(sol.s(), &sol.theta, s);
         assert!((theta / 0.5 - t).abs() < 1e-8);
     }
     let f = build("fig1de", &stated()).unwrap();

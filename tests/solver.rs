@@ -81,7 +81,7 @@ fn local_regime_collapses_onto_g_eff() {
     assert!((a.tip_y - b.tip_y).abs() < 1e-12);
     assert!((a.tip_x - b.tip_x).abs() < 1e-12);
     // the actuation moment of local feedback is A κ
-    for (m, k) in a.moment.iter().zip(&a.kappa) {
+    for (m, k) in a.moment().iter().zip(a.kappa()) {
         assert!((m - k).abs() < 1e-12);
     }
 }
@@ -101,7 +101,7 @@ fn agrees_with_shooting_in_local_and_global_regimes() {
         let global = solve(Params::global(g, alpha).without_contact(), Resolution::Auto);
         agrees_with_shooting(&global, g, alpha);
         let n = global.n;
-        assert!((global.kappa[n] - alpha).abs() < 1e-10);
+        assert!((global.kappa()[n] - alpha).abs() < 1e-10);
     }
 }
 
@@ -117,14 +117,14 @@ fn identity_mixed_widths_exchanged_give_the_same_matrices() {
     assert_eq!(s.params.regime(), Regime::Mixed);
     assert!((s.kappa0 - a.kappa0).abs() < 1e-12);
     assert!((s.tip_y - a.tip_y).abs() < 1e-12);
-    for (x, y) in s.moment.iter().zip(&a.moment) {
+    for (x, y) in s.moment().iter().zip(a.moment()) {
         assert!((x - y).abs() < 1e-12);
     }
     // …but what is sensed differs: K θ' with nonlocal sensing, θ' itself with local sensing.
     let gap = s
-        .sensing
+        .sensing()
         .iter()
-        .zip(&a.sensing)
+        .zip(a.sensing())
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     assert!(gap > 1e-2, "{gap}");
@@ -326,7 +326,7 @@ fn global_with_zero_alpha_agrees_with_shooting() {
     for g in [2.0, 15.0, 40.0] {
         let glob = solve(Params::global(g, 0.0).without_contact(), Resolution::Auto);
         agrees_with_shooting(&glob, g, 0.0);
-        assert!(glob.kappa[glob.n].abs() < 1e-10);
+        assert!(glob.kappa()[glob.n].abs() < 1e-10);
     }
 }
 
@@ -386,8 +386,8 @@ fn tip_conditions_coincide_locally_and_differ_nonlocally() {
     );
     // each satisfies its own tip condition
     let tip = d.n;
-    assert!((d.kappa[tip] + d.moment[tip]).abs() < 1e-10);
-    assert!(c.kappa[tip].abs() < 1e-10);
+    assert!((d.kappa()[tip] + d.moment()[tip]).abs() < 1e-10);
+    assert!(c.kappa()[tip].abs() < 1e-10);
 }
 
 #[test]
@@ -525,11 +525,11 @@ fn shape_is_arclength_parametrised_and_interpolates() {
         .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
         .sum();
     assert!((length - 1.0).abs() < 1e-6, "{length}");
-    for (i, &s) in sol.s.iter().enumerate() {
+    for (i, &s) in sol.s().iter().enumerate() {
         let p = sol.eval(s);
-        assert!((p.y - sol.y[i]).abs() < 1e-14 && (p.theta - sol.theta[i]).abs() < 1e-14);
+        assert!((p.y - sol.y()[i]).abs() < 1e-14 && (p.theta - sol.theta[i]).abs() < 1e-14);
     }
-    assert_eq!(sol.y[0], 0.0);
+    assert_eq!(sol.y()[0], 0.0);
     assert!(sol.theta[0].abs() < 1e-20, "{}", sol.theta[0]);
     // ỹ(1) is ∫ sin θ: compare with Simpson on the interpolant
     let m = 2000;

@@ -17,7 +17,8 @@ pub struct BenchArgs {
     /// Repeats per case (the median is printed).
     #[arg(long, default_value_t = 21)]
     pub repeats: usize,
-    /// Run only the cases whose name contains this.
+    /// Run only the cases whose name contains this (only the case of exactly this name
+    /// when there is one).
     #[arg(long)]
     pub only: Option<String>,
 }
@@ -137,7 +138,13 @@ fn timed_with(
 }
 
 fn wanted(args: &BenchArgs, name: &str) -> bool {
-    args.only.as_ref().is_none_or(|o| name.contains(o.as_str()))
+    args.only.as_ref().is_none_or(|o| {
+        if case_names().iter().any(|c| c == o) {
+            name == o
+        } else {
+            name.contains(o.as_str())
+        }
+    })
 }
 
 /// Request→answer latency of the explorer's worker for a drag of 120 slider positions

@@ -206,7 +206,7 @@ fn regrid_node(
     let nodes = solver.grid(sol.n).nodes().to_vec();
     let b: Vec<f64> = nodes
         .iter()
-        .map(|&s| crate::spectral::lobatto_interpolate(&node.sol.s, &node.t_theta, s))
+        .map(|&s| crate::spectral::lobatto_interpolate(node.sol.s(), &node.t_theta, s))
         .collect();
     match tangent_at(solver, base, param, node.lambda, sol, &b, node.t_lambda) {
         Some(mut moved) => {
@@ -238,7 +238,7 @@ fn record(
 
 /// cos of the angle between the unit tangents of two nodes.
 fn turn_cosine(a: &Node, b: &Node) -> f64 {
-    dot_w(&a.sol.weights, &a.t_theta, &b.t_theta) + a.t_lambda * b.t_lambda
+    dot_w(a.sol.weights(), &a.t_theta, &b.t_theta) + a.t_lambda * b.t_lambda
 }
 
 fn dot_w(w: &[f64], a: &[f64], b: &[f64]) -> f64 {
@@ -277,7 +277,7 @@ fn tangent_at(
     b_theta: &[f64],
     b_lambda: f64,
 ) -> Option<Node> {
-    let w = sol.weights.clone();
+    let w = sol.weights().to_vec();
     let (m, _) = bordered(
         solver,
         &param.set(base, lambda),
@@ -324,7 +324,7 @@ fn step(
     node: &Node,
     ds: f64,
 ) -> Option<(Node, usize)> {
-    let w = node.sol.weights.clone();
+    let w = node.sol.weights().to_vec();
     let theta_p: Vec<f64> = node
         .sol
         .theta

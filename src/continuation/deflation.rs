@@ -110,7 +110,7 @@ fn starting_shapes(s: &[f64]) -> Vec<Vec<f64>> {
 }
 
 fn distance(sol: &Solution, theta: &[f64]) -> f64 {
-    sol.weights
+    sol.weights()
         .iter()
         .zip(&sol.theta)
         .zip(theta)

@@ -50,7 +50,7 @@ pub fn stability_at(solver: &mut Solver, sol: &Solution) -> Option<Stability> {
 pub(crate) fn weighted_norm(like: &Solution, a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
-        .zip(&like.weights)
+        .zip(like.weights())
         .map(|((x, y), w)| w * (x - y) * (x - y))
         .sum::<f64>()
         .sqrt()

@@ -333,15 +333,13 @@ pub fn sample(
     rate: &[f64],
 ) -> Sample {
     let grid = &op.grid;
-    let n = theta.len() - 1;
-    let kappa = grid.derivative(theta);
-    let cos: Vec<f64> = theta.iter().map(|&v| libm::cos(v)).collect();
-    let sin: Vec<f64> = theta.iter().map(|&v| libm::sin(v)).collect();
+    // the same arithmetic as a Solution's, so a state at rest reads as its equilibrium
+    let (kappa0, tip_x, tip_y) = crate::solver::end_values(grid, theta);
     Sample {
         t,
-        kappa0: kappa[0],
-        tip_y: grid.cumulative(&sin)[n],
-        tip_x: grid.cumulative(&cos)[n],
+        kappa0,
+        tip_y,
+        tip_x,
         energy: super::energy(op, p, theta),
         residual: l2_norm(grid, rate),
         tail: crate::spectral::tail_size(&grid.coefficients(theta)),

@@ -143,7 +143,7 @@ fn theta_samples(p: &Params) -> Result<Vec<[f64; 2]>> {
     let (sol, _) = Solver::new(Resolution::Auto).reach(p)?;
     Ok(samples()
         .iter()
-        .map(|&x| [x, lobatto_interpolate(&sol.s, &sol.theta, x)])
+        .map(|&x| [x, lobatto_interpolate(sol.s(), &sol.theta, x)])
         .collect())
 }
 

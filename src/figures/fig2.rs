@@ -114,8 +114,8 @@ pub fn fig2b(opts: &FigureOptions) -> Result<Figure> {
         let pts = (0..=200)
             .map(|j| {
                 let s = j as f64 / 200.0;
-                let at = |v: &[f64]| crate::spectral::lobatto_interpolate(&sol.s, v, s);
-                [at(&sol.x), at(&sol.y)]
+                let at = |v: &[f64]| crate::spectral::lobatto_interpolate(sol.s(), v, s);
+                [at(sol.x()), at(sol.y())]
             })
             .collect();
         shapes.add(

@@ -152,7 +152,7 @@ pub fn replay(
                 .grid
                 .nodes()
                 .iter()
-                .map(|&t| crate::spectral::lobatto_interpolate(&s.s, &s.theta, t))
+                .map(|&t| crate::spectral::lobatto_interpolate(s.s(), &s.theta, t))
                 .collect();
             rho(&on_grid, &mut lu)
         });

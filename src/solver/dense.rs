@@ -1,8 +1,9 @@
 //! Dense LU through faer, sequential and with reusable storage: the solver's systems are
 //! small (N ≤ 2048), where threads cost more than they save.
 
+use crate::spectral::kernels::lu_solve;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::linalg::lu::partial_pivoting::factor;
 use faer::{Mat, MatRef, Par};
 
 /// An LU factorisation P A = L U kept in place, with the sign of det A.
@@ -12,6 +13,8 @@ pub struct Lu {
     perm_inv: Vec<usize>,
     transpositions: usize,
     buf: MemBuffer,
+    /// The permuted right-hand side during a solve.
+    scratch: Vec<f64>,
 }
 
 impl std::fmt::Debug for Lu {
@@ -26,14 +29,14 @@ impl Lu {
         let n = a.nrows();
         let mut lu = Mat::zeros(n, n);
         lu.copy_from(a);
-        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
-            .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default());
         let mut this = Self {
             lu,
             perm: vec![0; n],
             perm_inv: vec![0; n],
             transpositions: 0,
             buf: MemBuffer::new(req),
+            scratch: Vec::with_capacity(n),
         };
         this.factor();
         this
@@ -42,14 +45,14 @@ impl Lu {
     /// Factors `a` (consumed, reused as storage).
     pub fn from_owned(a: Mat<f64>) -> Self {
         let n = a.nrows();
-        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
-            .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default());
         let mut this = Self {
             lu: a,
             perm: vec![0; n],
             perm_inv: vec![0; n],
             transpositions: 0,
             buf: MemBuffer::new(req),
+            scratch: Vec::with_capacity(n),
         };
         this.factor();
         this
@@ -89,17 +92,15 @@ impl Lu {
         self.solve_with(b, true);
     }
 
+    /// The two triangular solves (`spectral::kernels::lu_solve`).
     fn solve_with(&mut self, b: &mut [f64], transpose: bool) {
-        let n = b.len();
-        let stack = MemStack::new(&mut self.buf);
-        let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
-        let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
-        let (l, u) = (self.lu.as_ref(), self.lu.as_ref());
-        if transpose {
-            solve::solve_transpose_in_place(l, u, perm, rhs, Par::Seq, stack);
-        } else {
-            solve::solve_in_place(l, u, perm, rhs, Par::Seq, stack);
-        }
+        assert_eq!(
+            b.len(),
+            self.lu.nrows(),
+            "right-hand side of the wrong length"
+        );
+        self.scratch.resize(b.len(), 0.0);
+        lu_solve(&self.lu, &self.perm, b, &mut self.scratch, transpose);
     }
 
     /// An estimate of ‖A⁻¹‖∞ (largest absolute row sum) from a few solves with A and
@@ -223,6 +224,36 @@ mod tests {
         lu.solve_transpose_in_place(&mut c);
         for v in c {
             assert!((v - 1.0).abs() < 1e-14);
+        }
+    }
+
+    /// A x − b and Aᵀ x − b for the hand-written triangular solves, on pivoting-heavy
+    /// matrices of several sizes (odd ones leave remainders in the dot products).
+    #[test]
+    fn triangular_solves_leave_rounding_residuals() {
+        for n in [1, 2, 5, 65, 130] {
+            let a = Mat::from_fn(n, n, |i, j| {
+                let v = ((i * 37 + j * 11 + 3) % 23) as f64 / 23.0 - 0.5;
+                if i == (j + 1) % n { v + 2.0 } else { v }
+            });
+            let mut lu = Lu::new(a.as_ref());
+            assert!(!lu.is_singular());
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 0.1).collect();
+            for transpose in [false, true] {
+                let mut x = b.clone();
+                lu.solve_with(&mut x, transpose);
+                let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    let ax: f64 = (0..n)
+                        .map(|j| if transpose { a[(j, i)] } else { a[(i, j)] } * x[j])
+                        .sum();
+                    assert!(
+                        (ax - b[i]).abs() < 1e-12 * scale * n as f64,
+                        "n = {n}, transpose = {transpose}, row {i}: {ax} against {}",
+                        b[i]
+                    );
+                }
+            }
         }
     }
 

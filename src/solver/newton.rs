@@ -323,13 +323,12 @@ impl<'a> System<'a> {
             x[n] = 0.0;
             let y: Vec<f64> = (0..=n)
                 .map(|j| {
-                    let col = f.col_as_slice(j);
                     let tip = if moment_tip {
                         self.op.moment[(n, j)] * w_tip
                     } else {
                         0.0
                     };
-                    col.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>() + tip
+                    crate::spectral::kernels::dot(f.col_as_slice(j), x) + tip
                 })
                 .collect();
             x.copy_from_slice(&y);

@@ -159,10 +159,34 @@ impl Operator {
         {
             return l.clone();
         }
-        let mut l = self.grid.d2().clone();
-        if a != 0.0 {
-            l += faer::Scale(a) * &self.feedback;
+        let d2 = self.grid.d2();
+        let fill = |l: &mut Mat<f64>| {
+            for j in 0..l.ncols() {
+                let (col, base, f) = (
+                    l.col_as_slice_mut(j),
+                    d2.col_as_slice(j),
+                    self.feedback.col_as_slice(j),
+                );
+                if a == 0.0 {
+                    col.copy_from_slice(base);
+                } else {
+                    for ((c, &b), &v) in col.iter_mut().zip(base).zip(f) {
+                        *c = b + a * v;
+                    }
+                }
+            }
+        };
+        // a sweep in A asks for a new gain at every point: refill the last matrix in
+        // place when no system holds it any more
+        if let Some((bits, l)) = last.as_mut()
+            && let Some(m) = Arc::get_mut(l)
+        {
+            fill(m);
+            *bits = a.to_bits();
+            return l.clone();
         }
+        let mut l = Mat::zeros(d2.nrows(), d2.ncols());
+        fill(&mut l);
         let l = Arc::new(l);
         *last = Some((a.to_bits(), l.clone()));
         l

@@ -4,26 +4,21 @@
 use super::contact::{ContactModel, PENETRATION_TOL, Touch, Zone, samples_for};
 use super::operator::Operator;
 use crate::model::{Params, Regime};
-use crate::spectral::{lobatto_interpolate, mat_vec, tail_size};
+use crate::spectral::kernels::dot;
+use crate::spectral::{Grid, lobatto_interpolate, mat_vec, tail_size};
 use serde::Serialize;
+use std::sync::{Arc, OnceLock};
 
 /// One equilibrium on a Chebyshev grid of degree `n`.
+///
+/// What continuation reads at every point (θ, κ0, the tip, the resolution test, the
+/// contact) is computed when the solution is made; the profiles along the rod (κ, x, y,
+/// the sensed curvature and the moment) on first use, from the same θ, and kept.
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub params: Params,
     pub n: usize,
-    /// Nodes s_j, clamp first.
-    pub s: Vec<f64>,
-    /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
-    pub weights: Vec<f64>,
     pub theta: Vec<f64>,
-    pub kappa: Vec<f64>,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    /// Sensed curvature S = K_s θ'.
-    pub sensing: Vec<f64>,
-    /// Actuation moment m_a = A K_a K_s θ'.
-    pub moment: Vec<f64>,
     pub kappa0: f64,
     pub tip_x: f64,
     pub tip_y: f64,
@@ -44,6 +39,37 @@ pub struct Solution {
     /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
     /// the resolution test instead.
     pub n_check: Option<f64>,
+    /// The operator the solution lives on (grid, kernels).
+    op: OperatorRef,
+    profiles: OnceLock<Profiles>,
+    /// m_a, apart from the rest: the resolution test reads its tail.
+    moment: OnceLock<Vec<f64>>,
+}
+
+/// The nodal profiles but the moment, built together on first use.
+#[derive(Debug, Clone)]
+struct Profiles {
+    kappa: Vec<f64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    sensing: Vec<f64>,
+}
+
+/// An operator held by a solution (its `Debug` names it instead of printing matrices).
+#[derive(Clone)]
+struct OperatorRef(Arc<Operator>);
+
+impl std::fmt::Debug for OperatorRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let o = &self.0;
+        write!(
+            f,
+            "Operator(N = {}, W_s = {}, W_a = {})",
+            o.grid.degree(),
+            o.ws,
+            o.wa
+        )
+    }
 }
 
 /// Self-contact at one equilibrium.
@@ -138,61 +164,31 @@ pub struct Summary {
 impl Solution {
     pub(crate) fn build(
         params: Params,
-        op: &Operator,
+        op: &Arc<Operator>,
         theta: Vec<f64>,
         iterations: usize,
         history: Vec<f64>,
     ) -> Self {
         let grid = &op.grid;
-        let kappa = grid.derivative(&theta);
-        let cos: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
-        let sin: Vec<f64> = theta.iter().map(|&t| libm::sin(t)).collect();
-        let mut x = grid.cumulative(&cos);
-        let mut y = grid.cumulative(&sin);
-        // The clamp is the origin by definition; remove the rounding of the integral there.
-        x[0] = 0.0;
-        y[0] = 0.0;
         let n = grid.degree();
-        let (sensing, moment) = if params.regime() == Regime::Global {
-            // The σ, γ → L limit senses the total turning and applies a uniform moment;
-            // the gain does not enter: that moment is whatever makes the tip free, −α.
-            let total = theta[n] - theta[0];
-            (vec![total; n + 1], vec![-params.alpha; n + 1])
-        } else {
-            // K_0 is the identity: skip the products it would cost.
-            let s = if op.ws > 0.0 {
-                mat_vec(&op.sensing, &theta)
-            } else {
-                kappa.clone()
-            };
-            let m = if op.wa > 0.0 {
-                mat_vec(&op.moment, &theta)
-            } else {
-                s.clone()
-            };
-            (s, m.into_iter().map(|v| params.a * v).collect::<Vec<_>>())
-        };
+        let (kappa0, tip_x, tip_y) = end_values(grid, &theta);
         let mut tail = tail_size(&grid.coefficients(&theta));
+        let moment = OnceLock::new();
         if params.a != 0.0 && params.regime() != Regime::Local && params.regime() != Regime::Global
         {
-            tail = tail.max(tail_size(&grid.coefficients(&moment)));
+            // the moment's tail is part of the resolution test
+            let m = moment.get_or_init(|| moment_of(&params, op, &theta));
+            tail = tail.max(tail_size(&grid.coefficients(m)));
         }
         let residual = *history.last().unwrap_or(&f64::NAN);
         let contact = contact_report(&params, op, &theta);
         Self {
             params,
             n,
-            s: grid.nodes().to_vec(),
-            weights: grid.weights().to_vec(),
-            kappa0: kappa[0],
-            tip_x: x[n],
-            tip_y: y[n],
+            kappa0,
+            tip_x,
+            tip_y,
             theta,
-            kappa,
-            x,
-            y,
-            sensing,
-            moment,
             iterations,
             residual,
             residual_history: history,
@@ -201,7 +197,59 @@ impl Solution {
             det_sign: 0.0,
             contact,
             n_check: None,
+            op: OperatorRef(op.clone()),
+            profiles: OnceLock::new(),
+            moment,
         }
+    }
+
+    fn profiles(&self) -> &Profiles {
+        self.profiles.get_or_init(|| {
+            Profiles::of(
+                &self.params,
+                &self.op.0,
+                &self.theta,
+                self.kappa0,
+                self.tip_x,
+                self.tip_y,
+            )
+        })
+    }
+
+    /// Nodes s_j, clamp first.
+    pub fn s(&self) -> &[f64] {
+        self.op.0.grid.nodes()
+    }
+
+    /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
+    pub fn weights(&self) -> &[f64] {
+        self.op.0.grid.weights()
+    }
+
+    /// Curvature θ′ at the nodes.
+    pub fn kappa(&self) -> &[f64] {
+        &self.profiles().kappa
+    }
+
+    /// The centreline x̃(s) (clamp at the origin).
+    pub fn x(&self) -> &[f64] {
+        &self.profiles().x
+    }
+
+    /// The centreline ỹ(s).
+    pub fn y(&self) -> &[f64] {
+        &self.profiles().y
+    }
+
+    /// Sensed curvature S = K_s θ′.
+    pub fn sensing(&self) -> &[f64] {
+        &self.profiles().sensing
+    }
+
+    /// Actuation moment m_a = A K_a K_s θ′.
+    pub fn moment(&self) -> &[f64] {
+        self.moment
+            .get_or_init(|| moment_of(&self.params, &self.op.0, &self.theta))
     }
 
     /// Touches itself or the wall.
@@ -244,24 +292,24 @@ impl Solution {
         let s: Vec<f64> = (0..m).map(|i| i as f64 / (m - 1) as f64).collect();
         let f = |v: &[f64]| -> Vec<f64> {
             s.iter()
-                .map(|&t| lobatto_interpolate(&self.s, v, t))
+                .map(|&t| lobatto_interpolate(self.s(), v, t))
                 .collect()
         };
-        let (x, y, theta) = (f(&self.x), f(&self.y), f(&self.theta));
+        let (x, y, theta) = (f(self.x()), f(self.y()), f(&self.theta));
         (s, x, y, theta)
     }
 
     /// The shape at arbitrary s ∈ [0, 1] (barycentric interpolation).
     pub fn eval(&self, s: f64) -> ShapePoint {
         let t = s.clamp(0.0, 1.0);
-        let f = |v: &[f64]| lobatto_interpolate(&self.s, v, t);
+        let f = |v: &[f64]| lobatto_interpolate(self.s(), v, t);
         ShapePoint {
             s: t,
-            x: f(&self.x),
-            y: f(&self.y),
+            x: f(self.x()),
+            y: f(self.y()),
             theta: f(&self.theta),
-            kappa: f(&self.kappa),
-            moment: f(&self.moment),
+            kappa: f(self.kappa()),
+            moment: f(self.moment()),
         }
     }
 
@@ -311,15 +359,78 @@ impl Solution {
     /// CSV of the nodal profiles: s, x, y, θ, κ, S, m_a.
     pub fn shape_csv(&self) -> String {
         crate::output::profiles_csv([
-            &self.s,
-            &self.x,
-            &self.y,
+            self.s(),
+            self.x(),
+            self.y(),
             &self.theta,
-            &self.kappa,
-            &self.sensing,
-            &self.moment,
+            self.kappa(),
+            self.sensing(),
+            self.moment(),
         ])
     }
+}
+
+impl Profiles {
+    /// The profiles of `theta`, with the values already computed (κ0 and the tip) put in
+    /// place so that both agree to the last bit.
+    fn of(p: &Params, op: &Operator, theta: &[f64], kappa0: f64, tip_x: f64, tip_y: f64) -> Self {
+        let grid = &op.grid;
+        let n = grid.degree();
+        let mut kappa = grid.derivative(theta);
+        kappa[0] = kappa0;
+        let (x, y) = {
+            let (mut cos, mut sin) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+            for ((c, s), &t) in cos.iter_mut().zip(sin.iter_mut()).zip(theta) {
+                (*s, *c) = libm::sincos(t);
+            }
+            let (mut x, mut y) = (grid.cumulative(&cos), grid.cumulative(&sin));
+            // The clamp is the origin by definition; remove the rounding of the integral there.
+            (x[0], y[0], x[n], y[n]) = (0.0, 0.0, tip_x, tip_y);
+            (x, y)
+        };
+        let sensing = if p.regime() == Regime::Global {
+            // The σ, γ → L limit senses the total turning.
+            vec![theta[n] - theta[0]; n + 1]
+        } else if op.ws > 0.0 {
+            mat_vec(&op.sensing, theta)
+        } else {
+            // K_0 is the identity: skip the product it would cost.
+            kappa.clone()
+        };
+        Self {
+            kappa,
+            x,
+            y,
+            sensing,
+        }
+    }
+}
+
+/// κ0 = θ′(0) and the tip (x̃(1), ỹ(1)) of nodal values θ: one row of D and one of the
+/// cumulative integral, without the whole profiles (the profiles, when built, carry
+/// these same numbers).
+pub fn end_values(grid: &Grid, theta: &[f64]) -> (f64, f64, f64) {
+    let q = grid.cumulative_last_row();
+    let (mut tip_x, mut tip_y) = (0.0, 0.0);
+    for (&w, &t) in q.iter().zip(theta) {
+        let (s, c) = libm::sincos(t);
+        tip_x += w * c;
+        tip_y += w * s;
+    }
+    (dot(grid.d1_first_row(), theta), tip_x, tip_y)
+}
+
+/// m_a = A K_a K_s θ′ at the nodes. `Operator::moment` is K_a K_s D with the identity
+/// for a zero width (D itself when both are zero), so one product serves every kernel
+/// regime. In the global limit the gain does not enter: the uniform moment is whatever
+/// makes the tip free, −α.
+fn moment_of(p: &Params, op: &Operator, theta: &[f64]) -> Vec<f64> {
+    if p.regime() == Regime::Global {
+        return vec![-p.alpha; theta.len()];
+    }
+    let mut m = mat_vec(&op.moment, theta);
+    m.iter_mut().for_each(|v| *v *= p.a);
+    m
 }
 
 /// The contact of `theta` under the model of `params` (None when nothing touches).

@@ -126,7 +126,7 @@ impl Solver {
                 .grid(n)
                 .nodes()
                 .iter()
-                .map(|&t| lobatto_interpolate(&g.s, &g.theta, t))
+                .map(|&t| lobatto_interpolate(g.s(), &g.theta, t))
                 .collect(),
             None => vec![0.0; n + 1],
         };
@@ -192,7 +192,7 @@ impl Solver {
     /// One Newton run at `p` on `op`'s grid, as a `Solution`.
     fn newton_at(
         &mut self,
-        op: &Operator,
+        op: &Arc<Operator>,
         p: &Params,
         theta0: Vec<f64>,
     ) -> Result<Solution, SolveError> {
@@ -424,7 +424,7 @@ impl Solver {
         let grid = self.grid(sol.n);
         let mut coefs = vec![grid.coefficients(&sol.theta)];
         if sol.params.a != 0.0 && !sol.params.global {
-            coefs.push(grid.coefficients(&sol.moment));
+            coefs.push(grid.coefficients(sol.moment()));
         }
         let fits = |m: usize| {
             coefs.iter().all(|c| {

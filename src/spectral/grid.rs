@@ -15,6 +15,9 @@ pub struct Grid {
     d2: Mat<f64>,
     coef: Mat<f64>,
     cumint: Mat<f64>,
+    /// Row 0 of D and row N of the cumulative integral, contiguous (κ(0) and the tip).
+    d1_first: Vec<f64>,
+    cumint_last: Vec<f64>,
 }
 
 impl Grid {
@@ -39,7 +42,11 @@ impl Grid {
         let cc = clenshaw_curtis_weights(n);
         let coef = coefficient_matrix(n);
         let cumint = cumulative_matrix(n, &coef);
+        let d1_first = (0..=n).map(|j| d1[(0, j)]).collect();
+        let cumint_last = (0..=n).map(|j| cumint[(n, j)]).collect();
         Self {
+            d1_first,
+            cumint_last,
             n,
             s,
             cc,
@@ -88,6 +95,16 @@ impl Grid {
     /// Second-derivative matrix d²/ds² (= D·D).
     pub fn d2(&self) -> &Mat<f64> {
         &self.d2
+    }
+
+    /// Row 0 of D: f′(0) = Σ_j D_0j f_j.
+    pub fn d1_first_row(&self) -> &[f64] {
+        &self.d1_first
+    }
+
+    /// Row N of the cumulative-integral matrix: ∫₀¹ f ds as `cumulative` gives it at the tip.
+    pub fn cumulative_last_row(&self) -> &[f64] {
+        &self.cumint_last
     }
 
     /// ∫₀¹ f ds by Clenshaw–Curtis.
@@ -145,27 +162,11 @@ pub(crate) fn lobatto_weight(j: usize, n: usize) -> f64 {
     if j == 0 || j == n { 0.5 * w } else { w }
 }
 
-/// y = M x for a dense matrix and a slice, through faer's matrix-vector kernel (SIMD
-/// chosen at run time: AVX2/AVX-512 where the CPU has them), sequential.
+/// y = M x for a dense matrix and a slice (`kernels::mat_vec_into`, sequential).
 pub(crate) fn mat_vec(m: &Mat<f64>, x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; m.nrows()];
-    mat_vec_into(m, x, &mut y);
+    super::kernels::mat_vec_into(m, x, &mut y);
     y
-}
-
-/// y = M x into existing storage.
-pub(crate) fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
-    let xs = faer::MatRef::from_column_major_slice(x, x.len(), 1);
-    let n = y.len();
-    let ys = faer::MatMut::from_column_major_slice_mut(y, n, 1);
-    faer::linalg::matmul::matmul(
-        ys,
-        faer::Accum::Replace,
-        m.as_ref(),
-        xs,
-        1.0,
-        faer::Par::Seq,
-    );
 }
 
 /// Differentiation matrix on the nodes s_j = sin²(πj/2N) from the barycentric formula,

@@ -3,6 +3,7 @@
 
 mod chebyshev;
 mod grid;
+pub mod kernels;
 
 pub use chebyshev::{evaluate_series, tail_size};
 pub use grid::{Grid, lobatto_interpolate};

@@ -67,8 +67,8 @@ impl ShapeView {
             v.kappa.push(p.kappa);
             v.moment.push(p.moment);
             v.sensing.push(crate::spectral::lobatto_interpolate(
-                &sol.s,
-                &sol.sensing,
+                sol.s(),
+                sol.sensing(),
                 t,
             ));
         }

@@ -1,0 +1,278 @@
+//! The few dense kernels the hot paths run (mat-vec, axpy, dot), compiled twice: with
+//! AVX2 and FMA, picked at run time when the CPU has them, and portable otherwise.
+//!
+//! At the solver's sizes (N ≈ 64) faer's general kernels spend as much in dispatch as in
+//! arithmetic; these loops are plain enough for LLVM to vectorise, and the crate is
+//! built for baseline x86-64, so the wider instructions come from the second copy.
+//! The fused multiply-adds round differently from separate ones: results agree across
+//! CPUs to rounding, not bit for bit (as faer's own kernels do).
+
+use faer::Mat;
+
+/// a·b + c, fused where the copy is compiled for FMA.
+#[inline(always)]
+fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+#[inline(always)]
+fn mat_vec_impl<const FMA: bool>(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+    let cols = m.ncols();
+    y.iter_mut().for_each(|v| *v = 0.0);
+    let mut j = 0;
+    // four columns at a time: y is read and written once per four columns
+    while j + 4 <= cols {
+        let (c0, c1, c2, c3) = (
+            m.col_as_slice(j),
+            m.col_as_slice(j + 1),
+            m.col_as_slice(j + 2),
+            m.col_as_slice(j + 3),
+        );
+        let (x0, x1, x2, x3) = (x[j], x[j + 1], x[j + 2], x[j + 3]);
+        for ((((yi, &a0), &a1), &a2), &a3) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *yi = madd::<FMA>(
+                a3,
+                x3,
+                madd::<FMA>(a2, x2, madd::<FMA>(a1, x1, madd::<FMA>(a0, x0, *yi))),
+            );
+        }
+        j += 4;
+    }
+    while j < cols {
+        axpy_impl::<FMA>(y, x[j], m.col_as_slice(j));
+        j += 1;
+    }
+}
+
+#[inline(always)]
+fn axpy_impl<const FMA: bool>(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, &xi) in y.iter_mut().zip(x) {
+        *yi = madd::<FMA>(a, xi, *yi);
+    }
+}
+
+#[inline(always)]
+fn dot_impl<const FMA: bool>(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let mut acc = [0.0f64; 8];
+    let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
+    let mut rest = 0.0;
+    for (a, b) in xc.remainder().iter().zip(yc.remainder()) {
+        rest = madd::<FMA>(*a, *b, rest);
+    }
+    for (a, b) in xc.zip(yc) {
+        for k in 0..8 {
+            acc[k] = madd::<FMA>(a[k], b[k], acc[k]);
+        }
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + rest
+}
+
+/// Solves with an LU factorisation P A = L U stored in place in `lu` (unit lower L
+/// below the diagonal, U on and above it; row i of P A is row `perm[i]` of A): A x = b,
+/// or Aᵀ x = b, b overwritten by x, `scratch` of b's length.
+#[inline(always)]
+fn lu_solve_impl<const FMA: bool>(
+    lu: &Mat<f64>,
+    perm: &[usize],
+    b: &mut [f64],
+    scratch: &mut [f64],
+    transpose: bool,
+) {
+    let n = b.len();
+    let x = scratch;
+    if transpose {
+        // Aᵀ = Uᵀ Lᵀ P: Uᵀ y = b, Lᵀ z = y, x = Pᵀ z
+        for j in 0..n {
+            let col = &lu.col_as_slice(j)[..j];
+            b[j] = (b[j] - dot_impl::<FMA>(col, &b[..j])) / col_diag(lu, j);
+        }
+        for j in (0..n).rev() {
+            let col = &lu.col_as_slice(j)[j + 1..];
+            b[j] -= dot_impl::<FMA>(col, &b[j + 1..]);
+        }
+        for (i, &p) in perm.iter().enumerate() {
+            x[p] = b[i];
+        }
+    } else {
+        // A = Pᵀ L U: L z = P b, U x = z
+        for (xi, &p) in x.iter_mut().zip(perm) {
+            *xi = b[p];
+        }
+        for j in 0..n {
+            let xj = x[j];
+            if xj != 0.0 {
+                axpy_impl::<FMA>(&mut x[j + 1..], -xj, &lu.col_as_slice(j)[j + 1..]);
+            }
+        }
+        for j in (0..n).rev() {
+            x[j] /= col_diag(lu, j);
+            let xj = x[j];
+            if xj != 0.0 {
+                axpy_impl::<FMA>(&mut x[..j], -xj, &lu.col_as_slice(j)[..j]);
+            }
+        }
+    }
+    b.copy_from_slice(x);
+}
+
+#[inline(always)]
+fn col_diag(m: &Mat<f64>, j: usize) -> f64 {
+    m.col_as_slice(j)[j]
+}
+
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    use faer::Mat;
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn lu_solve(
+        lu: &Mat<f64>,
+        perm: &[usize],
+        b: &mut [f64],
+        scratch: &mut [f64],
+        transpose: bool,
+    ) {
+        super::lu_solve_impl::<true>(lu, perm, b, scratch, transpose)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn mat_vec(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+        super::mat_vec_impl::<true>(m, x, y)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+        super::axpy_impl::<true>(y, a, x)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn dot(x: &[f64], y: &[f64]) -> f64 {
+        super::dot_impl::<true>(x, y)
+    }
+}
+
+/// The CPU runs the AVX2 + FMA copies (detected once; std caches the answer).
+#[inline]
+fn wide() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// y = M x (y has M's row count, x its column count).
+pub fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+    assert!(
+        x.len() == m.ncols() && y.len() == m.nrows(),
+        "mat_vec: {}×{} matrix, x of {}, y of {}",
+        m.nrows(),
+        m.ncols(),
+        x.len(),
+        y.len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: the CPU was just found to support AVX2 and FMA.
+        return unsafe { wide::mat_vec(m, x, y) };
+    }
+    mat_vec_impl::<false>(m, x, y)
+}
+
+/// Solves A x = b (or Aᵀ x = b) in place with the LU factorisation P A = L U held in
+/// `lu` (L unit lower, below the diagonal; U on and above it) and the row permutation
+/// `perm` (row i of P A is row `perm[i]` of A); `scratch` is overwritten.
+///
+/// Written out rather than through faer's blocked, recursive solve: at the solver's
+/// sizes (N ≈ 64) that one spends more in dispatch than in arithmetic. Column-major
+/// storage makes the forward and back substitutions axpy loops over contiguous
+/// columns, and the transposed ones dot products of contiguous columns.
+pub fn lu_solve(
+    lu: &Mat<f64>,
+    perm: &[usize],
+    b: &mut [f64],
+    scratch: &mut [f64],
+    transpose: bool,
+) {
+    let n = b.len();
+    assert!(
+        lu.nrows() == n && lu.ncols() == n && perm.len() == n && scratch.len() == n,
+        "lu_solve: {}×{} factors, {} pivots, b of {n}, scratch of {}",
+        lu.nrows(),
+        lu.ncols(),
+        perm.len(),
+        scratch.len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: the CPU was just found to support AVX2 and FMA.
+        return unsafe { wide::lu_solve(lu, perm, b, scratch, transpose) };
+    }
+    lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
+}
+
+/// y ← y + a x over the shorter of the two.
+pub fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: as above.
+        return unsafe { wide::axpy(y, a, x) };
+    }
+    axpy_impl::<false>(y, a, x)
+}
+
+/// x · y over the shorter of the two (eight partial sums).
+pub fn dot(x: &[f64], y: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: as above.
+        return unsafe { wide::dot(x, y) };
+    }
+    dot_impl::<false>(x, y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both copies against sums written out in the test, at sizes that leave remainders
+    /// in every blocked loop.
+    #[test]
+    fn kernels_match_plain_sums() {
+        for (r, c) in [(1, 1), (3, 5), (65, 65), (66, 67), (9, 130)] {
+            let m = Mat::from_fn(r, c, |i, j| ((i * 13 + j * 7) % 17) as f64 / 17.0 - 0.4);
+            let x: Vec<f64> = (0..c).map(|j| (j as f64 * 0.37).cos()).collect();
+            let plain: Vec<f64> = (0..r)
+                .map(|i| (0..c).map(|j| m[(i, j)] * x[j]).sum())
+                .collect();
+            let mut y = vec![f64::NAN; r];
+            mat_vec_into(&m, &x, &mut y);
+            let mut z = vec![f64::NAN; r];
+            mat_vec_impl::<false>(&m, &x, &mut z);
+            for i in 0..r {
+                assert!(
+                    (y[i] - plain[i]).abs() < 1e-14 * c as f64,
+                    "{r}×{c} row {i}"
+                );
+                assert!(
+                    (z[i] - plain[i]).abs() < 1e-14 * c as f64,
+                    "{r}×{c} row {i}"
+                );
+            }
+            let col = m.col_as_slice(c - 1);
+            let d: f64 = col.iter().zip(&plain).map(|(a, b)| a * b).sum();
+            assert!((dot(col, &plain) - d).abs() < 1e-13 * r as f64);
+            assert!((dot_impl::<false>(col, &plain) - d).abs() < 1e-13 * r as f64);
+            let mut w = plain.clone();
+            axpy(&mut w, -2.5, col);
+            for i in 0..r {
+                assert!((w[i] - (plain[i] - 2.5 * col[i])).abs() < 1e-14);
+            }
+        }
+    }
+}
