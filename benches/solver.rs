@@ -44,6 +44,35 @@ fn dense_lu(c: &mut Criterion) {
     });
 }
 
+/// The pieces of a warm solve at N = 64: one mat-vec, one pair of triangular solves
+/// with a kept factorisation, one residual, one `Solution` (what continuation reads).
+fn pieces(c: &mut Criterion) {
+    use elastica::solver::System;
+    let grid = Arc::new(Grid::new(64));
+    let a = grid.d2().clone();
+    let x: Vec<f64> = (0..65).map(|i| (i as f64 * 0.1).sin()).collect();
+    c.bench_function("mat_vec_65", |b| {
+        let mut y = vec![0.0; 65];
+        b.iter(|| elastica::spectral::kernels::mat_vec_into(&a, black_box(&x), &mut y))
+    });
+    let mut lu = Lu::new(a.as_ref());
+    c.bench_function("triangular_solves_65", |b| {
+        let mut y = x.clone();
+        b.iter(|| lu.solve_in_place(black_box(&mut y)))
+    });
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let p = Params::kernel(8.0, 1.5, 0.22, 0.0);
+    let sol = solver.reach(&p).unwrap().0;
+    let op = solver.operator(64, &p);
+    let system = System::new(&op, &p);
+    c.bench_function("residual_mixed_N64", |b| {
+        b.iter(|| system.residual(black_box(&sol.theta)))
+    });
+    c.bench_function("solution_mixed_N64", |b| {
+        b.iter(|| solver.assemble(&p, black_box(sol.theta.clone()), 3, 1e-12))
+    });
+}
+
 fn morph(c: &mut Criterion) {
     use elastica::morph::{MorphParams, Morpher, Target, Workspace};
     let morpher = Morpher::new(Target::default(), Resolution::Fixed(64));
@@ -64,5 +93,5 @@ fn morph(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, warm_solve, operator_build, dense_lu, morph);
+criterion_group!(benches, warm_solve, operator_build, dense_lu, pieces, morph);
 criterion_main!(benches);

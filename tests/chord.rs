@@ -193,3 +193,44 @@ fn across_a_fold_the_kept_factorisation_does_not_lend_its_sign() {
         assert!((a - c).abs() < 1e-10);
     }
 }
+
+#[test]
+fn the_quadratic_prediction_saves_chord_steps() {
+    // the benchmark's mixed A path at N = 64: with the secant prediction a point took
+    // 4.19 linear solves on average; through three points the prediction's error is
+    // O(h³) and a point takes 3.11 (counts, not timings: deterministic)
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+    let start = solver.reach(&base).unwrap().0;
+    let values = elastica::continuation::grid(0.0, 1.6, 161);
+    let opts = SweepOptions {
+        stability: false,
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    let before = solver.newton_counts();
+    let b = natural(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        &values,
+        Some(start),
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(b.failed_count(), 0);
+    let after = solver.newton_counts();
+    let per_point = (after.linear_solves - before.linear_solves) as f64 / 160.0;
+    assert!(per_point < 3.5, "{per_point} linear solves per point");
+    // and every point is the root plain Newton finds from the converged neighbour
+    let mut plain = Solver::new(Resolution::Fixed(64));
+    plain.newton.chord = false;
+    for (pt, sol) in b.points.iter().zip(&b.solutions).skip(1).step_by(20) {
+        let sol = sol.as_ref().expect("kept");
+        let again = plain
+            .solve_from_theta(64, &SweepParam::A.set(&base, pt.value), sol.theta.clone())
+            .unwrap();
+        assert!((again.kappa0 - pt.kappa0).abs() < 1e-10);
+    }
+}

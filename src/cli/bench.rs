@@ -415,6 +415,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 "newton_runs": per(after.runs, before.runs),
                 "factorizations": per(after.factorizations, before.factorizations),
                 "linear_solves": per(after.linear_solves, before.linear_solves),
+                "estimate_solves": per(after.estimate_solves, before.estimate_solves),
             });
             timed_with(
                 &name,

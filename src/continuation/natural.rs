@@ -93,6 +93,8 @@ pub fn natural(
     };
     let mut cur_v = values[0];
     let mut prev: Option<(f64, Solution)> = None;
+    // the point before `prev` (its θ), for a quadratic prediction
+    let mut older: Option<(f64, Vec<f64>)> = None;
     push(&mut branch, solver, opts, cur_v, &cur, false, on_point);
     for &v in &values[1..] {
         if cancelled(opts) {
@@ -115,8 +117,12 @@ pub fn natural(
         {
             prev = None;
         }
-        match advance(solver, base, param, (cur_v, &cur), prev.as_ref(), v, opts) {
-            Ok(Step::On(sol, sub_prev)) => {
+        if prev.is_none() {
+            older = None;
+        }
+        let behind = (prev.as_ref(), older.as_ref());
+        match advance(solver, base, param, (cur_v, &cur), behind, v, opts) {
+            Ok(Step::On(sol, sub_prev, sub_older)) => {
                 let sub_prev = *sub_prev;
                 let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
                 let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;
@@ -129,6 +135,7 @@ pub fn natural(
                     ));
                 }
                 push(&mut branch, solver, opts, v, &sol, false, on_point);
+                older = sub_older.filter(|(_, t)| t.len() == sol.n + 1);
                 prev = (sub_prev.1.n == sol.n).then_some(sub_prev);
                 cur = sol;
                 cur_v = v;
@@ -280,10 +287,15 @@ fn push(
     branch.push_point(pt, opts.keep_solutions.then(|| sol.clone()));
 }
 
+/// The points behind the current one: the last (value, solution) and the θ of the one
+/// before it.
+type Behind<'a> = (Option<&'a (f64, Solution)>, Option<&'a (f64, Vec<f64>)>);
+
 /// The outcome of one natural step.
 enum Step {
-    /// Still on the branch; with the last point before the target (for the secant).
-    On(Box<Solution>, Box<(f64, Solution)>),
+    /// Still on the branch; with the last point before the target and the θ of the one
+    /// before that (for the prediction).
+    On(Box<Solution>, Box<(f64, Solution)>, Option<(f64, Vec<f64>)>),
     /// The branch ended; the rod relaxed to this stable state (note: how it got there).
     Jumped(Box<Solution>, Stability, String),
     /// The branch ended after the value given with the last shape on it, and the rod did
@@ -297,12 +309,13 @@ fn advance(
     base: &Params,
     param: SweepParam,
     (mut cur_v, cur): (f64, &Solution),
-    prev: Option<&(f64, Solution)>,
+    (prev, older): Behind<'_>,
     target: f64,
     opts: &SweepOptions,
 ) -> Result<Step, SolveError> {
     let mut here = cur.clone();
     let mut before: Option<(f64, Solution)> = prev.cloned();
+    let mut older: Option<(f64, Vec<f64>)> = older.cloned();
     let mut h = target - cur_v;
     let mut halvings = 0;
     loop {
@@ -315,7 +328,8 @@ fn advance(
             cur_v + h
         };
         let p = param.set(base, t);
-        let guess = predict(solver, base, param, (cur_v, &here), before.as_ref(), t);
+        let behind = (before.as_ref(), older.as_ref());
+        let guess = predict(solver, base, param, (cur_v, &here), behind, t);
         let attempt = solver
             .solve_from_theta(here.n, &p, guess.clone())
             .and_then(|sol| {
@@ -337,6 +351,7 @@ fn advance(
             });
         match attempt {
             Ok(sol) => {
+                older = before.take().map(|(v, s)| (v, s.theta));
                 before = Some((cur_v, here));
                 here = sol;
                 cur_v = t;
@@ -344,6 +359,7 @@ fn advance(
                     return Ok(Step::On(
                         Box::new(here),
                         Box::new(before.expect("set above")),
+                        older,
                     ));
                 }
                 h = target - cur_v;
@@ -395,7 +411,7 @@ fn advance(
             }
             if returns_to(solver, base, param, cur_v, &here, &solution) {
                 // It came back to the same branch: no jump after all (a slow stretch).
-                Ok(Step::On(solution, Box::new((cur_v, here))))
+                Ok(Step::On(solution, Box::new((cur_v, here)), None))
             } else {
                 Ok(Step::Jumped(solution, stability, note))
             }
@@ -457,15 +473,35 @@ fn left_branch(here: &Solution, guess: &[f64], sol: &Solution) -> bool {
     miss > 0.5 * expected + 1e-3 * (1.0 + size)
 }
 
-/// Secant extrapolation from the last two points, or the tangent −J⁻¹R_λ at the first.
+/// Quadratic extrapolation through the last three points (the error of a step h is
+/// O(h³) instead of the secant's O(h²), which saves chord steps), else the secant
+/// through the last two, or the tangent −J⁻¹R_λ at the first.
 fn predict(
     solver: &mut Solver,
     base: &Params,
     param: SweepParam,
     (cur_v, cur): (f64, &Solution),
-    prev: Option<&(f64, Solution)>,
+    (prev, older): Behind<'_>,
     t: f64,
 ) -> Vec<f64> {
+    if let Some((pv, ps)) = prev
+        && let Some((ov, ot)) = older
+        && ps.n == cur.n
+        && ot.len() == cur.theta.len()
+        && (cur_v - pv) * (pv - ov) > 0.0
+    {
+        // Lagrange weights of the nodes (ov, pv, cur_v) at t
+        let (v0, v1, v2) = (*ov, *pv, cur_v);
+        let l0 = (t - v1) * (t - v2) / ((v0 - v1) * (v0 - v2));
+        let l1 = (t - v0) * (t - v2) / ((v1 - v0) * (v1 - v2));
+        let l2 = (t - v0) * (t - v1) / ((v2 - v0) * (v2 - v1));
+        return ot
+            .iter()
+            .zip(&ps.theta)
+            .zip(&cur.theta)
+            .map(|((a, b), c)| l0 * a + l1 * b + l2 * c)
+            .collect();
+    }
     if let Some((pv, ps)) = prev
         && ps.n == cur.n
         && *pv != cur_v

@@ -231,7 +231,7 @@ mod tests {
     /// matrices of several sizes (odd ones leave remainders in the dot products).
     #[test]
     fn triangular_solves_leave_rounding_residuals() {
-        for n in [1, 2, 5, 65, 130] {
+        for n in [1, 2, 3, 4, 5, 7, 8, 9, 65, 130] {
             let a = Mat::from_fn(n, n, |i, j| {
                 let v = ((i * 37 + j * 11 + 3) % 23) as f64 / 23.0 - 0.5;
                 if i == (j + 1) % n { v + 2.0 } else { v }
@@ -239,9 +239,22 @@ mod tests {
             let mut lu = Lu::new(a.as_ref());
             assert!(!lu.is_singular());
             let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 0.1).collect();
-            for transpose in [false, true] {
+            for (transpose, portable) in
+                [(false, false), (true, false), (false, true), (true, true)]
+            {
                 let mut x = b.clone();
-                lu.solve_with(&mut x, transpose);
+                if portable {
+                    let mut scratch = vec![0.0; n];
+                    crate::spectral::kernels::lu_solve_portable(
+                        &lu.lu,
+                        &lu.perm,
+                        &mut x,
+                        &mut scratch,
+                        transpose,
+                    );
+                } else {
+                    lu.solve_with(&mut x, transpose);
+                }
                 let scale = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
                 for i in 0..n {
                     let ax: f64 = (0..n)
@@ -249,7 +262,7 @@ mod tests {
                         .sum();
                     assert!(
                         (ax - b[i]).abs() < 1e-12 * scale * n as f64,
-                        "n = {n}, transpose = {transpose}, row {i}: {ax} against {}",
+                        "n = {n}, transpose = {transpose}, portable = {portable}, row {i}: {ax} against {}",
                         b[i]
                     );
                 }

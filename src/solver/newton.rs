@@ -74,6 +74,8 @@ pub struct NewtonCounts {
     pub chord_only: usize,
     pub factorizations: usize,
     pub linear_solves: usize,
+    /// Solves spent on the norm estimates of the determinant-sign bound.
+    pub estimate_solves: usize,
 }
 
 /// Newton's storage between solves: the LU and where it was factored.
@@ -350,7 +352,7 @@ impl<'a> System<'a> {
     fn relative_change(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> f64 {
         let n = theta.len() - 1;
         let s = self.op.grid.nodes();
-        let NewtonWorkspace { lu, reference, .. } = ws;
+        let NewtonWorkspace { lu, reference, .. } = &mut *ws;
         let Some(r) = reference.as_mut() else {
             return f64::INFINITY;
         };
@@ -361,12 +363,24 @@ impl<'a> System<'a> {
                 (now - then).abs()
             })
             .fold(0.0f64, f64::max);
-        let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm_inf_estimate());
+        let mut spent = 0;
+        let inv = *r.inv_norm.get_or_insert_with(|| {
+            super::dense::norm1_estimate(n + 1, |x, transpose| {
+                spent += 1;
+                // the 1-norm of J⁻ᵀ, which is the ∞-norm of J⁻¹
+                if transpose {
+                    lu.solve_in_place(x)
+                } else {
+                    lu.solve_transpose_in_place(x)
+                }
+            })
+        });
         let da = (self.a - r.a).abs();
         let gain = if da > 0.0 {
             *r.inv_gain_norm.get_or_insert_with(|| {
                 // the 1-norm of (J⁻¹ ∂J/∂A)ᵀ, which is the ∞-norm of J⁻¹ ∂J/∂A
                 super::dense::norm1_estimate(n + 1, |x, transpose| {
+                    spent += 1;
                     if !transpose {
                         lu.solve_transpose_in_place(x);
                         self.apply_gain_derivative(x, true);
@@ -379,6 +393,7 @@ impl<'a> System<'a> {
         } else {
             0.0
         };
+        ws.counts.estimate_solves += spent;
         da * gain + inv * diag
     }
 

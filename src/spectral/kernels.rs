@@ -72,6 +72,12 @@ fn dot_impl<const FMA: bool>(x: &[f64], y: &[f64]) -> f64 {
 /// Solves with an LU factorisation P A = L U stored in place in `lu` (unit lower L
 /// below the diagonal, U on and above it; row i of P A is row `perm[i]` of A): A x = b,
 /// or Aᵀ x = b, b overwritten by x, `scratch` of b's length.
+///
+/// Blocked by four columns: each block's small triangle is solved in scalars, and the
+/// rest of the block is one pass over four columns at once (as in `mat_vec_impl`), so
+/// the loops are a quarter as many and four times as long as column by column. The
+/// divisions by U's diagonal are multiplications by its reciprocal, which the CPU can
+/// form ahead, off the chain of dependent updates (one more rounding: ≤ 1 ulp).
 #[inline(always)]
 fn lu_solve_impl<const FMA: bool>(
     lu: &Mat<f64>,
@@ -82,15 +88,41 @@ fn lu_solve_impl<const FMA: bool>(
 ) {
     let n = b.len();
     let x = scratch;
+    let c = |j: usize| lu.col_as_slice(j);
     if transpose {
-        // Aᵀ = Uᵀ Lᵀ P: Uᵀ y = b, Lᵀ z = y, x = Pᵀ z
-        for j in 0..n {
-            let col = &lu.col_as_slice(j)[..j];
-            b[j] = (b[j] - dot_impl::<FMA>(col, &b[..j])) / col_diag(lu, j);
+        // Aᵀ = Uᵀ Lᵀ P: Uᵀ y = b (forward, dot products of U's columns), Lᵀ z = y
+        // (backward, with L's), x = Pᵀ z
+        let mut j = 0;
+        while j < n {
+            let w = (n - j).min(4);
+            // the block's rows j..j+w less what the rows above contribute
+            let mut d = [0.0f64; 4];
+            dots::<FMA>(lu, j, w, 0, j, b, &mut d);
+            for k in 0..w {
+                let col = c(j + k);
+                let mut v = b[j + k] - d[k];
+                for l in 0..k {
+                    v = madd::<FMA>(-col[j + l], b[j + l], v);
+                }
+                b[j + k] = v * (1.0 / col[j + k]);
+            }
+            j += w;
         }
-        for j in (0..n).rev() {
-            let col = &lu.col_as_slice(j)[j + 1..];
-            b[j] -= dot_impl::<FMA>(col, &b[j + 1..]);
+        let mut end = n;
+        while end > 0 {
+            let w = end.min(4);
+            let j = end - w;
+            let mut d = [0.0f64; 4];
+            dots::<FMA>(lu, j, w, end, n, b, &mut d);
+            for k in (0..w).rev() {
+                let col = c(j + k);
+                let mut v = b[j + k] - d[k];
+                for l in k + 1..w {
+                    v = madd::<FMA>(-col[j + l], b[j + l], v);
+                }
+                b[j + k] = v;
+            }
+            end = j;
         }
         for (i, &p) in perm.iter().enumerate() {
             x[p] = b[i];
@@ -100,26 +132,120 @@ fn lu_solve_impl<const FMA: bool>(
         for (xi, &p) in x.iter_mut().zip(perm) {
             *xi = b[p];
         }
-        for j in 0..n {
-            let xj = x[j];
-            if xj != 0.0 {
-                axpy_impl::<FMA>(&mut x[j + 1..], -xj, &lu.col_as_slice(j)[j + 1..]);
+        let mut j = 0;
+        while j < n {
+            let w = (n - j).min(4);
+            for k in 0..w {
+                let col = c(j + k);
+                let xk = x[j + k];
+                for l in k + 1..w {
+                    x[j + l] = madd::<FMA>(-col[j + l], xk, x[j + l]);
+                }
             }
+            update::<FMA>(lu, j, w, j + w, n, x);
+            j += w;
         }
-        for j in (0..n).rev() {
-            x[j] /= col_diag(lu, j);
-            let xj = x[j];
-            if xj != 0.0 {
-                axpy_impl::<FMA>(&mut x[..j], -xj, &lu.col_as_slice(j)[..j]);
+        let mut end = n;
+        while end > 0 {
+            let w = end.min(4);
+            let j = end - w;
+            for k in (0..w).rev() {
+                let col = c(j + k);
+                x[j + k] *= 1.0 / col[j + k];
+                let xk = x[j + k];
+                for l in 0..k {
+                    x[j + l] = madd::<FMA>(-col[j + l], xk, x[j + l]);
+                }
             }
+            update::<FMA>(lu, j, w, 0, j, x);
+            end = j;
         }
     }
     b.copy_from_slice(x);
 }
 
+/// x[rows] −= M[rows, j..j+4] · x[j..j+4], four columns in one pass. A narrower block
+/// only ever comes last (the bottom rows going forward, the top rows going back), where
+/// no rows are left to update.
 #[inline(always)]
-fn col_diag(m: &Mat<f64>, j: usize) -> f64 {
-    m.col_as_slice(j)[j]
+fn update<const FMA: bool>(
+    m: &Mat<f64>,
+    j: usize,
+    w: usize,
+    from: usize,
+    to: usize,
+    x: &mut [f64],
+) {
+    if from >= to {
+        return;
+    }
+    debug_assert_eq!(w, 4, "a narrow block with rows left to update");
+    let xs = [-x[j], -x[j + 1], -x[j + 2], -x[j + 3]];
+    let col = |k: usize| &m.col_as_slice(j + k)[from..to];
+    let y = &mut x[from..to];
+    for ((((yi, &a0), &a1), &a2), &a3) in
+        y.iter_mut().zip(col(0)).zip(col(1)).zip(col(2)).zip(col(3))
+    {
+        *yi = madd::<FMA>(
+            a3,
+            xs[3],
+            madd::<FMA>(
+                a2,
+                xs[2],
+                madd::<FMA>(a1, xs[1], madd::<FMA>(a0, xs[0], *yi)),
+            ),
+        );
+    }
+}
+
+/// d[k] = M[rows, j + k] · v[rows] for the w ≤ 4 columns from j, in one pass.
+#[inline(always)]
+fn dots<const FMA: bool>(
+    m: &Mat<f64>,
+    j: usize,
+    w: usize,
+    from: usize,
+    to: usize,
+    v: &[f64],
+    d: &mut [f64; 4],
+) {
+    if from >= to {
+        return;
+    }
+    let v = &v[from..to];
+    if w == 4 {
+        let col = |k: usize| &m.col_as_slice(j + k)[from..to];
+        // four lanes of partial sums per column
+        let mut acc = [[0.0f64; 4]; 4];
+        let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
+        let chunks = v
+            .chunks_exact(4)
+            .zip(c0.chunks_exact(4))
+            .zip(c1.chunks_exact(4))
+            .zip(c2.chunks_exact(4))
+            .zip(c3.chunks_exact(4));
+        for ((((vc, a0), a1), a2), a3) in chunks {
+            for l in 0..4 {
+                acc[0][l] = madd::<FMA>(a0[l], vc[l], acc[0][l]);
+                acc[1][l] = madd::<FMA>(a1[l], vc[l], acc[1][l]);
+                acc[2][l] = madd::<FMA>(a2[l], vc[l], acc[2][l]);
+                acc[3][l] = madd::<FMA>(a3[l], vc[l], acc[3][l]);
+            }
+        }
+        let done = v.len() - v.len() % 4;
+        for (k, a) in acc.iter().enumerate() {
+            let mut sum = (a[0] + a[2]) + (a[1] + a[3]);
+            let ck = col(k);
+            for i in done..v.len() {
+                sum = madd::<FMA>(ck[i], v[i], sum);
+            }
+            d[k] = sum;
+        }
+    } else {
+        for (k, dk) in d.iter_mut().enumerate().take(w) {
+            *dk = dot_impl::<FMA>(&m.col_as_slice(j + k)[from..to], v);
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -213,6 +339,18 @@ pub fn lu_solve(
         // SAFETY: the CPU was just found to support AVX2 and FMA.
         return unsafe { wide::lu_solve(lu, perm, b, scratch, transpose) };
     }
+    lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
+}
+
+/// `lu_solve`'s portable copy, for tests on machines where the wide one runs.
+#[cfg(test)]
+pub(crate) fn lu_solve_portable(
+    lu: &Mat<f64>,
+    perm: &[usize],
+    b: &mut [f64],
+    scratch: &mut [f64],
+    transpose: bool,
+) {
     lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
 }
 
