@@ -1,4 +1,5 @@
-//! Dense LU through faer, sequential and with reusable storage: the solver's systems are
+//! Dense LU: faer's factorisation (sequential, reusable storage) and the crate's own
+//! triangular solves (`spectral::kernels::lu_solve`); the solver's systems are
 //! small (N ≤ 2048), where threads cost more than they save.
 
 use crate::spectral::kernels::lu_solve;
