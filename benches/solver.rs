@@ -55,16 +55,20 @@ fn pieces(c: &mut Criterion) {
         let mut y = vec![0.0; 65];
         b.iter(|| elastica::spectral::kernels::mat_vec_into(&a, black_box(&x), &mut y))
     });
-    let mut lu = Lu::new(a.as_ref());
-    c.bench_function("triangular_solves_65", |b| {
-        let mut y = x.clone();
-        b.iter(|| lu.solve_in_place(black_box(&mut y)))
-    });
     let mut solver = Solver::new(Resolution::Fixed(64));
     let p = Params::kernel(8.0, 1.5, 0.22, 0.0);
     let sol = solver.reach(&p).unwrap().0;
     let op = solver.operator(64, &p);
     let system = System::new(&op, &p);
+    // the Jacobian at the solution (non-singular), the same right-hand side every time
+    let mut lu = Lu::new(system.jacobian(&sol.theta).as_ref());
+    c.bench_function("triangular_solves_65", |b| {
+        let mut y = x.clone();
+        b.iter(|| {
+            y.copy_from_slice(&x);
+            lu.solve_in_place(black_box(&mut y))
+        })
+    });
     c.bench_function("residual_mixed_N64", |b| {
         b.iter(|| system.residual(black_box(&sol.theta)))
     });

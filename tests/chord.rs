@@ -223,14 +223,22 @@ fn the_quadratic_prediction_saves_chord_steps() {
     let after = solver.newton_counts();
     let per_point = (after.linear_solves - before.linear_solves) as f64 / 160.0;
     assert!(per_point < 3.5, "{per_point} linear solves per point");
-    // and every point is the root plain Newton finds from the converged neighbour
+    // and every point is the root plain Newton finds from the previous point's shape
+    // (not the prediction the sweep started from)
     let mut plain = Solver::new(Resolution::Fixed(64));
     plain.newton.chord = false;
-    for (pt, sol) in b.points.iter().zip(&b.solutions).skip(1).step_by(20) {
-        let sol = sol.as_ref().expect("kept");
+    for k in (1..b.points.len()).step_by(10) {
+        let previous = b.solutions[k - 1].as_ref().expect("kept");
+        let p = SweepParam::A.set(&base, b.points[k].value);
         let again = plain
-            .solve_from_theta(64, &SweepParam::A.set(&base, pt.value), sol.theta.clone())
+            .solve_from_theta(64, &p, previous.theta.clone())
             .unwrap();
-        assert!((again.kappa0 - pt.kappa0).abs() < 1e-10);
+        let here = b.solutions[k].as_ref().expect("kept");
+        let gap = again
+            .theta
+            .iter()
+            .zip(&here.theta)
+            .fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
+        assert!(gap < 1e-10, "point {k}: {gap}");
     }
 }

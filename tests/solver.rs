@@ -609,3 +609,56 @@ fn non_convergence_is_typed_and_never_returns_a_shape() {
         other => panic!("expected NotConverged, got {other:?}"),
     }
 }
+
+/// A `Solution` computes κ0 and the tip from one row each and builds its profiles later:
+/// both must carry the same numbers, bit for bit, in every kernel regime, and both
+/// must agree with independent formulas (Clenshaw–Curtis integrals of cos θ and sin θ,
+/// a one-sided difference of the interpolant at the clamp, the sensing and moment
+/// operators applied in the test).
+#[test]
+fn lazily_built_profiles_carry_the_values_computed_up_front() {
+    let cases = [
+        Params::kernel(3.0, 0.0, 0.0, 0.0),
+        Params::kernel(3.0, 1.5, 0.0, 0.0),
+        Params::kernel(8.0, 1.2, 0.22, 0.0),
+        Params::kernel(8.0, 2.0, 0.1, 0.3),
+        Params::global(3.0, 0.7),
+    ];
+    for p in cases {
+        let mut solver = Solver::new(Resolution::Fixed(64));
+        let sol = solver.reach(&p).unwrap().0;
+        let n = sol.n;
+        assert_eq!(sol.kappa()[0].to_bits(), sol.kappa0.to_bits(), "{p:?}");
+        assert_eq!(sol.x()[n].to_bits(), sol.tip_x.to_bits(), "{p:?}");
+        assert_eq!(sol.y()[n].to_bits(), sol.tip_y.to_bits(), "{p:?}");
+        assert_eq!((sol.x()[0], sol.y()[0]), (0.0, 0.0));
+        let grid = Grid::new(n);
+        let cos: Vec<f64> = sol.theta.iter().map(|t| t.cos()).collect();
+        let sin: Vec<f64> = sol.theta.iter().map(|t| t.sin()).collect();
+        assert!((sol.tip_x - grid.integrate(&cos)).abs() < 1e-13, "{p:?}");
+        assert!((sol.tip_y - grid.integrate(&sin)).abs() < 1e-13, "{p:?}");
+        let h = 1e-7;
+        let slope = (lobatto_interpolate(sol.s(), &sol.theta, h) - sol.theta[0]) / h;
+        assert!(
+            (slope - sol.kappa0).abs() < 1e-4 * (1.0 + sol.kappa0.abs()),
+            "{p:?}"
+        );
+        let op = Operator::new(Arc::new(grid), p.ws, p.wa);
+        if p.regime() == Regime::Global {
+            assert!(sol.moment().iter().all(|&m| m == -p.alpha));
+            let total = sol.theta[n] - sol.theta[0];
+            assert!(sol.sensing().iter().all(|&s| s == total));
+        } else {
+            let m: Vec<f64> = apply(&op.moment, &sol.theta)
+                .iter()
+                .map(|v| p.a * v)
+                .collect();
+            assert!(
+                max_abs_diff(sol.moment(), &m) < 1e-12 * (1.0 + p.a.abs()),
+                "{p:?}"
+            );
+            let s = apply(&op.sensing, &sol.theta);
+            assert!(max_abs_diff(sol.sensing(), &s) < 1e-11, "{p:?}");
+        }
+    }
+}

@@ -1,5 +1,5 @@
 //! Natural-parameter continuation: step the parameter through given values, each solve
-//! warm-started from a secant (or tangent) prediction, halving the step when Newton
+//! warm-started from a quadratic, secant or tangent prediction, halving the step when Newton
 //! fails, and when the branch ends following the rod's own dynamics to where it goes: a
 //! stable state (a jump), or a runaway / oscillation recorded as such. Under automatic
 //! resolution every accepted point passes the resolution test, N moving up or down.
@@ -474,8 +474,16 @@ fn left_branch(here: &Solution, guess: &[f64], sol: &Solution) -> bool {
 }
 
 /// Quadratic extrapolation through the last three points (the error of a step h is
-/// O(h³) instead of the secant's O(h²), which saves chord steps), else the secant
-/// through the last two, or the tangent −J⁻¹R_λ at the first.
+/// O(h³) instead of the secant's O(h²), which saves chord steps) while they are evenly
+/// enough spaced, else the secant through the last two, or the tangent −J⁻¹R_λ at the
+/// first. After a halving the spacing is uneven (a short step, then the whole remaining
+/// distance), and a quadratic's weights grow large exactly where the branch bends:
+/// there the secant serves.
+fn even_steps(v0: f64, v1: f64, v2: f64, t: f64) -> bool {
+    let ratio = (v2 - v1) / (v1 - v0);
+    (0.5..=2.0).contains(&ratio) && (t - v2).abs() <= 2.0 * (v2 - v1).abs()
+}
+
 fn predict(
     solver: &mut Solver,
     base: &Params,
@@ -489,6 +497,7 @@ fn predict(
         && ps.n == cur.n
         && ot.len() == cur.theta.len()
         && (cur_v - pv) * (pv - ov) > 0.0
+        && even_steps(*ov, *pv, cur_v, t)
     {
         // Lagrange weights of the nodes (ov, pv, cur_v) at t
         let (v0, v1, v2) = (*ov, *pv, cur_v);
@@ -523,4 +532,22 @@ fn predict(
     lu.solve_in_place(&mut z);
     let h = t - cur_v;
     cur.theta.iter().zip(&z).map(|(c, dz)| c - h * dz).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::even_steps;
+
+    /// The quadratic serves evenly spaced points only: after a halving (a step of H/8,
+    /// then the remaining 7H/8) its Lagrange weights reach 14 (the reviewer's case:
+    /// −H, 0, H/8 → H), where the secant's are 8 and −7.
+    #[test]
+    fn uneven_steps_fall_back_to_the_secant() {
+        assert!(even_steps(0.0, 1.0, 2.0, 3.0));
+        assert!(even_steps(3.0, 2.0, 1.0, 0.0));
+        assert!(even_steps(0.0, 1.0, 2.5, 4.0));
+        assert!(!even_steps(-1.0, 0.0, 0.125, 1.0));
+        assert!(!even_steps(0.0, 0.125, 1.0, 2.0));
+        assert!(!even_steps(0.0, 1.0, 2.0, 5.0));
+    }
 }

@@ -14,8 +14,11 @@ pub struct Lu {
     perm_inv: Vec<usize>,
     transpositions: usize,
     buf: MemBuffer,
-    /// The permuted right-hand side during a solve.
+    /// Working storage of a solve (the permuted right-hand side, or the solution before
+    /// its permutation in a transposed solve).
     scratch: Vec<f64>,
+    /// Solves so far (for counts).
+    solves: usize,
 }
 
 impl std::fmt::Debug for Lu {
@@ -38,6 +41,7 @@ impl Lu {
             transpositions: 0,
             buf: MemBuffer::new(req),
             scratch: Vec::with_capacity(n),
+            solves: 0,
         };
         this.factor();
         this
@@ -54,6 +58,7 @@ impl Lu {
             transpositions: 0,
             buf: MemBuffer::new(req),
             scratch: Vec::with_capacity(n),
+            solves: 0,
         };
         this.factor();
         this
@@ -63,6 +68,11 @@ impl Lu {
     pub fn refactor_with(&mut self, fill: impl FnOnce(&mut Mat<f64>)) {
         fill(&mut self.lu);
         self.factor();
+    }
+
+    /// Solves with this storage so far (either kind, any factorisation).
+    pub fn solves(&self) -> usize {
+        self.solves
     }
 
     /// Order of the factored matrix.
@@ -101,6 +111,7 @@ impl Lu {
             "right-hand side of the wrong length"
         );
         self.scratch.resize(b.len(), 0.0);
+        self.solves += 1;
         lu_solve(&self.lu, &self.perm, b, &mut self.scratch, transpose);
     }
 

@@ -83,7 +83,7 @@ pub struct NewtonWorkspace {
     lu: Lu,
     reference: Option<Reference>,
     /// Counts so far (for the benchmarks' reports): Newton runs, runs on the kept
-    /// factorisation alone, factorisations, linear solves.
+    /// factorisation alone, factorisations, linear solves, norm-estimate solves.
     pub counts: NewtonCounts,
 }
 
@@ -363,24 +363,13 @@ impl<'a> System<'a> {
                 (now - then).abs()
             })
             .fold(0.0f64, f64::max);
-        let mut spent = 0;
-        let inv = *r.inv_norm.get_or_insert_with(|| {
-            super::dense::norm1_estimate(n + 1, |x, transpose| {
-                spent += 1;
-                // the 1-norm of J⁻ᵀ, which is the ∞-norm of J⁻¹
-                if transpose {
-                    lu.solve_in_place(x)
-                } else {
-                    lu.solve_transpose_in_place(x)
-                }
-            })
-        });
+        let before = lu.solves();
+        let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm_inf_estimate());
         let da = (self.a - r.a).abs();
         let gain = if da > 0.0 {
             *r.inv_gain_norm.get_or_insert_with(|| {
                 // the 1-norm of (J⁻¹ ∂J/∂A)ᵀ, which is the ∞-norm of J⁻¹ ∂J/∂A
                 super::dense::norm1_estimate(n + 1, |x, transpose| {
-                    spent += 1;
                     if !transpose {
                         lu.solve_transpose_in_place(x);
                         self.apply_gain_derivative(x, true);
@@ -393,7 +382,7 @@ impl<'a> System<'a> {
         } else {
             0.0
         };
-        ws.counts.estimate_solves += spent;
+        ws.counts.estimate_solves += ws.lu.solves() - before;
         da * gain + inv * diag
     }
 

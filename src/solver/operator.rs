@@ -29,8 +29,6 @@ pub struct Operator {
     sensing_dw: OnceLock<Mat<f64>>,
     actuation_dw: OnceLock<Mat<f64>>,
     last_linear: Mutex<Option<(u64, Arc<Mat<f64>>)>>,
-    /// ‖feedback‖₁ (largest column sum), for the chord solver's perturbation bound.
-    feedback_norm: OnceLock<f64>,
     /// The contact samples of the last thickness asked for.
     contact_basis: Mutex<Option<Arc<ContactBasis>>>,
 }
@@ -82,7 +80,6 @@ impl Operator {
             sensing_dw: OnceLock::new(),
             actuation_dw: OnceLock::new(),
             last_linear: Mutex::new(None),
-            feedback_norm: OnceLock::new(),
             contact_basis: Mutex::new(None),
         }
     }
@@ -136,22 +133,8 @@ impl Operator {
     }
 
     /// L = D² + A·D K_a K_s D (A = 0 gives the passive operator), memoised for the last
-    /// gain asked for, so that sweeps in G build it once.
-    /// ‖D K_a K_s D‖₁, the largest absolute column sum of the feedback matrix.
-    pub fn feedback_norm1(&self) -> f64 {
-        *self.feedback_norm.get_or_init(|| {
-            (0..self.feedback.ncols())
-                .map(|j| {
-                    self.feedback
-                        .col_as_slice(j)
-                        .iter()
-                        .map(|v| v.abs())
-                        .sum::<f64>()
-                })
-                .fold(0.0, f64::max)
-        })
-    }
-
+    /// gain asked for, so that sweeps in G build it once; a sweep in A refills the same
+    /// matrix in place once no system holds it.
     pub fn linear(&self, a: f64) -> Arc<Mat<f64>> {
         let mut last = self.last_linear.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((bits, l)) = last.as_ref()

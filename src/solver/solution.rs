@@ -12,8 +12,11 @@ use std::sync::{Arc, OnceLock};
 /// One equilibrium on a Chebyshev grid of degree `n`.
 ///
 /// What continuation reads at every point (θ, κ0, the tip, the resolution test, the
-/// contact) is computed when the solution is made; the profiles along the rod (κ, x, y,
-/// the sensed curvature and the moment) on first use, from the same θ, and kept.
+/// contact) is computed when the solution is made, and so are the sensed curvature and
+/// the moment wherever a kernel enters them (a solution keeps its grid, not its kernel
+/// matrices). κ, x and y are built on first use, from the same θ, and kept. A solution
+/// is a record of one converged state: nothing changes its fields after it is made (the
+/// profiles built later would not match a changed θ or `params`).
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub params: Params,
@@ -39,36 +42,30 @@ pub struct Solution {
     /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
     /// the resolution test instead.
     pub n_check: Option<f64>,
-    /// The operator the solution lives on (grid, kernels).
-    op: OperatorRef,
+    /// The grid the solution lives on.
+    grid: GridRef,
     profiles: OnceLock<Profiles>,
-    /// m_a, apart from the rest: the resolution test reads its tail.
+    /// S and m_a: set when the solution is made where a kernel enters them, else on
+    /// first use from the grid alone.
+    sensing: OnceLock<Vec<f64>>,
     moment: OnceLock<Vec<f64>>,
 }
 
-/// The nodal profiles but the moment, built together on first use.
+/// κ, x and y, built together on first use.
 #[derive(Debug, Clone)]
 struct Profiles {
     kappa: Vec<f64>,
     x: Vec<f64>,
     y: Vec<f64>,
-    sensing: Vec<f64>,
 }
 
-/// An operator held by a solution (its `Debug` names it instead of printing matrices).
+/// A grid held by a solution (its `Debug` names it instead of printing matrices).
 #[derive(Clone)]
-struct OperatorRef(Arc<Operator>);
+struct GridRef(Arc<Grid>);
 
-impl std::fmt::Debug for OperatorRef {
+impl std::fmt::Debug for GridRef {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let o = &self.0;
-        write!(
-            f,
-            "Operator(N = {}, W_s = {}, W_a = {})",
-            o.grid.degree(),
-            o.ws,
-            o.wa
-        )
+        write!(f, "Grid(N = {})", self.0.degree())
     }
 }
 
@@ -173,11 +170,18 @@ impl Solution {
         let n = grid.degree();
         let (kappa0, tip_x, tip_y) = end_values(grid, &theta);
         let mut tail = tail_size(&grid.coefficients(&theta));
-        let moment = OnceLock::new();
+        let (sensing, moment) = (OnceLock::new(), OnceLock::new());
+        let kernels = params.regime() != Regime::Global && (op.ws > 0.0 || op.wa > 0.0);
+        if kernels {
+            if op.ws > 0.0 {
+                let _ = sensing.set(mat_vec(&op.sensing, &theta));
+            }
+            let _ = moment.set(scaled(mat_vec(&op.moment, &theta), params.a));
+        }
         if params.a != 0.0 && params.regime() != Regime::Local && params.regime() != Regime::Global
         {
             // the moment's tail is part of the resolution test
-            let m = moment.get_or_init(|| moment_of(&params, op, &theta));
+            let m = moment.get().expect("set above: a kernel enters the moment");
             tail = tail.max(tail_size(&grid.coefficients(m)));
         }
         let residual = *history.last().unwrap_or(&f64::NAN);
@@ -197,8 +201,9 @@ impl Solution {
             det_sign: 0.0,
             contact,
             n_check: None,
-            op: OperatorRef(op.clone()),
+            grid: GridRef(grid.clone()),
             profiles: OnceLock::new(),
+            sensing,
             moment,
         }
     }
@@ -206,8 +211,7 @@ impl Solution {
     fn profiles(&self) -> &Profiles {
         self.profiles.get_or_init(|| {
             Profiles::of(
-                &self.params,
-                &self.op.0,
+                &self.grid.0,
                 &self.theta,
                 self.kappa0,
                 self.tip_x,
@@ -218,12 +222,12 @@ impl Solution {
 
     /// Nodes s_j, clamp first.
     pub fn s(&self) -> &[f64] {
-        self.op.0.grid.nodes()
+        self.grid.0.nodes()
     }
 
     /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
     pub fn weights(&self) -> &[f64] {
-        self.op.0.grid.weights()
+        self.grid.0.weights()
     }
 
     /// Curvature θ′ at the nodes.
@@ -243,13 +247,29 @@ impl Solution {
 
     /// Sensed curvature S = K_s θ′.
     pub fn sensing(&self) -> &[f64] {
-        &self.profiles().sensing
+        self.sensing.get_or_init(|| {
+            if self.params.regime() == Regime::Global {
+                // the σ, γ → L limit senses the total turning
+                vec![self.theta[self.n] - self.theta[0]; self.n + 1]
+            } else {
+                // no sensing kernel (K_0 is the identity): the curvature itself
+                self.kappa().to_vec()
+            }
+        })
     }
 
     /// Actuation moment m_a = A K_a K_s θ′.
     pub fn moment(&self) -> &[f64] {
-        self.moment
-            .get_or_init(|| moment_of(&self.params, &self.op.0, &self.theta))
+        self.moment.get_or_init(|| {
+            if self.params.regime() == Regime::Global {
+                // the gain does not enter: the uniform moment is whatever makes the
+                // tip free, −α
+                vec![-self.params.alpha; self.n + 1]
+            } else {
+                // no kernel: A θ′ (`Operator::moment` is D itself here)
+                scaled(self.grid.0.derivative(&self.theta), self.params.a)
+            }
+        })
     }
 
     /// Touches itself or the wall.
@@ -371,38 +391,20 @@ impl Solution {
 }
 
 impl Profiles {
-    /// The profiles of `theta`, with the values already computed (κ0 and the tip) put in
+    /// κ, x, y of `theta`, with the values already computed (κ0 and the tip) put in
     /// place so that both agree to the last bit.
-    fn of(p: &Params, op: &Operator, theta: &[f64], kappa0: f64, tip_x: f64, tip_y: f64) -> Self {
-        let grid = &op.grid;
+    fn of(grid: &Grid, theta: &[f64], kappa0: f64, tip_x: f64, tip_y: f64) -> Self {
         let n = grid.degree();
         let mut kappa = grid.derivative(theta);
         kappa[0] = kappa0;
-        let (x, y) = {
-            let (mut cos, mut sin) = (vec![0.0; n + 1], vec![0.0; n + 1]);
-            for ((c, s), &t) in cos.iter_mut().zip(sin.iter_mut()).zip(theta) {
-                (*s, *c) = libm::sincos(t);
-            }
-            let (mut x, mut y) = (grid.cumulative(&cos), grid.cumulative(&sin));
-            // The clamp is the origin by definition; remove the rounding of the integral there.
-            (x[0], y[0], x[n], y[n]) = (0.0, 0.0, tip_x, tip_y);
-            (x, y)
-        };
-        let sensing = if p.regime() == Regime::Global {
-            // The σ, γ → L limit senses the total turning.
-            vec![theta[n] - theta[0]; n + 1]
-        } else if op.ws > 0.0 {
-            mat_vec(&op.sensing, theta)
-        } else {
-            // K_0 is the identity: skip the product it would cost.
-            kappa.clone()
-        };
-        Self {
-            kappa,
-            x,
-            y,
-            sensing,
+        let (mut cos, mut sin) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+        for ((c, s), &t) in cos.iter_mut().zip(sin.iter_mut()).zip(theta) {
+            (*s, *c) = libm::sincos(t);
         }
+        let (mut x, mut y) = (grid.cumulative(&cos), grid.cumulative(&sin));
+        // The clamp is the origin by definition; remove the rounding of the integral there.
+        (x[0], y[0], x[n], y[n]) = (0.0, 0.0, tip_x, tip_y);
+        Self { kappa, x, y }
     }
 }
 
@@ -420,17 +422,10 @@ pub fn end_values(grid: &Grid, theta: &[f64]) -> (f64, f64, f64) {
     (dot(grid.d1_first_row(), theta), tip_x, tip_y)
 }
 
-/// m_a = A K_a K_s θ′ at the nodes. `Operator::moment` is K_a K_s D with the identity
-/// for a zero width (D itself when both are zero), so one product serves every kernel
-/// regime. In the global limit the gain does not enter: the uniform moment is whatever
-/// makes the tip free, −α.
-fn moment_of(p: &Params, op: &Operator, theta: &[f64]) -> Vec<f64> {
-    if p.regime() == Regime::Global {
-        return vec![-p.alpha; theta.len()];
-    }
-    let mut m = mat_vec(&op.moment, theta);
-    m.iter_mut().for_each(|v| *v *= p.a);
-    m
+/// `v` times `a`.
+fn scaled(mut v: Vec<f64>, a: f64) -> Vec<f64> {
+    v.iter_mut().for_each(|x| *x *= a);
+    v
 }
 
 /// The contact of `theta` under the model of `params` (None when nothing touches).

@@ -309,7 +309,8 @@ impl Solver {
     }
 
     /// What Newton did so far on this solver's current grid size (runs, runs on a kept
-    /// factorisation alone, factorisations, linear solves).
+    /// factorisation alone, factorisations, linear solves, solves of the sign bound's
+    /// norm estimates).
     pub fn newton_counts(&self) -> super::newton::NewtonCounts {
         self.workspace
             .as_ref()

@@ -1,5 +1,6 @@
-//! The few dense kernels the hot paths run (mat-vec, axpy, dot), compiled twice: with
-//! AVX2 and FMA, picked at run time when the CPU has them, and portable otherwise.
+//! The few dense kernels the hot paths run (mat-vec, dot, the LU's triangular solves),
+//! compiled twice: with AVX2 and FMA, picked at run time when the CPU has them, and
+//! portable otherwise.
 //!
 //! At the solver's sizes (N ≈ 64) faer's general kernels spend as much in dispatch as in
 //! arithmetic; these loops are plain enough for LLVM to vectorise, and the crate is
@@ -104,7 +105,7 @@ fn lu_solve_impl<const FMA: bool>(
                 for l in 0..k {
                     v = madd::<FMA>(-col[j + l], b[j + l], v);
                 }
-                b[j + k] = v * (1.0 / col[j + k]);
+                b[j + k] = over(v, col[j + k]);
             }
             j += w;
         }
@@ -151,7 +152,7 @@ fn lu_solve_impl<const FMA: bool>(
             let j = end - w;
             for k in (0..w).rev() {
                 let col = c(j + k);
-                x[j + k] *= 1.0 / col[j + k];
+                x[j + k] = over(x[j + k], col[j + k]);
                 let xk = x[j + k];
                 for l in 0..k {
                     x[j + l] = madd::<FMA>(-col[j + l], xk, x[j + l]);
@@ -162,6 +163,14 @@ fn lu_solve_impl<const FMA: bool>(
         }
     }
     b.copy_from_slice(x);
+}
+
+/// v / d as v times the reciprocal of d, which does not wait for v; a division where
+/// the reciprocal overflows (a subnormal pivot), so that 0 / d stays 0.
+#[inline(always)]
+fn over(v: f64, d: f64) -> f64 {
+    let r = 1.0 / d;
+    if r.is_finite() { v * r } else { v / d }
 }
 
 /// x[rows] −= M[rows, j..j+4] · x[j..j+4], four columns in one pass. A narrower block
@@ -269,11 +278,6 @@ mod wide {
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
-        super::axpy_impl::<true>(y, a, x)
-    }
-
-    #[target_feature(enable = "avx2,fma")]
     pub(super) fn dot(x: &[f64], y: &[f64]) -> f64 {
         super::dot_impl::<true>(x, y)
     }
@@ -316,8 +320,9 @@ pub fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
 ///
 /// Written out rather than through faer's blocked, recursive solve: at the solver's
 /// sizes (N ≈ 64) that one spends more in dispatch than in arithmetic. Column-major
-/// storage makes the forward and back substitutions axpy loops over contiguous
-/// columns, and the transposed ones dot products of contiguous columns.
+/// storage makes the forward and back substitutions passes over four contiguous
+/// columns at a time, and the transposed ones four dot products of contiguous columns
+/// at a time (see `lu_solve_impl`).
 pub fn lu_solve(
     lu: &Mat<f64>,
     perm: &[usize],
@@ -352,16 +357,6 @@ pub(crate) fn lu_solve_portable(
     transpose: bool,
 ) {
     lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
-}
-
-/// y ← y + a x over the shorter of the two.
-pub fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: as above.
-        return unsafe { wide::axpy(y, a, x) };
-    }
-    axpy_impl::<false>(y, a, x)
 }
 
 /// x · y over the shorter of the two (eight partial sums).
@@ -406,11 +401,6 @@ mod tests {
             let d: f64 = col.iter().zip(&plain).map(|(a, b)| a * b).sum();
             assert!((dot(col, &plain) - d).abs() < 1e-13 * r as f64);
             assert!((dot_impl::<false>(col, &plain) - d).abs() < 1e-13 * r as f64);
-            let mut w = plain.clone();
-            axpy(&mut w, -2.5, col);
-            for i in 0..r {
-                assert!((w[i] - (plain[i] - 2.5 * col[i])).abs() < 1e-14);
-            }
         }
     }
 }
