@@ -173,10 +173,13 @@ impl Solution {
         let (sensing, moment) = (OnceLock::new(), OnceLock::new());
         let kernels = params.regime() != Regime::Global && (op.ws > 0.0 || op.wa > 0.0);
         if kernels {
-            if op.ws > 0.0 {
-                let _ = sensing.set(mat_vec(&op.sensing, &theta));
-            }
-            let _ = moment.set(scaled(mat_vec(&op.moment, &theta), params.a));
+            let s = (op.ws > 0.0).then(|| sensing.get_or_init(|| mat_vec(&op.sensing, &theta)));
+            let m = match s {
+                // no actuation kernel: `Operator::moment` is the sensing matrix itself
+                Some(s) if op.wa == 0.0 => s.clone(),
+                _ => mat_vec(&op.moment, &theta),
+            };
+            let _ = moment.set(scaled(m, params.a));
         }
         if params.a != 0.0 && params.regime() != Regime::Local && params.regime() != Regime::Global
         {
