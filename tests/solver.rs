@@ -611,17 +611,20 @@ fn non_convergence_is_typed_and_never_returns_a_shape() {
 }
 
 /// A `Solution` computes κ0 and the tip from one row each and builds its profiles later:
-/// both must carry the same numbers, bit for bit, in every kernel regime, and both
+/// the profiles must carry the same numbers, bit for bit (`Profiles::of` puts them in
+/// place: this guards that), in every regime and kernel combination, and the values
 /// must agree with independent formulas (Clenshaw–Curtis integrals of cos θ and sin θ,
-/// a one-sided difference of the interpolant at the clamp, the sensing and moment
-/// operators applied in the test).
+/// the first row of D applied in the test, the sensing and moment operators applied in
+/// the test).
 #[test]
 fn lazily_built_profiles_carry_the_values_computed_up_front() {
     let cases = [
         Params::kernel(3.0, 0.0, 0.0, 0.0),
         Params::kernel(3.0, 1.5, 0.0, 0.0),
         Params::kernel(8.0, 1.2, 0.22, 0.0),
+        Params::kernel(8.0, 1.5, 0.0, 0.22),
         Params::kernel(8.0, 2.0, 0.1, 0.3),
+        Params::kernel(8.0, 0.0, 0.1, 0.3),
         Params::global(3.0, 0.7),
     ];
     for p in cases {
@@ -637,13 +640,20 @@ fn lazily_built_profiles_carry_the_values_computed_up_front() {
         let sin: Vec<f64> = sol.theta.iter().map(|t| t.sin()).collect();
         assert!((sol.tip_x - grid.integrate(&cos)).abs() < 1e-13, "{p:?}");
         assert!((sol.tip_y - grid.integrate(&sin)).abs() < 1e-13, "{p:?}");
-        let h = 1e-7;
-        let slope = (lobatto_interpolate(sol.s(), &sol.theta, h) - sol.theta[0]) / h;
-        assert!(
-            (slope - sol.kappa0).abs() < 1e-4 * (1.0 + sol.kappa0.abs()),
-            "{p:?}"
-        );
-        let op = Operator::new(Arc::new(grid), p.ws, p.wa);
+        // rounding of a product M θ: a few ε times the largest Σ_j |M_ij θ_j|
+        let noise = |m: &faer::Mat<f64>| {
+            (0..=n)
+                .map(|i| {
+                    (0..=n)
+                        .map(|j| (m[(i, j)] * sol.theta[j]).abs())
+                        .sum::<f64>()
+                })
+                .fold(0.0, f64::max)
+                * 1e-14
+        };
+        let d_theta = apply(grid.d1(), &sol.theta);
+        assert!((d_theta[0] - sol.kappa0).abs() <= noise(grid.d1()), "{p:?}");
+        let op = Operator::new(Arc::new(grid.clone()), p.ws, p.wa);
         if p.regime() == Regime::Global {
             assert!(sol.moment().iter().all(|&m| m == -p.alpha));
             let total = sol.theta[n] - sol.theta[0];
@@ -653,12 +663,13 @@ fn lazily_built_profiles_carry_the_values_computed_up_front() {
                 .iter()
                 .map(|v| p.a * v)
                 .collect();
+            let tol = noise(&op.moment) * p.a.abs();
+            assert!(max_abs_diff(sol.moment(), &m) <= tol, "{p:?}");
+            let s = apply(&op.sensing, &sol.theta);
             assert!(
-                max_abs_diff(sol.moment(), &m) < 1e-12 * (1.0 + p.a.abs()),
+                max_abs_diff(sol.sensing(), &s) <= noise(&op.sensing),
                 "{p:?}"
             );
-            let s = apply(&op.sensing, &sol.theta);
-            assert!(max_abs_diff(sol.sensing(), &s) < 1e-11, "{p:?}");
         }
     }
 }

@@ -473,17 +473,20 @@ fn left_branch(here: &Solution, guess: &[f64], sol: &Solution) -> bool {
     miss > 0.5 * expected + 1e-3 * (1.0 + size)
 }
 
-/// Quadratic extrapolation through the last three points (the error of a step h is
-/// O(h³) instead of the secant's O(h²), which saves chord steps) while they are evenly
-/// enough spaced, else the secant through the last two, or the tangent −J⁻¹R_λ at the
-/// first. After a halving the spacing is uneven (a short step, then the whole remaining
-/// distance), and a quadratic's weights grow large exactly where the branch bends:
-/// there the secant serves.
+/// Points at v0, v1, v2 and a target t spaced evenly enough for a quadratic through
+/// them: the last two steps within a factor 2 of each other, and the step to t at most
+/// twice the last. After a halving the spacing is uneven (a short step, then the whole
+/// remaining distance), and a quadratic's weights grow large exactly where the branch
+/// bends.
 fn even_steps(v0: f64, v1: f64, v2: f64, t: f64) -> bool {
     let ratio = (v2 - v1) / (v1 - v0);
     (0.5..=2.0).contains(&ratio) && (t - v2).abs() <= 2.0 * (v2 - v1).abs()
 }
 
+/// Quadratic extrapolation through the last three points (the error of a step h is
+/// O(h³) instead of the secant's O(h²), which saves chord steps) while they are monotone
+/// and `even_steps`, else the secant through the last two, or the tangent −J⁻¹R_λ at
+/// the first.
 fn predict(
     solver: &mut Solver,
     base: &Params,

@@ -352,7 +352,11 @@ impl<'a> System<'a> {
     fn relative_change(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> f64 {
         let n = theta.len() - 1;
         let s = self.op.grid.nodes();
-        let NewtonWorkspace { lu, reference, .. } = &mut *ws;
+        let NewtonWorkspace {
+            lu,
+            reference,
+            counts,
+        } = ws;
         let Some(r) = reference.as_mut() else {
             return f64::INFINITY;
         };
@@ -382,7 +386,7 @@ impl<'a> System<'a> {
         } else {
             0.0
         };
-        ws.counts.estimate_solves += ws.lu.solves() - before;
+        counts.estimate_solves += lu.solves() - before;
         da * gain + inv * diag
     }
 

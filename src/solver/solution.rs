@@ -15,8 +15,9 @@ use std::sync::{Arc, OnceLock};
 /// contact) is computed when the solution is made, and so are the sensed curvature and
 /// the moment wherever a kernel enters them (a solution keeps its grid, not its kernel
 /// matrices). κ, x and y are built on first use, from the same θ, and kept. A solution
-/// is a record of one converged state: nothing changes its fields after it is made (the
-/// profiles built later would not match a changed θ or `params`).
+/// is a record of one converged state: its θ and `params` must not be changed after it
+/// is made (the profiles built later would not match them); the solver itself fills in
+/// only `det_sign` and `n_check` afterwards.
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub params: Params,
@@ -171,18 +172,23 @@ impl Solution {
         let (kappa0, tip_x, tip_y) = end_values(grid, &theta);
         let mut tail = tail_size(&grid.coefficients(&theta));
         let (sensing, moment) = (OnceLock::new(), OnceLock::new());
-        let kernels = params.regime() != Regime::Global && (op.ws > 0.0 || op.wa > 0.0);
-        if kernels {
-            let s = (op.ws > 0.0).then(|| sensing.get_or_init(|| mat_vec(&op.sensing, &theta)));
-            let m = match s {
+        let global = params.regime() == Regime::Global;
+        debug_assert!(
+            global || op.matches(n, params.ws, params.wa),
+            "a solution's operator has its own parameters' widths"
+        );
+        if !global && op.ws > 0.0 {
+            let _ = sensing.set(mat_vec(&op.sensing, &theta));
+        }
+        if !global && (op.ws > 0.0 || op.wa > 0.0) && params.a != 0.0 {
+            let m = match sensing.get() {
                 // no actuation kernel: `Operator::moment` is the sensing matrix itself
                 Some(s) if op.wa == 0.0 => s.clone(),
                 _ => mat_vec(&op.moment, &theta),
             };
             let _ = moment.set(scaled(m, params.a));
         }
-        if params.a != 0.0 && params.regime() != Regime::Local && params.regime() != Regime::Global
-        {
+        if params.a != 0.0 && params.regime() != Regime::Local && !global {
             // the moment's tail is part of the resolution test
             let m = moment.get().expect("set above: a kernel enters the moment");
             tail = tail.max(tail_size(&grid.coefficients(m)));
@@ -268,8 +274,11 @@ impl Solution {
                 // the gain does not enter: the uniform moment is whatever makes the
                 // tip free, −α
                 vec![-self.params.alpha; self.n + 1]
+            } else if self.params.a == 0.0 {
+                vec![0.0; self.n + 1]
             } else {
-                // no kernel: A θ′ (`Operator::moment` is D itself here)
+                // no kernel (else the moment was made with the solution): A θ′
+                // (`Operator::moment` is D itself here)
                 scaled(self.grid.0.derivative(&self.theta), self.params.a)
             }
         })

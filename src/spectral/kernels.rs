@@ -373,6 +373,15 @@ pub fn dot(x: &[f64], y: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
+    /// The reciprocal where it is finite, the division where it is not.
+    #[test]
+    fn over_divides_by_subnormal_pivots() {
+        assert_eq!(over(1.0, 4.0), 0.25);
+        assert_eq!(over(0.0, 5e-324), 0.0);
+        assert_eq!(over(1e-300, 5e-324), 1e-300 / 5e-324);
+        assert_eq!(over(-3.0, -2.0), 1.5);
+    }
+
     /// Both copies against sums written out in the test, at sizes that leave remainders
     /// in every blocked loop.
     #[test]
