@@ -5,15 +5,22 @@
 use elastica::continuation::{
     ArclengthBounds, Branch, SweepOptions, SweepParam, arclength, natural,
 };
-use elastica::{Params, Resolution, Solver};
+use elastica::solver::NewtonCounts;
+use elastica::{Params, Resolution, Solution, Solver};
 
+mod common;
+use common::max_abs_diff;
+
+/// Natural continuation on a fresh solver (from `start`, or from rest), every solution
+/// kept; with what Newton did along it.
 fn sweep(
     chord: bool,
     n: usize,
     base: Params,
     param: SweepParam,
     values: &[f64],
-) -> (Branch, usize) {
+    start: Option<Solution>,
+) -> (Branch, NewtonCounts) {
     let mut solver = Solver::new(Resolution::Fixed(n));
     solver.newton.chord = chord;
     let opts = SweepOptions {
@@ -26,18 +33,18 @@ fn sweep(
         &base,
         param,
         values,
-        None,
+        start,
         &opts,
         &mut |_, _| {},
     )
     .unwrap();
-    (branch, solver.newton_counts().factorizations)
+    (branch, solver.newton_counts())
 }
 
 fn compare(base: Params, param: SweepParam, from: f64, to: f64, n: usize) -> (usize, usize, usize) {
     let values = elastica::continuation::grid(from, to, 161);
-    let (plain, f_plain) = sweep(false, n, base, param, &values);
-    let (chord, f_chord) = sweep(true, n, base, param, &values);
+    let (plain, f_plain) = sweep(false, n, base, param, &values, None);
+    let (chord, f_chord) = sweep(true, n, base, param, &values, None);
     assert_eq!(plain.points.len(), chord.points.len());
     let mut worst = 0.0f64;
     let mut flips = 0;
@@ -65,7 +72,7 @@ fn compare(base: Params, param: SweepParam, from: f64, to: f64, n: usize) -> (us
     assert!(worst < 1e-10, "chord and Newton differ by {worst:e}");
     let kinds = |b: &Branch| b.events.iter().map(|e| e.kind.name()).collect::<Vec<_>>();
     assert_eq!(kinds(&plain), kinds(&chord));
-    (f_plain, f_chord, flips)
+    (f_plain.factorizations, f_chord.factorizations, flips)
 }
 
 #[test]
@@ -199,29 +206,12 @@ fn the_quadratic_prediction_saves_chord_steps() {
     // the benchmark's mixed A path at N = 64: with the secant prediction a point took
     // 4.19 linear solves on average; through three points the prediction's error is
     // O(h³) and a point takes 3.11 (counts, not timings: deterministic)
-    let mut solver = Solver::new(Resolution::Fixed(64));
     let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
-    let start = solver.reach(&base).unwrap().0;
+    let start = Solver::new(Resolution::Fixed(64)).reach(&base).unwrap().0;
     let values = elastica::continuation::grid(0.0, 1.6, 161);
-    let opts = SweepOptions {
-        stability: false,
-        keep_solutions: true,
-        ..SweepOptions::default()
-    };
-    let before = solver.newton_counts();
-    let b = natural(
-        &mut solver,
-        &base,
-        SweepParam::A,
-        &values,
-        Some(start),
-        &opts,
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (b, counts) = sweep(true, 64, base, SweepParam::A, &values, Some(start));
     assert_eq!(b.failed_count(), 0);
-    let after = solver.newton_counts();
-    let per_point = (after.linear_solves - before.linear_solves) as f64 / 160.0;
+    let per_point = counts.linear_solves as f64 / 160.0;
     assert!(per_point < 3.5, "{per_point} linear solves per point");
     // and every point is the root plain Newton finds from the previous point's shape
     // (not the prediction the sweep started from)
@@ -234,11 +224,7 @@ fn the_quadratic_prediction_saves_chord_steps() {
             .solve_from_theta(64, &p, previous.theta.clone())
             .unwrap();
         let here = b.solutions[k].as_ref().expect("kept");
-        let gap = again
-            .theta
-            .iter()
-            .zip(&here.theta)
-            .fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
+        let gap = max_abs_diff(&again.theta, &here.theta);
         assert!(gap < 1e-10, "point {k}: {gap}");
     }
 }

@@ -5,7 +5,7 @@ mod common;
 
 use common::nystrom::nystrom;
 use common::quadrature::{adaptive_gk_split, gauss_kernel};
-use common::{rel, shoot};
+use common::{max_abs_diff, rel, shoot};
 use elastica::continuation::{SweepParam, linearize};
 use elastica::model::linear::{SineSeries, local_kappa0, local_tip_y};
 use elastica::solver::{Operator, System};
@@ -25,13 +25,6 @@ fn apply(m: &faer::Mat<f64>, x: &[f64]) -> Vec<f64> {
     (0..m.nrows())
         .map(|i| (0..m.ncols()).map(|j| m[(i, j)] * x[j]).sum())
         .collect()
-}
-
-fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }
 
 /// κ0 and ỹ(1) of `sol` against RK4 shooting for θ'' = g(1 − s) cos θ, θ'(1) = tip, to 1e-8.

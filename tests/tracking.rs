@@ -7,7 +7,7 @@ use elastica::continuation::{
     ArclengthBounds, Branch, SweepOptions, SweepParam, arclength, natural,
 };
 use elastica::model::TipBc;
-use elastica::solver::{StabilityTracker, System, stability_of};
+use elastica::solver::StabilityTracker;
 use elastica::{Params, Resolution, Solver};
 use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
@@ -19,14 +19,15 @@ fn opts() -> SweepOptions {
     }
 }
 
-/// Every point's (tracked) stability against a full decomposition of its Jacobian;
-/// returns how many points were unstable.
+/// Every point's (tracked) stability against a full decomposition of its Jacobian
+/// (every point must have its solution kept); returns how many points were unstable.
 fn agrees_with_full(solver: &mut Solver, branch: &Branch, what: &str) -> usize {
     let mut unstable = 0;
     for (pt, sol) in branch.points.iter().zip(&branch.solutions) {
-        let Some(sol) = sol else { continue };
-        let op = solver.operator(sol.n, &sol.params);
-        let full = stability_of(&System::new(&op, &sol.params).jacobian(&sol.theta)).unwrap();
+        let sol = sol
+            .as_ref()
+            .unwrap_or_else(|| panic!("{what}: no solution at {}", pt.value));
+        let full = solver.stability_alone(sol).unwrap();
         let got = pt.stability.expect("classified");
         assert_eq!(got.unstable, full.unstable, "{what}: count at {}", pt.value);
         let scale = full.leading.abs().max(1.0);
@@ -78,6 +79,7 @@ fn a_nonlocal_g_sweep_in_both_directions_agrees() {
     let base = Params::kernel(0.1, 2.0, 0.1, 0.3);
     let up: Vec<f64> = (0..=300).map(|i| 0.1 + 7.9 * i as f64 / 300.0).collect();
     let start = solver.reach(&base).unwrap().0;
+    let before = solver.tracker.counts;
     let b = natural(
         &mut solver,
         &base,
@@ -88,10 +90,16 @@ fn a_nonlocal_g_sweep_in_both_directions_agrees() {
         &mut |_, _| {},
     )
     .unwrap();
-    agrees_with_full(&mut solver, &b, "G up");
+    let followed = solver.tracker.counts.followed - before.followed;
+    assert!(
+        followed * 10 >= 8 * b.points.len(),
+        "G up: {followed} followed"
+    );
+    assert_eq!(agrees_with_full(&mut solver, &b, "G up"), 0);
     let down: Vec<f64> = up.iter().rev().copied().collect();
     let top = b.solutions.last().unwrap().clone();
     assert!(top.is_some());
+    let before = solver.tracker.counts;
     let b = natural(
         &mut solver,
         &Params { g: 8.0, ..base },
@@ -102,7 +110,12 @@ fn a_nonlocal_g_sweep_in_both_directions_agrees() {
         &mut |_, _| {},
     )
     .unwrap();
-    agrees_with_full(&mut solver, &b, "G down");
+    let followed = solver.tracker.counts.followed - before.followed;
+    assert!(
+        followed * 10 >= 8 * b.points.len(),
+        "G down: {followed} followed"
+    );
+    assert_eq!(agrees_with_full(&mut solver, &b, "G down"), 0);
 }
 
 #[test]

@@ -58,8 +58,8 @@ struct JacobianKey {
 struct Reference {
     key: JacobianKey,
     a: f64,
-    g: f64,
-    theta: Vec<f64>,
+    /// G(1 − s_i) sin θ_i at the reference: the Jacobian's load diagonal there.
+    load_diag: Vec<f64>,
     /// est‖J_ref⁻¹‖∞ and est‖J_ref⁻¹ ∂J/∂A‖∞, computed when first needed.
     inv_norm: Option<f64>,
     inv_gain_norm: Option<f64>,
@@ -126,9 +126,8 @@ pub struct System<'a> {
     tip_row: Vec<f64>,
     tip_value: f64,
     load: Vec<f64>,
-    /// The gain and G in the Jacobian (the gain is 0 in the global regime).
+    /// The gain in the Jacobian (0 in the global regime); G is in `load`.
     a: f64,
-    g: f64,
     key: JacobianKey,
     /// Self-contact (None when h = 0).
     contact: Option<(ContactModel, Arc<ContactBasis>)>,
@@ -172,7 +171,6 @@ impl<'a> System<'a> {
             tip_value,
             load,
             a,
-            g: p.g,
             key,
             contact,
             last_touch: RefCell::new(None),
@@ -351,7 +349,6 @@ impl<'a> System<'a> {
     /// diagonal.
     fn relative_change(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> f64 {
         let n = theta.len() - 1;
-        let s = self.op.grid.nodes();
         let NewtonWorkspace {
             lu,
             reference,
@@ -361,11 +358,7 @@ impl<'a> System<'a> {
             return f64::INFINITY;
         };
         let diag = (1..n)
-            .map(|i| {
-                let now = self.load[i] * libm::sin(theta[i]);
-                let then = r.g * (1.0 - s[i]) * libm::sin(r.theta[i]);
-                (now - then).abs()
-            })
+            .map(|i| (self.load[i] * libm::sin(theta[i]) - r.load_diag[i]).abs())
             .fold(0.0f64, f64::max);
         let before = lu.solves();
         let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm_inf_estimate());
@@ -396,8 +389,11 @@ impl<'a> System<'a> {
         ws.reference = Some(Reference {
             key: self.key,
             a: self.a,
-            g: self.g,
-            theta: theta.to_vec(),
+            load_diag: theta
+                .iter()
+                .zip(&self.load)
+                .map(|(&t, &q)| q * libm::sin(t))
+                .collect(),
             inv_norm: None,
             inv_gain_norm: None,
             touching: self.may_touch(theta),

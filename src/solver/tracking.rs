@@ -14,6 +14,12 @@
 //! is folded into r. ‖E‖₂ is bounded from above by √(‖E‖₁‖E‖∞) and κ₂(U) comes from U's
 //! singular values with 1 % to spare; the radius may use 90 % of what the argument
 //! allows. A full decomposition also comes at least every `FULL_EVERY` points.
+//!
+//! Proven by that bound: the count of the unfollowed eigenvalues and that none of them
+//! passes the followed lead. Judged, not proven: the side of the axis of each followed
+//! eigenvalue, from its Ritz value and twice the rounding floor plus the conditioning
+//! times the Ritz residual (the Ritz values are exact for S − R Vᵀ, not for S); an
+//! eigenvalue that close to the axis sends the point to a full decomposition.
 
 use super::dense::Lu;
 use super::stability::{Stability, constrained, count_tol, summarize};
@@ -22,8 +28,9 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{Mat, Par};
 
-/// At most this many eigenvalues (a pair counts two) are followed between decompositions.
-pub const MAX_WATCHED: usize = 8;
+/// Besides the rightmost block, at most this many blocks nearest the axis are followed
+/// (at most six eigenvalues in all).
+const EXTRA_WATCHED: usize = 2;
 /// A full decomposition at least every this many classifications: a refresh of the
 /// reference that does not wait for the bound to run out.
 pub const FULL_EVERY: usize = 100;
@@ -140,21 +147,22 @@ impl StabilityTracker {
         // (the Ritz values are eigenvalues of S − R Vᵀ; how far that moves them is judged
         // by the larger of the reference's and the Ritz vectors' conditioning)
         let sure = 2.0 * (floor + reference.kappa.max(f.kappa) * f.residual);
-        if sure.is_nan() {
-            return None;
-        }
-        if f.ritz.iter().any(|z| z.0.abs() <= sure) {
+        // (every check below is written so that a NaN fails it)
+        if !f.ritz.iter().all(|z| z.0.abs() > sure) {
             return None;
         }
         // the leading one is the rightmost of all
         let leading = f.lead.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-        let others = f.ritz.len() - f.lead.len();
         let lead_ritz = f.ritz.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-        if leading <= reference.others_right + r
-            || (leading - lead_ritz).abs() > sure
-            || (others > 0
-                && f.ritz.iter().filter(|z| z.0 >= leading - sure).count() > f.lead.len())
-        {
+        let close_to_lead = f
+            .ritz
+            .iter()
+            .filter(|z| z.0.is_nan() || z.0 >= leading - sure)
+            .count();
+        let rightmost = leading > reference.others_right + r
+            && (leading - lead_ritz).abs() <= sure
+            && close_to_lead <= f.lead.len();
+        if !rightmost {
             return None;
         }
         let st = Stability {
@@ -314,13 +322,9 @@ fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, f64)> {
     let mut by_axis: Vec<usize> = (1..blocks.len()).collect();
     by_axis.sort_by(|&a, &b| blocks[a].re.abs().total_cmp(&blocks[b].re.abs()));
     let mut options: Vec<(Vec<usize>, f64)> = Vec::new();
-    for extra in 0..3.min(by_axis.len()) {
+    for extra in 0..(EXTRA_WATCHED + 1).min(by_axis.len()) {
         let mut set = vec![0];
         set.extend(&by_axis[..extra]);
-        let count: usize = set.iter().map(|&i| blocks[i].values().len()).sum();
-        if count > MAX_WATCHED || set.len() == blocks.len() {
-            break;
-        }
         let inside: Vec<(f64, f64)> = set.iter().flat_map(|&i| blocks[i].values()).collect();
         let rest = (0..blocks.len()).filter(|i| !set.contains(i));
         let (mut off_axis, mut sep) = (f64::INFINITY, f64::INFINITY);

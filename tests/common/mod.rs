@@ -82,6 +82,14 @@ fn add(u: [f64; 5], k: [f64; 5], h: f64) -> [f64; 5] {
     r
 }
 
+/// The largest |a_i − b_i|.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
 }
