@@ -69,6 +69,13 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
             followed * 10 >= 8 * b.points.len(),
             "N = {n}: {full} full, {followed} followed"
         );
+        // and most followed points need only plain subspace iteration (seen failing, 0,
+        // with that path switched off); every one of them is checked below
+        let plain = counts.by_subspace_iteration - before.by_subspace_iteration;
+        assert!(
+            plain * 10 >= 8 * followed,
+            "N = {n}: {plain} of {followed} by subspace iteration"
+        );
         assert_eq!(agrees_with_full(&mut solver, &b, "mixed A"), 0);
     }
 }
@@ -246,17 +253,17 @@ fn built(values: &[f64], pair: (f64, f64)) -> Mat<f64> {
 }
 
 #[test]
-fn the_reference_is_refreshed_every_hundred_points() {
+fn the_reference_is_refreshed_every_two_hundred_points() {
     let s = built(&[-1.0, -5.0, -30.0, -60.0, -90.0, -120.0], (-2.0, 1.0));
     let j = jacobian_with(&s);
     let mut tracker = StabilityTracker::default();
-    for _ in 0..250 {
+    for _ in 0..450 {
         let st = tracker.classify(&j).unwrap();
         assert_eq!(st.unstable, 0);
         assert!((st.leading + 1.0).abs() < 1e-10, "{}", st.leading);
     }
-    assert_eq!(elastica::solver::FULL_EVERY, 100);
-    assert_eq!((tracker.counts.full, tracker.counts.followed), (3, 247));
+    assert_eq!(elastica::solver::FULL_EVERY, 200);
+    assert_eq!((tracker.counts.full, tracker.counts.followed), (3, 447));
 }
 
 #[test]

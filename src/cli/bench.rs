@@ -238,7 +238,8 @@ fn stability_sweep(args: &BenchArgs, repeats: usize) -> Result<()> {
             "us_per_solve": with, "us_per_solve_without_stability": without,
             "ratio": (with / without * 100.0).round() / 100.0,
             "per_point": { "full_decompositions": per(after.full, before.full),
-                           "followed": per(after.followed, before.followed) },
+                           "followed": per(after.followed, before.followed),
+                           "by_subspace_iteration": per(after.by_subspace_iteration, before.by_subspace_iteration) },
         });
         say!("{line}");
     }

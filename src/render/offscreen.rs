@@ -76,7 +76,14 @@ impl Offscreen {
         let adapter = format!("{} ({:?})", info.name, info.backend);
         let device = state.device.clone();
         let queue = state.queue.clone();
-        let renderer = egui_wgpu::Renderer::new(&device, FORMAT, Default::default());
+        // No dithering: on lavapipe it costs about a tenth of the frame time (measured:
+        // 24.7 → 27.7 frames/s at 1280 × 720), and the frames are flat colours and short
+        // ramps that do not band.
+        let options = egui_wgpu::RendererOptions {
+            dithering: false,
+            ..Default::default()
+        };
+        let renderer = egui_wgpu::Renderer::new(&device, FORMAT, options);
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("elastica frame"),
             size: wgpu::Extent3d {

@@ -74,6 +74,8 @@ pub(crate) fn constrained(j: &Mat<f64>) -> Option<Mat<f64>> {
     let col = |c: usize| &j.col_as_slice(c)[1..n - 1];
     let (first, last) = (col(b[0]), col(b[1]));
     let mut s = Mat::<f64>::zeros(m, m);
+    // v · 0 is NaN exactly when v is not finite: one product per entry checks them all
+    let mut check = 0.0;
     for c in 0..m {
         let x0 = inv[0][0] * j[(b[0], c + 1)] + inv[0][1] * j[(b[1], c + 1)];
         let x1 = inv[1][0] * j[(b[0], c + 1)] + inv[1][1] * j[(b[1], c + 1)];
@@ -81,7 +83,44 @@ pub(crate) fn constrained(j: &Mat<f64>) -> Option<Mat<f64>> {
         for (((o, &v), &f), &l) in out.iter_mut().zip(col(c + 1)).zip(first).zip(last) {
             *o = v - f * x0 - l * x1;
         }
+        check += out.iter().map(|v| v * 0.0).sum::<f64>();
     }
-    let finite = (0..m).all(|c| s.col(c).iter().all(|v| v.is_finite()));
-    finite.then_some(s)
+    (check == 0.0).then_some(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_interior_operator_is_the_schur_complement_and_refuses_non_finite_entries() {
+        let n = 6;
+        let j = Mat::from_fn(n, n, |r, c| {
+            1.0 / (1.0 + r as f64 + 2.0 * c as f64) + if r == c { 3.0 } else { 0.0 }
+        });
+        let s = constrained(&j).unwrap();
+        // J_II − J_IB J_BB⁻¹ J_BI written out with the 2 × 2 inverse
+        let b = [0, n - 1];
+        let det = j[(b[0], b[0])] * j[(b[1], b[1])] - j[(b[0], b[1])] * j[(b[1], b[0])];
+        let inv = [
+            [j[(b[1], b[1])] / det, -j[(b[0], b[1])] / det],
+            [-j[(b[1], b[0])] / det, j[(b[0], b[0])] / det],
+        ];
+        for r in 1..n - 1 {
+            for c in 1..n - 1 {
+                let mut v = j[(r, c)];
+                for (p, &bp) in b.iter().enumerate() {
+                    for (q, &bq) in b.iter().enumerate() {
+                        v -= j[(r, bp)] * inv[p][q] * j[(bq, c)];
+                    }
+                }
+                assert!((s[(r - 1, c - 1)] - v).abs() < 1e-14, "({r}, {c})");
+            }
+        }
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut k = j.clone();
+            k[(2, 3)] = bad;
+            assert!(constrained(&k).is_none(), "{bad} accepted");
+        }
+    }
 }

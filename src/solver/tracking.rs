@@ -1,8 +1,10 @@
 //! Stability along a branch without an eigen-decomposition at every point. A full
 //! decomposition sets a reference; while a Bauer–Fike bound proves that no other
 //! eigenvalue can have crossed the axis, only the rightmost one (or pair) and up to two
-//! more near the axis are followed (shift-and-invert block Krylov from the last point's
-//! subspace, then Rayleigh–Ritz), and the count and the leading real part come from them.
+//! more near the axis are followed (shift-and-invert subspace iteration from the last
+//! point's subspace with Rayleigh–Ritz in closed form when at most two are followed, else
+//! or when that has not settled a block Krylov space and Rayleigh–Ritz on it), and the
+//! count and the leading real part come from them.
 //!
 //! The argument, for S = S_ref + E with S_ref = U B U⁻¹ (B block diagonal with normal
 //! 1×1 and 2×2 blocks, so Bauer–Fike holds with κ₂(U)): every eigenvalue of S lies within
@@ -33,18 +35,25 @@ use faer::{Mat, Par};
 const EXTRA_WATCHED: usize = 2;
 /// A full decomposition at least every this many classifications: a refresh of the
 /// reference that does not wait for the bound to run out.
-pub const FULL_EVERY: usize = 100;
+pub const FULL_EVERY: usize = 200;
 /// The disc radius may use at most this fraction of what the argument allows (the
 /// bound is already an upper bound; this leaves room for rounding).
 const MARGIN: f64 = 0.9;
 /// Largest Krylov space built at one point.
 const MAX_KRYLOV: usize = 32;
+/// Shift-and-invert steps of plain subspace iteration tried before the Krylov space.
+const SUBSPACE_STEPS: usize = 3;
+/// The leading Ritz value has settled when two steps agree to this (relative).
+const SETTLED: f64 = 1e-11;
 
 /// How many classifications were full decompositions and how many were followed.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct TrackingCounts {
     pub full: usize,
     pub followed: usize,
+    /// Followed points whose subspace came from plain subspace iteration (closed-form
+    /// Rayleigh–Ritz on one or two vectors) without building the Krylov space.
+    pub by_subspace_iteration: usize,
 }
 
 /// Classifies the equilibria of one branch in order, reusing what the last one learnt.
@@ -172,6 +181,7 @@ impl StabilityTracker {
         reference.basis = f.basis;
         reference.ritz = f.ritz;
         reference.since += 1;
+        self.counts.by_subspace_iteration += usize::from(f.by_subspace);
         Some(st)
     }
 
@@ -392,32 +402,48 @@ fn decomposition_defect(s: &Mat<f64>, u: &Mat<f64>, blocks: &[Block]) -> f64 {
     r.norm_l2()
 }
 
-/// √(‖A − B‖₁ ‖A − B‖∞) ≥ ‖A − B‖₂ (B = 0 when absent).
+/// An upper bound of ‖A − B‖₂ (B = 0 when absent): the smaller of √(‖A − B‖₁ ‖A − B‖∞)
+/// and the Frobenius norm, both of which bound it from above. Which is smaller depends on
+/// the matrix: the Frobenius norm is within √rank of ‖·‖₂, the other within the spread
+/// of the row and column sums.
 fn norm2_bound(a: &Mat<f64>, b: Option<&Mat<f64>>) -> f64 {
     let mut rows = vec![0.0; a.nrows()];
-    let mut col_max: f64 = 0.0;
+    let (mut col_max, mut squares): (f64, f64) = (0.0, 0.0);
+    let mut diff = vec![0.0; a.nrows()];
     for j in 0..a.ncols() {
         let col = a.col_as_slice(j);
-        let mut sum = 0.0;
         match b {
             Some(b) => {
-                for ((row, &x), &y) in rows.iter_mut().zip(col).zip(b.col_as_slice(j)) {
-                    let d = (x - y).abs();
-                    sum += d;
-                    *row += d;
+                for ((d, &x), &y) in diff.iter_mut().zip(col).zip(b.col_as_slice(j)) {
+                    *d = x - y;
                 }
             }
-            None => {
-                for (row, &x) in rows.iter_mut().zip(col) {
-                    sum += x.abs();
-                    *row += x.abs();
-                }
+            None => diff.copy_from_slice(col),
+        }
+        // four partial sums each, so that the sums vectorise
+        let (mut sum, mut sq) = ([0.0f64; 4], [0.0f64; 4]);
+        let mut chunks = diff.chunks_exact(4);
+        let mut row_chunks = rows.chunks_exact_mut(4);
+        for (d, r) in (&mut chunks).zip(&mut row_chunks) {
+            for k in 0..4 {
+                sum[k] += d[k].abs();
+                sq[k] += d[k] * d[k];
+                r[k] += d[k].abs();
             }
         }
-        col_max = col_max.max(sum);
+        for (d, r) in chunks.remainder().iter().zip(row_chunks.into_remainder()) {
+            sum[0] += d.abs();
+            sq[0] += d * d;
+            *r += d.abs();
+        }
+        col_max = col_max.max(sum.iter().sum());
+        squares += sq.iter().sum::<f64>();
     }
     let row_max = rows.iter().copied().fold(0.0, f64::max);
-    (col_max * row_max).sqrt()
+    // rounding of the sums: a relative 1e-12 is far above it for any size used here
+    let frobenius = squares.sqrt() * (1.0 + 1e-12);
+    let product = (col_max * row_max).sqrt();
+    frobenius.min(product)
 }
 
 /// Modified Gram–Schmidt, twice; false when the columns are (nearly) dependent.
@@ -445,6 +471,19 @@ fn orthonormalize(v: &mut Mat<f64>) -> bool {
     true
 }
 
+/// `orthonormalize` for a set of vectors.
+fn orthonormalize_vecs(w: &mut [Vec<f64>]) -> bool {
+    let m = w[0].len();
+    let mut v = Mat::from_fn(m, w.len(), |r, c| w[c][r]);
+    if !orthonormalize(&mut v) {
+        return false;
+    }
+    for (c, col) in w.iter_mut().enumerate() {
+        col.copy_from_slice(v.col_as_slice(c));
+    }
+    true
+}
+
 /// Residuals `follow` must reach: of the whole watched subspace, and of the leading
 /// block's own Ritz vectors (what `leading` is read from).
 #[derive(Debug, Clone, Copy)]
@@ -465,6 +504,8 @@ struct Followed {
     lead: Vec<(f64, f64)>,
     /// κ₂ of H's eigenvector matrix (unit columns): the Ritz vectors' conditioning.
     kappa: f64,
+    /// Found by plain subspace iteration (no Krylov space).
+    by_subspace: bool,
 }
 
 /// The watched invariant subspace of `s`, from the last one (`basis`, Ritz values
@@ -487,10 +528,43 @@ fn follow(
             a[(i, i)] -= sigma;
         }
     });
-    let mut k: Vec<Vec<f64>> = Vec::with_capacity(MAX_KRYLOV);
-    let mut block: Vec<Vec<f64>> = (0..p)
+    let start: Vec<Vec<f64>> = (0..p)
         .map(|c| basis.col(c).iter().copied().collect())
         .collect();
+    if p <= 2 {
+        // subspace iteration first: (S − σI)⁻¹ applied to the last subspace, Rayleigh–Ritz
+        // in closed form on its p columns; mostly enough, and no eigen-decomposition of
+        // a larger Rayleigh quotient is needed
+        // The tolerances bound the residuals, not the leading value's error; that the
+        // leading value has settled (to `SETTLED` relative between two steps) is what
+        // says it is as accurate as the Krylov space would give it.
+        let mut w = start.clone();
+        let mut before: Option<Vec<(f64, f64)>> = None;
+        for _ in 0..SUBSPACE_STEPS {
+            w.iter_mut().for_each(|v| lu.solve_in_place(v));
+            if !orthonormalize_vecs(&mut w) {
+                break;
+            }
+            let Some(found) = ritz_select(s, &w, last) else {
+                break;
+            };
+            let settled = before.as_ref().is_some_and(|b| {
+                b.len() == found.lead.len()
+                    && b.iter().zip(&found.lead).all(|(x, y)| {
+                        (x.0 - y.0).hypot(x.1 - y.1) <= SETTLED * y.0.hypot(y.1).max(tols.lead)
+                    })
+            });
+            if settled && found.residual <= tols.subspace && lead_residual(s, &found) <= tols.lead {
+                return Some(Followed {
+                    by_subspace: true,
+                    ..found
+                });
+            }
+            before = Some(found.lead);
+        }
+    }
+    let mut k: Vec<Vec<f64>> = Vec::with_capacity(MAX_KRYLOV);
+    let mut block = start;
     loop {
         let mut added = Vec::new();
         for mut v in block {
@@ -531,8 +605,12 @@ fn follow(
     }
 }
 
-/// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ of `f.basis`.
+/// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ of `f.basis` (the subspace's
+/// own residual when the leading block is the whole subspace).
 fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
+    if f.lead.len() == f.basis.ncols() {
+        return f.residual;
+    }
     let v1 = f.basis.subcols(0, f.lead.len());
     let sv1 = s * v1;
     let h11 = v1.transpose() * &sv1;
@@ -548,7 +626,11 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     let kmat = Mat::from_fn(m, d, |r, c| k[c][r]);
     let sk = s * &kmat;
     let h = kmat.transpose() * &sk;
-    let (re, im, y) = eigen_real(&h)?;
+    let (re, im, y) = if d <= 2 {
+        eigen_small(&h)?
+    } else {
+        eigen_real(&h)?
+    };
     let blocks = blocks_of(&re, &im);
     let dist = |b: &Block| {
         last.iter()
@@ -599,7 +681,55 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
         residual,
         lead,
         kappa,
+        by_subspace: false,
     })
+}
+
+/// Eigenvalues and vectors of a 1 × 1 or 2 × 2 matrix in closed form, laid out as
+/// `eigen_real` gives them: a complex pair re ± i·im in columns c, c + 1, the vector of
+/// re + i·im[c] being column c + i·column c + 1. `None` when the vectors are not
+/// independent (a multiple eigenvalue).
+fn eigen_small(h: &Mat<f64>) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
+    if h.nrows() == 1 {
+        return Some((vec![h[(0, 0)]], vec![0.0], Mat::identity(1, 1)));
+    }
+    let (a, b, c, d) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
+    let values = eigenvalues_small(h.clone())?;
+    // an eigenvector of λ: (b, λ − a) or (λ − d, c), whichever is longer (as ritz_2x2)
+    let vector = |re: f64, im: f64| -> [f64; 4] {
+        let first = [b, re - a, 0.0, im];
+        let second = [re - d, c, im, 0.0];
+        let norm = |v: &[f64; 4]| v.iter().map(|x| x * x).sum::<f64>();
+        if norm(&first) >= norm(&second) {
+            first
+        } else {
+            second
+        }
+    };
+    let (re, im, cols) = if values[0].1 == 0.0 {
+        let (u, v) = (vector(values[0].0, 0.0), vector(values[1].0, 0.0));
+        (
+            vec![values[0].0, values[1].0],
+            vec![0.0, 0.0],
+            [[u[0], u[1]], [v[0], v[1]]],
+        )
+    } else {
+        // values[0] has the positive imaginary part
+        let v = vector(values[0].0, values[0].1);
+        (
+            vec![values[0].0, values[1].0],
+            vec![values[0].1, values[1].1],
+            [[v[0], v[1]], [v[2], v[3]]],
+        )
+    };
+    let det = cols[0][0] * cols[1][1] - cols[0][1] * cols[1][0];
+    let scale = cols.iter().flatten().map(|x| x * x).sum::<f64>();
+    // (written so that a NaN determinant fails)
+    let independent = det.abs() > 1e-12 * scale;
+    if !independent || !values.iter().all(|z| z.0.is_finite() && z.1.is_finite()) {
+        return None;
+    }
+    Some((re, im, Mat::from_fn(2, 2, |r, k| cols[k][r])))
 }
 
 /// The eigenvalues of a 2 × 2 matrix and the condition number (2-norm, with 1 % to
@@ -669,6 +799,94 @@ fn eigenvalues_small(h: Mat<f64>) -> Option<Vec<(f64, f64)>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// ‖H Y − Y B‖ for the layout `eigen_real` and `eigen_small` share.
+    fn eigen_defect(h: &Mat<f64>, re: &[f64], im: &[f64], y: &Mat<f64>) -> f64 {
+        let blocks = blocks_of(re, im);
+        decomposition_defect(h, y, &blocks)
+    }
+
+    #[test]
+    fn closed_form_small_eigenpairs_satisfy_h_y_equals_y_b() {
+        let cases = [
+            vec![-3.5],
+            vec![1.0, 2.0, 0.5, -3.0],
+            vec![-4.0, 0.1, 0.2, -4.5],
+            vec![0.3, -7.0, 2.0, 0.1],
+            vec![-1.0, 5.0, -0.2, -1.3],
+            vec![2.0, 1e-3, 0.0, 1.0],
+            vec![0.0, 3.0, -3.0, 0.0],
+        ];
+        for c in cases {
+            let n = if c.len() == 1 { 1 } else { 2 };
+            let h = Mat::from_fn(n, n, |r, k| c[r * n + k]);
+            let (re, im, y) = eigen_small(&h).unwrap();
+            let scale = c.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let defect = eigen_defect(&h, &re, &im, &y) / y.norm_l2();
+            assert!(defect < 1e-14 * scale, "{c:?}: defect {defect:e}");
+            // the same eigenvalues as the general path
+            let (gre, gim, _) = eigen_real(&h).unwrap();
+            let key = |r: &[f64], i: &[f64]| {
+                let mut v: Vec<(f64, f64)> = r.iter().copied().zip(i.iter().copied()).collect();
+                v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                v
+            };
+            for (a, b) in key(&re, &im).iter().zip(&key(&gre, &gim)) {
+                assert!((a.0 - b.0).abs() < 1e-12 * scale && (a.1 - b.1).abs() < 1e-12 * scale);
+            }
+        }
+        // a multiple eigenvalue with one eigenvector has no basis of them
+        let jordan = Mat::from_fn(2, 2, |r, k| [[2.0, 1.0], [0.0, 2.0]][r][k]);
+        assert!(eigen_small(&jordan).is_none());
+    }
+
+    #[test]
+    fn the_two_norm_bound_is_the_smaller_of_two_upper_bounds() {
+        let m = 40;
+        // an arrow (a full first row and column, as the boundary rows and columns of a
+        // spectral operator are heavy): the Frobenius norm, √(2m − 1), is the smaller
+        // bound against m; a diagonal matrix: the row and column sums are
+        let arrow = Mat::from_fn(m, m, |i, j| {
+            if i == 0 || j == 0 {
+                1.0 + 0.1 * libm::sin((i + 2 * j) as f64)
+            } else {
+                0.0
+            }
+        });
+        let diagonal = Mat::from_fn(
+            m,
+            m,
+            |i, j| if i == j { 1.0 + 0.01 * i as f64 } else { 0.0 },
+        );
+        let dense = Mat::from_fn(m, m, |i, j| {
+            libm::sin(1.0 + 0.37 * (i * i) as f64 + 1.91 * j as f64)
+        });
+        for (a, frobenius_smaller) in [(&arrow, true), (&diagonal, false)] {
+            let zero = Mat::<f64>::zeros(m, m);
+            let bound = norm2_bound(a, None);
+            assert_eq!(bound, norm2_bound(a, Some(&zero)));
+            let sv = a.singular_values().unwrap();
+            assert!(bound >= sv[0], "bound {bound} below ‖A‖₂ = {}", sv[0]);
+            let frobenius = a.norm_l2();
+            let ones = (0..m)
+                .map(|j| (0..m).map(|i| a[(i, j)].abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            let infs = (0..m)
+                .map(|i| (0..m).map(|j| a[(i, j)].abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            let product = (ones * infs).sqrt();
+            let expected = frobenius.min(product);
+            assert!(
+                (bound - expected).abs() <= 1e-11 * expected,
+                "{bound} vs {expected}"
+            );
+            assert_eq!(frobenius < product, frobenius_smaller);
+        }
+        // of a difference: the bound of A − B, not of A
+        let shifted = Mat::from_fn(m, m, |i, j| dense[(i, j)] + if i == j { 0.5 } else { 0.0 });
+        let d = norm2_bound(&shifted, Some(&dense));
+        assert!((d - 0.5).abs() < 1e-12, "{d}");
+    }
 
     #[test]
     fn the_closed_form_2x2_agrees_with_the_general_path() {
