@@ -118,8 +118,13 @@ impl Lu {
     /// An estimate of ‖A⁻¹‖∞ (largest absolute row sum) from a few solves with A and
     /// Aᵀ: the 1-norm estimate of A⁻ᵀ (see `norm1_estimate`).
     pub fn inv_norm_inf_estimate(&mut self) -> f64 {
+        self.inv_norm_inf_estimate_from(None).0
+    }
+
+    /// `inv_norm_inf_estimate` warm-started (see `norm1_estimate_from`).
+    pub fn inv_norm_inf_estimate_from(&mut self, start: Option<usize>) -> (f64, Option<usize>) {
         let n = self.dim();
-        norm1_estimate(n, |x, transpose| {
+        norm1_estimate_from(n, start, |x, transpose| {
             if transpose {
                 self.solve_in_place(x)
             } else {
@@ -162,20 +167,34 @@ impl Lu {
 /// `apply(x, true)` (x ← Bᵀ x): Hager's method as refined by Higham (LAPACK's xLACON),
 /// at most five products each way plus one extra test vector. It is a lower bound, in
 /// practice within a small factor of ‖B‖₁ and usually equal to it.
-pub fn norm1_estimate(n: usize, mut apply: impl FnMut(&mut [f64], bool)) -> f64 {
+///
+/// With `start`, the iteration begins at the unit vector e_j of that column (where an
+/// earlier estimate of a nearby operator ended) instead of the uniform vector; the column
+/// this one ended on is returned with the estimate. Along a branch the maximising column rarely moves, and the
+/// iteration then stops after one product each way instead of two or three.
+pub fn norm1_estimate_from(
+    n: usize,
+    start: Option<usize>,
+    mut apply: impl FnMut(&mut [f64], bool),
+) -> (f64, Option<usize>) {
     if n == 0 {
-        return 0.0;
+        return (0.0, None);
     }
     let norm1 = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
     let mut x = vec![1.0 / n as f64; n];
     let mut est = 0.0f64;
     let mut last_j = usize::MAX;
+    if let Some(j) = start.filter(|&j| j < n) {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        x[j] = 1.0;
+        last_j = j;
+    }
     for _ in 0..5 {
         let mut y = x.clone();
         apply(&mut y, false);
         let e = norm1(&y);
         if !e.is_finite() {
-            return f64::INFINITY;
+            return (f64::INFINITY, None);
         }
         if e <= est {
             break;
@@ -209,7 +228,8 @@ pub fn norm1_estimate(n: usize, mut apply: impl FnMut(&mut [f64], bool)) -> f64 
         })
         .collect();
     apply(&mut alt, false);
-    est.max(2.0 * norm1(&alt) / (3.0 * n as f64))
+    let end = (last_j < n).then_some(last_j);
+    (est.max(2.0 * norm1(&alt) / (3.0 * n as f64)), end)
 }
 
 #[cfg(test)]
@@ -305,8 +325,24 @@ mod tests {
             (exact - one).abs() > 1e-3 * exact,
             "pick a matrix whose norms differ"
         );
-        let est = lu.inv_norm_inf_estimate();
+        let before = lu.solves();
+        let (est, end) = lu.inv_norm_inf_estimate_from(None);
+        let cold = lu.solves() - before;
         assert!(est <= exact * (1.0 + 1e-12), "{est} > {exact}");
         assert!(est >= exact / 3.0, "{est} far below {exact}");
+        // started where it ended: the same estimate, with fewer solves (here 3 against 5)
+        let before = lu.solves();
+        let (warm, again) = lu.inv_norm_inf_estimate_from(end);
+        let warm_solves = lu.solves() - before;
+        assert_eq!((warm, again), (est, end));
+        assert!(warm_solves < cold, "{warm_solves} solves warm, {cold} cold");
+        // from any other column it is still a lower bound of the same quality
+        for j in [0, 7, n - 1] {
+            let (other, _) = lu.inv_norm_inf_estimate_from(Some(j));
+            assert!(
+                other <= exact * (1.0 + 1e-12) && other >= exact / 3.0,
+                "from {j}: {other}"
+            );
+        }
     }
 }

@@ -82,6 +82,9 @@ pub struct NewtonCounts {
 pub struct NewtonWorkspace {
     lu: Lu,
     reference: Option<Reference>,
+    /// The columns the last references' two norm estimates ended on: where the next
+    /// reference's estimates start.
+    hints: [Option<usize>; 2],
     /// Counts so far (for the benchmarks' reports): Newton runs, runs on the kept
     /// factorisation alone, factorisations, linear solves, norm-estimate solves.
     pub counts: NewtonCounts,
@@ -98,6 +101,7 @@ impl NewtonWorkspace {
         Self {
             lu: Lu::from_owned(Mat::identity(dim, dim)),
             reference: None,
+            hints: [None; 2],
             counts: NewtonCounts::default(),
         }
     }
@@ -352,6 +356,7 @@ impl<'a> System<'a> {
         let NewtonWorkspace {
             lu,
             reference,
+            hints,
             counts,
         } = ws;
         let Some(r) = reference.as_mut() else {
@@ -361,20 +366,27 @@ impl<'a> System<'a> {
             .map(|i| (self.load[i] * libm::sin(theta[i]) - r.load_diag[i]).abs())
             .fold(0.0f64, f64::max);
         let before = lu.solves();
-        let inv = *r.inv_norm.get_or_insert_with(|| lu.inv_norm_inf_estimate());
+        let inv = *r.inv_norm.get_or_insert_with(|| {
+            let (est, end) = lu.inv_norm_inf_estimate_from(hints[0]);
+            hints[0] = end;
+            est
+        });
         let da = (self.a - r.a).abs();
         let gain = if da > 0.0 {
             *r.inv_gain_norm.get_or_insert_with(|| {
                 // the 1-norm of (J⁻¹ ∂J/∂A)ᵀ, which is the ∞-norm of J⁻¹ ∂J/∂A
-                super::dense::norm1_estimate(n + 1, |x, transpose| {
-                    if !transpose {
-                        lu.solve_transpose_in_place(x);
-                        self.apply_gain_derivative(x, true);
-                    } else {
-                        self.apply_gain_derivative(x, false);
-                        lu.solve_in_place(x);
-                    }
-                })
+                let (est, end) =
+                    super::dense::norm1_estimate_from(n + 1, hints[1], |x, transpose| {
+                        if !transpose {
+                            lu.solve_transpose_in_place(x);
+                            self.apply_gain_derivative(x, true);
+                        } else {
+                            self.apply_gain_derivative(x, false);
+                            lu.solve_in_place(x);
+                        }
+                    });
+                hints[1] = end;
+                est
             })
         } else {
             0.0

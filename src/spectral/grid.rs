@@ -2,6 +2,7 @@
 //! to the tip (s = 1), with its differentiation matrices and Clenshaw–Curtis weights.
 
 use super::chebyshev::{coefficient_matrix, cumulative_matrix};
+use super::dct::CoefficientTransform;
 use faer::Mat;
 use std::f64::consts::PI;
 
@@ -13,7 +14,7 @@ pub struct Grid {
     cc: Vec<f64>,
     d1: Mat<f64>,
     d2: Mat<f64>,
-    coef: Mat<f64>,
+    coef: CoefficientTransform,
     cumint: Mat<f64>,
     /// Row 0 of D and row N of the cumulative integral, contiguous (κ(0) and the tip).
     d1_first: Vec<f64>,
@@ -40,8 +41,8 @@ impl Grid {
         let d1 = differentiation_matrix(n, &bary);
         let d2 = &d1 * &d1;
         let cc = clenshaw_curtis_weights(n);
-        let coef = coefficient_matrix(n);
-        let cumint = cumulative_matrix(n, &coef);
+        let cumint = cumulative_matrix(n, &coefficient_matrix(n));
+        let coef = CoefficientTransform::new(n);
         let d1_first = (0..=n).map(|j| d1[(0, j)]).collect();
         let cumint_last = (0..=n).map(|j| cumint[(n, j)]).collect();
         Self {
@@ -57,9 +58,10 @@ impl Grid {
         }
     }
 
-    /// C with a = C f: nodal values to Chebyshev coefficients of T_k(2s − 1).
-    pub fn coefficient_matrix(&self) -> &Mat<f64> {
-        &self.coef
+    /// C with a = C f: nodal values to Chebyshev coefficients of T_k(2s − 1), built on
+    /// each call (`coefficients` applies it by FFT without forming it).
+    pub fn coefficient_matrix(&self) -> Mat<f64> {
+        coefficient_matrix(self.n)
     }
 
     /// Polynomial degree N (the grid has N + 1 nodes).
@@ -114,7 +116,7 @@ impl Grid {
 
     /// Chebyshev coefficients a_0..a_N of the interpolant through nodal values.
     pub fn coefficients(&self, f: &[f64]) -> Vec<f64> {
-        mat_vec(&self.coef, f)
+        self.coef.apply(f)
     }
 
     /// Nodal values of ∫₀ˢ f ds' (exact for the interpolant of f).

@@ -2,6 +2,7 @@
 //! coefficients, interpolation and integration. Knows nothing about the rod.
 
 mod chebyshev;
+mod dct;
 mod grid;
 pub mod kernels;
 
