@@ -170,7 +170,7 @@ impl Lu {
 ///
 /// With `start`, the iteration begins at the unit vector e_j of that column (where an
 /// earlier estimate of a nearby operator ended) instead of the uniform vector; the column
-/// this one ended on is returned with the estimate. Along a branch the maximising column rarely moves, and the
+/// whose product gave this estimate is returned with it. Along a branch the maximising column rarely moves, and the
 /// iteration then stops after one product each way instead of two or three.
 pub fn norm1_estimate_from(
     n: usize,
@@ -184,10 +184,13 @@ pub fn norm1_estimate_from(
     let mut x = vec![1.0 / n as f64; n];
     let mut est = 0.0f64;
     let mut last_j = usize::MAX;
+    // the unit column x is (None while it is the uniform vector), and the one that gave est
+    let (mut column, mut best) = (None, None);
     if let Some(j) = start.filter(|&j| j < n) {
         x.iter_mut().for_each(|v| *v = 0.0);
         x[j] = 1.0;
         last_j = j;
+        column = Some(j);
     }
     for _ in 0..5 {
         let mut y = x.clone();
@@ -200,6 +203,7 @@ pub fn norm1_estimate_from(
             break;
         }
         est = e;
+        best = column;
         let mut z: Vec<f64> = y
             .iter()
             .map(|v| if *v >= 0.0 { 1.0 } else { -1.0 })
@@ -217,6 +221,7 @@ pub fn norm1_estimate_from(
             break;
         }
         last_j = j;
+        column = Some(j);
         x.iter_mut().for_each(|v| *v = 0.0);
         x[j] = 1.0;
     }
@@ -228,8 +233,7 @@ pub fn norm1_estimate_from(
         })
         .collect();
     apply(&mut alt, false);
-    let end = (last_j < n).then_some(last_j);
-    (est.max(2.0 * norm1(&alt) / (3.0 * n as f64)), end)
+    (est.max(2.0 * norm1(&alt) / (3.0 * n as f64)), best)
 }
 
 #[cfg(test)]
@@ -303,6 +307,52 @@ mod tests {
     }
 
     #[test]
+    fn the_column_returned_is_the_one_that_gave_the_estimate() {
+        // small pseudo-random matrices, many of which send the iteration to a column
+        // whose product is smaller than the best one's before it stops
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 5;
+        for case in 0..2000 {
+            let b = Mat::from_fn(n, n, |_, _| next());
+            let apply = |x: &mut [f64], transpose: bool| {
+                let y: Vec<f64> = (0..n)
+                    .map(|i| {
+                        (0..n)
+                            .map(|j| if transpose { b[(j, i)] } else { b[(i, j)] } * x[j])
+                            .sum()
+                    })
+                    .collect();
+                x.copy_from_slice(&y);
+            };
+            let (est, end) = norm1_estimate_from(n, None, apply);
+            let col = |j: usize| (0..n).map(|i| b[(i, j)].abs()).sum::<f64>();
+            let exact = (0..n).map(col).fold(0.0, f64::max);
+            assert!(est <= exact * (1.0 + 1e-12), "case {case}: {est} > {exact}");
+            let mut alt: Vec<f64> = (0..n)
+                .map(|i| {
+                    let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                    sign * (1.0 + i as f64 / (n - 1) as f64)
+                })
+                .collect();
+            apply(&mut alt, false);
+            let alt = 2.0 * alt.iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
+            if let Some(j) = end {
+                assert!(
+                    (col(j).max(alt) - est).abs() <= 1e-12 * est,
+                    "case {case}: column {j} has norm {}, estimate {est}",
+                    col(j)
+                );
+            }
+        }
+    }
+
+    #[test]
     fn inverse_norm_estimate_matches_the_explicit_inverse() {
         // a non-symmetric, moderately conditioned 40 × 40 matrix
         let n = 40;
@@ -336,13 +386,34 @@ mod tests {
         let warm_solves = lu.solves() - before;
         assert_eq!((warm, again), (est, end));
         assert!(warm_solves < cold, "{warm_solves} solves warm, {cold} cold");
-        // from any other column it is still a lower bound of the same quality
-        for j in [0, 7, n - 1] {
-            let (other, _) = lu.inv_norm_inf_estimate_from(Some(j));
+        // Higham's extra test vector, as the estimator forms it
+        let mut alt: Vec<f64> = (0..n)
+            .map(|i| {
+                let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                sign * (1.0 + i as f64 / (n - 1) as f64)
+            })
+            .collect();
+        lu.solve_transpose_in_place(&mut alt);
+        let alt = 2.0 * alt.iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
+        // the column returned is the one whose product gave the estimate: the estimate is
+        // that row's sum of |A⁻¹| (or the extra test vector's value); from any other
+        // column it is still a lower bound of the same quality
+        let given_by = |est: f64, end: Option<usize>, from: &str| {
+            let j = end.unwrap_or_else(|| panic!("from {from}: no column"));
+            let sum = row_sum(j);
+            assert!(
+                (sum.max(alt) - est).abs() <= 1e-12 * est,
+                "from {from}: row {j} sums to {sum}, estimate {est}"
+            );
+        };
+        given_by(est, end, "the uniform vector");
+        for j in 0..n {
+            let (other, end) = lu.inv_norm_inf_estimate_from(Some(j));
             assert!(
                 other <= exact * (1.0 + 1e-12) && other >= exact / 3.0,
                 "from {j}: {other}"
             );
+            given_by(other, end, &format!("column {j}"));
         }
     }
 }

@@ -13,9 +13,9 @@
 //! others, and every other one is more than r from the axis, so S has exactly as many
 //! eigenvalues near the watched ones as were watched, the others keep their side of the
 //! axis, and the watched ones are the Ritz values of an invariant subspace whose residual
-//! is folded into r. ‖E‖₂ is bounded from above by √(‖E‖₁‖E‖∞) and κ₂(U) comes from U's
-//! singular values with 1 % to spare; the radius may use 90 % of what the argument
-//! allows. A full decomposition also comes at least every `FULL_EVERY` points.
+//! is folded into r. ‖E‖₂ is bounded from above by the smaller of ‖E‖_F and
+//! √(‖E‖₁‖E‖∞), and κ₂(U) comes from U's singular values with 1 % to spare; the radius
+//! may use 90 % of what the argument allows. A full decomposition also comes at least every `FULL_EVERY` points.
 //!
 //! Proven by that bound: the count of the unfollowed eigenvalues and that none of them
 //! passes the followed lead. Judged, not proven: the side of the axis of each followed
@@ -43,8 +43,12 @@ const MARGIN: f64 = 0.9;
 const MAX_KRYLOV: usize = 32;
 /// Shift-and-invert steps of plain subspace iteration tried before the Krylov space.
 const SUBSPACE_STEPS: usize = 3;
-/// The leading Ritz value has settled when two steps agree to this (relative).
-const SETTLED: f64 = 1e-11;
+/// The leading Ritz value has settled when its error estimated from two steps is below
+/// this (relative).
+const SETTLED: f64 = 1e-12;
+/// The leading value is judged from subspace iteration only where it converges at least
+/// this fast.
+const MAX_RATE: f64 = 0.5;
 
 /// How many classifications were full decompositions and how many were followed.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -87,6 +91,9 @@ struct Reference {
     others_unstable: usize,
     /// The largest real part among the others.
     others_right: f64,
+    /// The others themselves (both members of each pair): how fast subspace iteration
+    /// converges depends on the nearest of them to the shift.
+    others: Vec<(f64, f64)>,
     /// The watched eigenvalues at the reference (both members of each pair).
     watched: Vec<(f64, f64)>,
     /// Spectral radius at the reference (the count's tolerance).
@@ -134,7 +141,12 @@ impl StabilityTracker {
             Some(lu) if lu.dim() == m => lu,
             _ => Lu::from_owned(Mat::identity(m, m)),
         };
-        let followed = follow(s, &reference.basis, &reference.ritz, tols, &mut lu);
+        // every other eigenvalue of S is within this of one of the reference's others
+        let moved = Others {
+            values: &reference.others,
+            radius: reference.kappa * e,
+        };
+        let followed = follow(s, &reference.basis, &reference.ritz, tols, moved, &mut lu);
         self.lu = Some(lu);
         let f = followed?;
         let reference = self.reference.as_mut()?;
@@ -214,10 +226,12 @@ impl StabilityTracker {
         let watched: Vec<(f64, f64)> = set.iter().flat_map(|&i| blocks[i].values()).collect();
         let rest = (0..blocks.len()).filter(|i| !set.contains(i));
         let (mut others_unstable, mut others_right) = (0, f64::NEG_INFINITY);
+        let mut others = Vec::with_capacity(m);
         let tol = count_tol(radius);
         for i in rest {
             others_unstable += blocks[i].values().len() * usize::from(blocks[i].re > tol);
             others_right = others_right.max(blocks[i].re);
+            others.extend(blocks[i].values());
         }
         self.reference = Some(Reference {
             s,
@@ -226,6 +240,7 @@ impl StabilityTracker {
             limit,
             others_unstable,
             others_right,
+            others,
             ritz: watched.clone(),
             watched,
             radius,
@@ -492,6 +507,13 @@ struct Tolerances {
     lead: f64,
 }
 
+/// Where the unfollowed eigenvalues of S can be: within `radius` of `values`.
+#[derive(Clone, Copy)]
+struct Others<'a> {
+    values: &'a [(f64, f64)],
+    radius: f64,
+}
+
 /// The watched invariant subspace at a new point.
 struct Followed {
     /// Orthonormal, m × p; its first columns span the leading block's Ritz vectors.
@@ -516,6 +538,7 @@ fn follow(
     basis: &Mat<f64>,
     last: &[(f64, f64)],
     tols: Tolerances,
+    others: Others<'_>,
     lu: &mut Lu,
 ) -> Option<Followed> {
     let m = s.nrows();
@@ -531,13 +554,33 @@ fn follow(
     let start: Vec<Vec<f64>> = (0..p)
         .map(|c| basis.col(c).iter().copied().collect())
         .collect();
+    // (S − σI)⁻¹ damps the others against a watched λ by at most ρ = |λ − σ| / min |μ − σ|
+    // per step, the μ being anywhere within the discs
+    let nearest_other = others
+        .values
+        .iter()
+        .map(|z| (z.0 - sigma).hypot(z.1))
+        .fold(f64::INFINITY, f64::min)
+        - others.radius;
+    let rate = |ritz: &[(f64, f64)]| {
+        let farthest = ritz
+            .iter()
+            .map(|z| (z.0 - sigma).hypot(z.1))
+            .fold(0.0f64, f64::max);
+        // NaN or a non-positive distance: no rate (the comparisons below then fail)
+        if nearest_other > 0.0 {
+            farthest / nearest_other
+        } else {
+            f64::NAN
+        }
+    };
     if p <= 2 {
-        // subspace iteration first: (S − σI)⁻¹ applied to the last subspace, Rayleigh–Ritz
-        // in closed form on its p columns; mostly enough, and no eigen-decomposition of
-        // a larger Rayleigh quotient is needed
-        // The tolerances bound the residuals, not the leading value's error; that the
-        // leading value has settled (to `SETTLED` relative between two steps) is what
-        // says it is as accurate as the Krylov space would give it.
+        // Plain subspace iteration first: (S − σI)⁻¹ applied to the last subspace,
+        // Rayleigh–Ritz in closed form on its p columns; mostly enough, and no
+        // eigen-decomposition of a larger Rayleigh quotient is needed. The tolerances
+        // bound the residuals, not the leading value's error: that is judged from the
+        // change Δ between two steps and the lead's rate ρ, as Δ·ρ/(1 − ρ) ≤ `SETTLED`
+        // relative, with ρ below `MAX_RATE`.
         let mut w = start.clone();
         let mut before: Option<Vec<(f64, f64)>> = None;
         for _ in 0..SUBSPACE_STEPS {
@@ -548,12 +591,17 @@ fn follow(
             let Some(found) = ritz_select(s, &w, last) else {
                 break;
             };
-            let settled = before.as_ref().is_some_and(|b| {
-                b.len() == found.lead.len()
-                    && b.iter().zip(&found.lead).all(|(x, y)| {
-                        (x.0 - y.0).hypot(x.1 - y.1) <= SETTLED * y.0.hypot(y.1).max(tols.lead)
-                    })
-            });
+            // the leading Ritz pair converges at its own rate (Stewart: the i-th at
+            // |λ_i − σ| / min |μ − σ|), the subspace as a whole at the slowest one's
+            let rho = rate(&found.lead);
+            let settled = rho < MAX_RATE
+                && before.as_ref().is_some_and(|b| {
+                    b.len() == found.lead.len()
+                        && b.iter().zip(&found.lead).all(|(x, y)| {
+                            let change = (x.0 - y.0).hypot(x.1 - y.1);
+                            change * rho / (1.0 - rho) <= SETTLED * y.0.hypot(y.1).max(tols.lead)
+                        })
+                });
             if settled && found.residual <= tols.subspace && lead_residual(s, &found) <= tols.lead {
                 return Some(Followed {
                     by_subspace: true,
@@ -842,7 +890,8 @@ mod tests {
 
     #[test]
     fn the_two_norm_bound_is_the_smaller_of_two_upper_bounds() {
-        let m = 40;
+        // not a multiple of four, so that the sums' remainder path runs too
+        let m = 41;
         // an arrow (a full first row and column, as the boundary rows and columns of a
         // spectral operator are heavy): the Frobenius norm, √(2m − 1), is the smaller
         // bound against m; a diagonal matrix: the row and column sums are
