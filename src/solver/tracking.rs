@@ -25,6 +25,8 @@
 
 use super::dense::Lu;
 use super::stability::{Stability, constrained, count_tol, summarize};
+use crate::spectral::kernels::dot;
+use crate::spectral::mat_vec;
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -671,9 +673,10 @@ fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
 fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
     let d = k.len();
     let m = k[0].len();
-    let kmat = Mat::from_fn(m, d, |r, c| k[c][r]);
-    let sk = s * &kmat;
-    let h = kmat.transpose() * &sk;
+    // the products through the crate's mat-vec kernel: at one to a few dozen columns
+    // faer's general products cost more in set-up and allocation than in arithmetic
+    let sk: Vec<Vec<f64>> = k.iter().map(|c| mat_vec(s, c)).collect();
+    let h = Mat::from_fn(d, d, |i, j| dot(&k[i], &sk[j]));
     let (re, im, y) = if d <= 2 {
         eigen_small(&h)?
     } else {
@@ -703,14 +706,24 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     chosen.sort_by(|a, b| b.re.total_cmp(&a.re));
     let lead = chosen[0].values();
     let cols: Vec<usize> = chosen.iter().flat_map(|b| b.columns()).collect();
-    let y = Mat::from_fn(d, cols.len(), |r, c| y[(r, cols[c])]);
-    let mut v = &kmat * &y;
+    let mut v = Mat::from_fn(m, cols.len(), |r, c| {
+        (0..d).map(|i| k[i][r] * y[(i, cols[c])]).sum::<f64>()
+    });
     if !orthonormalize(&mut v) {
         return None;
     }
-    let sv = s * &v;
-    let hp = v.transpose() * &sv;
-    let residual = (&sv - &v * &hp).norm_l2();
+    let p = v.ncols();
+    let sv: Vec<Vec<f64>> = (0..p).map(|c| mat_vec(s, v.col_as_slice(c))).collect();
+    let hp = Mat::from_fn(p, p, |i, j| dot(v.col_as_slice(i), &sv[j]));
+    // ‖S V − V H‖_F
+    let mut squares = 0.0;
+    for (j, svj) in sv.iter().enumerate() {
+        for (r, &x) in svj.iter().enumerate() {
+            let e = x - (0..p).map(|i| v[(r, i)] * hp[(i, j)]).sum::<f64>();
+            squares += e * e;
+        }
+    }
+    let residual = squares.sqrt();
     let q = lead.len();
     let lead = eigenvalues_small(hp.submatrix(0, 0, q, q).to_owned())?;
     let (ritz, kappa) = match hp.nrows() {
