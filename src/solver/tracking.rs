@@ -746,6 +746,20 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     })
 }
 
+/// An eigenvector of the 2 × 2 matrix `h` for λ = re + i·im: (b, λ − a) or (λ − d, c),
+/// whichever is longer, as [Re x₀, Re x₁, Im x₀, Im x₁].
+fn eigenvector_2x2(h: &Mat<f64>, re: f64, im: f64) -> [f64; 4] {
+    let (a, b, c, d) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
+    let first = [b, re - a, 0.0, im];
+    let second = [re - d, c, im, 0.0];
+    let norm = |v: &[f64; 4]| v.iter().map(|x| x * x).sum::<f64>();
+    if norm(&first) >= norm(&second) {
+        first
+    } else {
+        second
+    }
+}
+
 /// Eigenvalues and vectors of a 1 × 1 or 2 × 2 matrix in closed form, laid out as
 /// `eigen_real` gives them: a complex pair re ± i·im in columns c, c + 1, the vector of
 /// re + i·im[c] being column c + i·column c + 1. `None` when the vectors are not
@@ -754,19 +768,8 @@ fn eigen_small(h: &Mat<f64>) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
     if h.nrows() == 1 {
         return Some((vec![h[(0, 0)]], vec![0.0], Mat::identity(1, 1)));
     }
-    let (a, b, c, d) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
     let values = eigenvalues_small(h.clone())?;
-    // an eigenvector of λ: (b, λ − a) or (λ − d, c), whichever is longer (as ritz_2x2)
-    let vector = |re: f64, im: f64| -> [f64; 4] {
-        let first = [b, re - a, 0.0, im];
-        let second = [re - d, c, im, 0.0];
-        let norm = |v: &[f64; 4]| v.iter().map(|x| x * x).sum::<f64>();
-        if norm(&first) >= norm(&second) {
-            first
-        } else {
-            second
-        }
-    };
+    let vector = |re: f64, im: f64| eigenvector_2x2(h, re, im);
     let (re, im, cols) = if values[0].1 == 0.0 {
         let (u, v) = (vector(values[0].0, 0.0), vector(values[1].0, 0.0));
         (
@@ -797,19 +800,8 @@ fn eigen_small(h: &Mat<f64>) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
 /// spare) of its unit eigenvector matrix — in closed form, as `conditioning` would give
 /// it (a complex pair's real and imaginary parts scaled together).
 fn ritz_2x2(h: &Mat<f64>) -> Option<(Vec<(f64, f64)>, f64)> {
-    let (a, b, c, d) = (h[(0, 0)], h[(0, 1)], h[(1, 0)], h[(1, 1)]);
     let values = eigenvalues_small(h.clone())?;
-    // an eigenvector of λ: (b, λ − a) or (λ − d, c), whichever is longer
-    let vector = |re: f64, im: f64| -> [f64; 4] {
-        let first = [b, re - a, 0.0, im];
-        let second = [re - d, c, im, 0.0];
-        let norm = |v: &[f64; 4]| v.iter().map(|x| x * x).sum::<f64>();
-        if norm(&first) >= norm(&second) {
-            first
-        } else {
-            second
-        }
-    };
+    let vector = |re: f64, im: f64| eigenvector_2x2(h, re, im);
     // columns of the real 2 × 2 matrix X whose condition is wanted
     let cols: [[f64; 2]; 2] = if values[0].1 == 0.0 {
         let unit = |v: [f64; 4]| {
