@@ -274,6 +274,52 @@ impl<'a> System<'a> {
         }
     }
 
+    /// Writes the interior operator S of the Jacobian at `theta` (the boundary values
+    /// eliminated, as `stability::constrained` defines it) into `s` ((N − 1) × (N − 1)),
+    /// without forming the Jacobian; false when J_BB is singular or a value is not
+    /// finite. The clamp row is e₀ and the tip row t, so J_BB⁻¹ J_BI is zero in its first
+    /// row and t_c / t_N in its second, and S = L_II + diag(q sin θ) − L_I,N t_I / t_N:
+    /// the same operations as the general elimination, hence the same bits. Where the
+    /// contact penalty acts, the general elimination of the full Jacobian runs.
+    pub fn interior_operator_into(&self, theta: &[f64], s: &mut Mat<f64>) -> bool {
+        let n = theta.len() - 1;
+        assert!(
+            n >= 3 && s.nrows() == n - 1 && s.ncols() == n - 1,
+            "interior operator of a {}×{} buffer for N = {n}",
+            s.nrows(),
+            s.ncols()
+        );
+        if self.touch_at(theta).is_some() {
+            return match super::stability::constrained(&self.jacobian(theta)) {
+                Some(c) => {
+                    s.copy_from(c.as_ref());
+                    true
+                }
+                None => false,
+            };
+        }
+        let det = self.tip_row[n];
+        if det == 0.0 || !det.is_finite() {
+            return false;
+        }
+        let inv = 1.0 / det;
+        let last = &self.lin.col_as_slice(n)[1..n];
+        // v · 0 is NaN exactly when v is not finite: one product per entry checks them
+        // all (the clamp column too, which the general elimination multiplies by zero)
+        let mut check: f64 = self.lin.col_as_slice(0)[1..n].iter().map(|v| v * 0.0).sum();
+        for c in 0..n - 1 {
+            let x1 = inv * self.tip_row[c + 1];
+            let out = s.col_as_slice_mut(c);
+            for ((o, &v), &l) in out.iter_mut().zip(&self.lin.col_as_slice(c + 1)[1..n]).zip(last) {
+                *o = v - l * x1;
+            }
+            let i = c + 1;
+            out[c] = (self.lin[(i, i)] + self.load[i] * libm::sin(theta[i])) - last[c] * x1;
+            check += out.iter().map(|v| v * 0.0).sum::<f64>();
+        }
+        check == 0.0
+    }
+
     /// Derivative of the residual with respect to G (zero in the boundary rows).
     pub fn d_residual_d_g(&self, theta: &[f64]) -> Vec<f64> {
         let n = theta.len() - 1;
@@ -567,4 +613,50 @@ pub(crate) fn inf_norm(v: &[f64]) -> f64 {
             m.max(x.abs())
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spectral::Grid;
+
+    /// The interior operator written straight from L, the load and the tip row is the
+    /// general elimination of the full Jacobian, bit for bit, in every regime and tip
+    /// condition; a value that is not finite is refused.
+    #[test]
+    fn the_direct_interior_operator_is_the_elimination_of_the_jacobian() {
+        let cases = [
+            Params::kernel(8.0, 1.2, 0.22, 0.0),
+            Params::kernel(4.0, 2.0, 0.1, 0.3),
+            Params::kernel(4.0, -1.5, 0.1, 0.3),
+            Params::kernel(6.0, 0.0, 0.0, 0.0),
+            Params::kernel(5.0, 1.0, 0.0, 0.2).with_bc(TipBc::Moment),
+            Params::global(3.0, 0.5),
+            Params::kernel(8.0, 1.2, 0.22, 0.0).without_contact(),
+        ];
+        for n in [16, 33] {
+            let grid = std::sync::Arc::new(Grid::new(n));
+            for p in cases {
+                let (ws, wa) = if p.global { (0.0, 0.0) } else { (p.ws, p.wa) };
+                let op = Operator::new(grid.clone(), ws, wa);
+                let sys = System::new(&op, &p);
+                let theta: Vec<f64> = grid
+                    .nodes()
+                    .iter()
+                    .map(|s| 0.7 * (3.0 * s).sin() + 0.2 * s)
+                    .collect();
+                let general = super::super::stability::constrained(&sys.jacobian(&theta)).unwrap();
+                let mut direct = Mat::zeros(n - 1, n - 1);
+                assert!(sys.interior_operator_into(&theta, &mut direct));
+                for c in 0..n - 1 {
+                    for r in 0..n - 1 {
+                        assert_eq!(direct[(r, c)], general[(r, c)], "{p:?}, N = {n}, ({r}, {c})");
+                    }
+                }
+                let mut bad = theta.clone();
+                bad[n / 2] = f64::NAN;
+                assert!(!sys.interior_operator_into(&bad, &mut direct), "{p:?}: NaN accepted");
+            }
+        }
+    }
 }

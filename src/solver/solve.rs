@@ -292,8 +292,14 @@ impl Solver {
     /// Stability of a converged solution: the eigenvalues of its constrained
     /// linearisation, followed from the last classification where that is proven safe.
     pub fn stability(&mut self, sol: &Solution) -> Option<super::Stability> {
-        let j = self.jacobian_of(sol);
-        self.tracker.classify(&j)
+        if sol.n < 3 {
+            return None;
+        }
+        let op = self.operator(sol.n, &sol.params);
+        let system = System::new(&op, &sol.params);
+        self.tracker.classify_with(sol.n - 1, |s| {
+            system.interior_operator_into(&sol.theta, s)
+        })
     }
 
     /// Stability of a state unrelated to the last one classified (a full decomposition,

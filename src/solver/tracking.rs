@@ -70,6 +70,9 @@ pub struct StabilityTracker {
     reference: Option<Reference>,
     /// Storage for the factorisation of S − σI.
     lu: Option<Lu>,
+    /// Storage for the next point's S (the last followed point's, or the reference's
+    /// that a full decomposition replaced).
+    spare: Option<Mat<f64>>,
     pub counts: TrackingCounts,
 }
 
@@ -112,11 +115,38 @@ impl StabilityTracker {
     /// `j`; `None` when the eigen solver fails or the constraints are degenerate.
     pub fn classify(&mut self, j: &Mat<f64>) -> Option<Stability> {
         let s = constrained(j)?;
+        self.classify_interior(s)
+    }
+
+    /// `classify` for an interior operator S ((N − 1) × (N − 1)) that `fill` writes into
+    /// storage the tracker keeps between points, returning false when S cannot be formed
+    /// (then `None`).
+    pub fn classify_with(
+        &mut self,
+        m: usize,
+        fill: impl FnOnce(&mut Mat<f64>) -> bool,
+    ) -> Option<Stability> {
+        let mut s = match self.spare.take() {
+            Some(s) if s.nrows() == m && s.ncols() == m => s,
+            _ => Mat::zeros(m, m),
+        };
+        if !fill(&mut s) {
+            self.spare = Some(s);
+            return None;
+        }
+        self.classify_interior(s)
+    }
+
+    fn classify_interior(&mut self, s: Mat<f64>) -> Option<Stability> {
         if let Some(st) = self.try_follow(&s) {
             self.counts.followed += 1;
+            self.spare = Some(s);
             return Some(st);
         }
         self.counts.full += 1;
+        if let Some(old) = self.reference.take() {
+            self.spare = Some(old.s);
+        }
         self.full(s)
     }
 
