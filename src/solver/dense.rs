@@ -1,8 +1,10 @@
-//! Dense LU: faer's factorisation (sequential, reusable storage) and the crate's own
-//! triangular solves (`spectral::kernels::lu_solve`); the solver's systems are
-//! small (N ≤ 2048), where threads cost more than they save.
+//! Dense LU: the crate's own factorisation up to `SMALL_LU` rows
+//! (`spectral::lu_factor`), faer's above (sequential, reusable storage), and the crate's
+//! own triangular solves (`spectral::kernels::lu_solve`); the solver's systems are small
+//! (N ≤ 2048), where threads cost more than they save.
 
 use crate::spectral::kernels::lu_solve;
+use crate::spectral::lu_factor::{SMALL_LU, lu_factor};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::factor;
 use faer::{Mat, MatRef, Par};
@@ -13,7 +15,10 @@ pub struct Lu {
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     transpositions: usize,
+    /// faer's working storage (empty up to `SMALL_LU` rows).
     buf: MemBuffer,
+    /// The crate's factorisation's working storage (four columns).
+    panel: Vec<f64>,
     /// Working storage of a solve (the permuted right-hand side, or the solution before
     /// its permutation in a transposed solve).
     scratch: Vec<f64>,
@@ -33,13 +38,13 @@ impl Lu {
         let n = a.nrows();
         let mut lu = Mat::zeros(n, n);
         lu.copy_from(a);
-        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default());
         let mut this = Self {
             lu,
             perm: vec![0; n],
             perm_inv: vec![0; n],
             transpositions: 0,
-            buf: MemBuffer::new(req),
+            buf: faer_storage(n),
+            panel: Vec::new(),
             scratch: Vec::with_capacity(n),
             solves: 0,
         };
@@ -50,13 +55,13 @@ impl Lu {
     /// Factors `a` (consumed, reused as storage).
     pub fn from_owned(a: Mat<f64>) -> Self {
         let n = a.nrows();
-        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default());
         let mut this = Self {
             lu: a,
             perm: vec![0; n],
             perm_inv: vec![0; n],
             transpositions: 0,
-            buf: MemBuffer::new(req),
+            buf: faer_storage(n),
+            panel: Vec::new(),
             scratch: Vec::with_capacity(n),
             solves: 0,
         };
@@ -81,6 +86,15 @@ impl Lu {
     }
 
     fn factor(&mut self) {
+        if self.lu.nrows() <= SMALL_LU {
+            self.transpositions = lu_factor(
+                &mut self.lu,
+                &mut self.perm,
+                &mut self.perm_inv,
+                &mut self.panel,
+            );
+            return;
+        }
         let stack = MemStack::new(&mut self.buf);
         let (info, _) = factor::lu_in_place(
             self.lu.as_mut(),
@@ -161,6 +175,17 @@ impl Lu {
             d == 0.0 || !d.is_finite()
         })
     }
+}
+
+/// faer's factorisation's working storage for n rows (none where the crate's runs).
+fn faer_storage(n: usize) -> MemBuffer {
+    let n = if n <= SMALL_LU { 0 } else { n };
+    MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(
+        n,
+        n,
+        Par::Seq,
+        Default::default(),
+    ))
 }
 
 /// An estimate of ‖B‖₁ for an n × n operator given by `apply(x, false)` (x ← B x) and

@@ -12,7 +12,7 @@ use faer::Mat;
 
 /// a·b + c, fused where the copy is compiled for FMA.
 #[inline(always)]
-fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+pub(super) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FMA { a.mul_add(b, c) } else { a * b + c }
 }
 
@@ -285,7 +285,7 @@ mod wide {
 
 /// The CPU runs the AVX2 + FMA copies (detected once; std caches the answer).
 #[inline]
-fn wide() -> bool {
+pub(super) fn wide() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")

@@ -5,6 +5,7 @@ mod chebyshev;
 mod dct;
 mod grid;
 pub mod kernels;
+pub mod lu_factor;
 
 pub use chebyshev::{evaluate_series, tail_size};
 pub use grid::{Grid, lobatto_interpolate};
