@@ -311,6 +311,52 @@ fn the_snap_in_time_lands_on_itself_and_rests() {
     );
 }
 
+/// Just before the sagging branch's fold (A = −3.89, the fold near −3.898) Newton from
+/// the straight rod can land on a coil resting on itself: through the penalty's switch
+/// the iteration is not smooth, and rounding alone decided it (it did so after the LU
+/// changed). `reach` must not take such a landing: it gives the sagging state that the
+/// gain's continuation from A = 0 reaches.
+#[test]
+fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
+    let p = Params {
+        a: -3.89,
+        ..loop_params()
+    };
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let direct = solver.solve(&p, None);
+    let (reached, report) = solver.reach(&p).unwrap();
+    if direct.as_ref().is_ok_and(|d| d.touching()) {
+        assert!(!report.direct, "a landing in contact was taken: {report:?}");
+    }
+    assert!(!reached.touching());
+    // the sagging branch followed in A from the rod at rest under its own weight
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let values: Vec<f64> = (0..=80).map(|i| -3.89 * i as f64 / 80.0).collect();
+    let opts = SweepOptions {
+        keep_solutions: true,
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let sweep = natural(
+        &mut solver,
+        &p,
+        SweepParam::A,
+        &values,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let last = sweep.solutions.last().unwrap().clone().unwrap();
+    assert!((last.params.a + 3.89).abs() < 1e-12 && !last.touching());
+    assert!(
+        (reached.kappa0 - last.kappa0).abs() < 1e-8 && reached.kappa0 < -3.0,
+        "{} against the continued {}",
+        reached.kappa0,
+        last.kappa0
+    );
+}
+
 /// The smallest distance between points of `sol` at least `sep` apart along the rod
 /// (801 equal steps).
 fn gap_beyond(sol: &Solution, sep: f64) -> f64 {

@@ -48,7 +48,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         let value = serde_json::json!({
             "solution": summary,
             "continuation": report,
-            "branch": followed.unwrap_or("Newton from the straight rod, every iteration reducing the residual"),
+            "branch": followed.unwrap_or("Newton from the straight rod, every iteration reducing the residual, landing free of contact"),
         });
         say!("{value}");
     } else {

@@ -31,8 +31,13 @@ impl Solver {
         // Newton from the straight rod is trusted only when every iteration reduced the
         // residual: a wandering iteration may land on a branch not connected to θ = 0.
         // The residual's floor grows like N⁴ × rounding, so "reduced" is judged above ten
-        // times the final residual.
+        // times the final residual. A landing in contact is not trusted either: the
+        // penalty switches on where the gap closes, the equations are not smooth there,
+        // and which side of that switch an iterate falls on can decide the state reached
+        // (at G = 30, A = −3.89, W_s = 0.3 a change of the LU's rounding alone moved the
+        // direct landing from the sagging branch to a coil resting on itself).
         if let Ok(sol) = self.solve(target, None)
+            && !sol.touching()
             && sol
                 .residual_history
                 .windows(2)

@@ -310,7 +310,11 @@ impl<'a> System<'a> {
         for c in 0..n - 1 {
             let x1 = inv * self.tip_row[c + 1];
             let out = s.col_as_slice_mut(c);
-            for ((o, &v), &l) in out.iter_mut().zip(&self.lin.col_as_slice(c + 1)[1..n]).zip(last) {
+            for ((o, &v), &l) in out
+                .iter_mut()
+                .zip(&self.lin.col_as_slice(c + 1)[1..n])
+                .zip(last)
+            {
                 *o = v - l * x1;
             }
             let i = c + 1;
@@ -650,12 +654,19 @@ mod tests {
                 assert!(sys.interior_operator_into(&theta, &mut direct));
                 for c in 0..n - 1 {
                     for r in 0..n - 1 {
-                        assert_eq!(direct[(r, c)], general[(r, c)], "{p:?}, N = {n}, ({r}, {c})");
+                        assert_eq!(
+                            direct[(r, c)],
+                            general[(r, c)],
+                            "{p:?}, N = {n}, ({r}, {c})"
+                        );
                     }
                 }
                 let mut bad = theta.clone();
                 bad[n / 2] = f64::NAN;
-                assert!(!sys.interior_operator_into(&bad, &mut direct), "{p:?}: NaN accepted");
+                assert!(
+                    !sys.interior_operator_into(&bad, &mut direct),
+                    "{p:?}: NaN accepted"
+                );
             }
         }
     }
