@@ -153,9 +153,7 @@ impl Operator {
                 if a == 0.0 {
                     col.copy_from_slice(base);
                 } else {
-                    for ((c, &b), &v) in col.iter_mut().zip(base).zip(f) {
-                        *c = b + a * v;
-                    }
+                    crate::spectral::kernels::add_scaled(col, base, a, f);
                 }
             }
         };

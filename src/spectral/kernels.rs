@@ -53,6 +53,13 @@ fn axpy_impl<const FMA: bool>(y: &mut [f64], a: f64, x: &[f64]) {
 }
 
 #[inline(always)]
+fn add_scaled_impl<const FMA: bool>(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
+    for ((o, &b), &x) in out.iter_mut().zip(base).zip(v) {
+        *o = madd::<FMA>(a, x, b);
+    }
+}
+
+#[inline(always)]
 fn dot_impl<const FMA: bool>(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len().min(y.len());
     let (x, y) = (&x[..n], &y[..n]);
@@ -278,6 +285,11 @@ mod wide {
     }
 
     #[target_feature(enable = "avx2,fma")]
+    pub(super) fn add_scaled(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
+        super::add_scaled_impl::<true>(out, base, a, v)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn dot(x: &[f64], y: &[f64]) -> f64 {
         super::dot_impl::<true>(x, y)
     }
@@ -359,6 +371,23 @@ pub(crate) fn lu_solve_portable(
     lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
 }
 
+/// out = base + a·v, entry by entry (all three of one length).
+pub fn add_scaled(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
+    assert!(
+        base.len() == out.len() && v.len() == out.len(),
+        "add_scaled: out of {}, base of {}, v of {}",
+        out.len(),
+        base.len(),
+        v.len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: as above.
+        return unsafe { wide::add_scaled(out, base, a, v) };
+    }
+    add_scaled_impl::<false>(out, base, a, v)
+}
+
 /// x · y over the shorter of the two (eight partial sums).
 pub fn dot(x: &[f64], y: &[f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
@@ -410,6 +439,17 @@ mod tests {
             let d: f64 = col.iter().zip(&plain).map(|(a, b)| a * b).sum();
             assert!((dot(col, &plain) - d).abs() < 1e-13 * r as f64);
             assert!((dot_impl::<false>(col, &plain) - d).abs() < 1e-13 * r as f64);
+            // base + a·v, both copies, within one rounding of the plain expression
+            let mut out = vec![f64::NAN; r];
+            let mut portable = vec![f64::NAN; r];
+            add_scaled(&mut out, col, -0.7, &plain);
+            add_scaled_impl::<false>(&mut portable, col, -0.7, &plain);
+            for i in 0..r {
+                let e = col[i] + -0.7 * plain[i];
+                let tol = 2.0 * f64::EPSILON * (col[i].abs() + (0.7 * plain[i]).abs());
+                assert!((out[i] - e).abs() <= tol, "{r}×{c} add_scaled row {i}");
+                assert_eq!(portable[i], e, "{r}×{c} portable add_scaled row {i}");
+            }
         }
     }
 }
