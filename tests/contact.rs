@@ -311,27 +311,18 @@ fn the_snap_in_time_lands_on_itself_and_rests() {
     );
 }
 
-/// Just before the sagging branch's fold (A = −3.89, the fold near −3.898) Newton from
-/// the straight rod can land on a coil resting on itself: through the penalty's switch
-/// the iteration is not smooth, and rounding alone decided it (it did so after the LU
-/// changed). `reach` must not take such a landing: it gives the sagging state that the
-/// gain's continuation from A = 0 reaches.
+/// Between A = 0 and the sagging branch's fold (near A = −3.898 at G = 30, W_s = 0.3)
+/// Newton from the straight rod can land on a coil resting on itself: through the
+/// penalty's switch the iteration is not smooth, and which A it does so at moves with
+/// the rounding (at A = −3.89 it did, until the LU and the operator's refill changed;
+/// now at A = −3.5). `reach` must not take such a landing: at every A it gives the sagging
+/// state that the gain's continuation from A = 0 reaches.
 #[test]
 fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
-    let p = Params {
-        a: -3.89,
-        ..loop_params()
-    };
-    let mut solver = Solver::new(Resolution::Fixed(64));
-    let direct = solver.solve(&p, None);
-    let (reached, report) = solver.reach(&p).unwrap();
-    if direct.as_ref().is_ok_and(|d| d.touching()) {
-        assert!(!report.direct, "a landing in contact was taken: {report:?}");
-    }
-    assert!(!reached.touching());
+    let base = loop_params();
     // the sagging branch followed in A from the rod at rest under its own weight
     let mut solver = Solver::new(Resolution::Fixed(64));
-    let values: Vec<f64> = (0..=80).map(|i| -3.89 * i as f64 / 80.0).collect();
+    let values: Vec<f64> = (0..=77).map(|i| -0.05 * i as f64).collect();
     let opts = SweepOptions {
         keep_solutions: true,
         stability: false,
@@ -339,7 +330,7 @@ fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
     };
     let sweep = natural(
         &mut solver,
-        &p,
+        &base,
         SweepParam::A,
         &values,
         None,
@@ -347,13 +338,37 @@ fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
         &mut |_, _| {},
     )
     .unwrap();
-    let last = sweep.solutions.last().unwrap().clone().unwrap();
-    assert!((last.params.a + 3.89).abs() < 1e-12 && !last.touching());
+    let mut exercised = 0;
+    for (k, sagging) in sweep.solutions.iter().enumerate().skip(60) {
+        let sagging = sagging.clone().unwrap();
+        let p = Params {
+            a: values[k],
+            ..base
+        };
+        assert!((sagging.params.a - p.a).abs() < 1e-12 && !sagging.touching());
+        let mut solver = Solver::new(Resolution::Fixed(64));
+        // the case the rule is for: Newton from rest converges, every iteration lowering
+        // the residual, onto a state in contact
+        if let Ok(direct) = solver.solve(&p, None)
+            && direct.touching()
+            && direct.residual_history.windows(2).all(|w| w[1] < w[0])
+        {
+            exercised += 1;
+        }
+        let (reached, report) = solver.reach(&p).unwrap();
+        assert!(
+            !reached.touching() && (reached.kappa0 - sagging.kappa0).abs() < 1e-8,
+            "A = {}: reached κ0 = {} ({report:?}) against the continued {}",
+            p.a,
+            reached.kappa0,
+            sagging.kappa0
+        );
+    }
+    // if rounding ever moves every such landing out of this range, the test no longer
+    // tests the rule, and the range must be widened
     assert!(
-        (reached.kappa0 - last.kappa0).abs() < 1e-8 && reached.kappa0 < -3.0,
-        "{} against the continued {}",
-        reached.kappa0,
-        last.kappa0
+        exercised >= 1,
+        "no direct landing in contact between A = −3 and −3.85"
     );
 }
 

@@ -11,7 +11,8 @@ use serde::Serialize;
 /// How a target was reached.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct HomotopyReport {
-    /// True when Newton from θ = 0 converged directly.
+    /// True when Newton from θ = 0 converged directly (every iteration lowering the
+    /// residual, landing on a state free of contact).
     pub direct: bool,
     /// Converged intermediate solves in the G ramp and in the gain ramp.
     pub g_steps: usize,

@@ -279,8 +279,9 @@ impl<'a> System<'a> {
     /// without forming the Jacobian; false when J_BB is singular or a value is not
     /// finite. The clamp row is e₀ and the tip row t, so J_BB⁻¹ J_BI is zero in its first
     /// row and t_c / t_N in its second, and S = L_II + diag(q sin θ) − L_I,N t_I / t_N:
-    /// the same operations as the general elimination, hence the same bits. Where the
-    /// contact penalty acts, the general elimination of the full Jacobian runs.
+    /// the same operations as the general elimination, hence the same values (a zero's
+    /// sign aside). Where the contact penalty may act (the shape could reach itself or
+    /// the wall), the general elimination of the full Jacobian runs.
     pub fn interior_operator_into(&self, theta: &[f64], s: &mut Mat<f64>) -> bool {
         let n = theta.len() - 1;
         assert!(
@@ -298,7 +299,8 @@ impl<'a> System<'a> {
                 None => false,
             };
         }
-        let det = self.tip_row[n];
+        // J_BB = [[1, 0], [t_0, t_N]]: its determinant, as the general elimination forms it
+        let det = self.tip_row[n] - 0.0 * self.tip_row[0];
         if det == 0.0 || !det.is_finite() {
             return false;
         }
@@ -669,5 +671,34 @@ mod tests {
                 );
             }
         }
+        // a closed loop (θ = 2πs: the tip comes back to the clamp) with contact on: the
+        // penalty acts, the general elimination runs, and S is not the contact-free one
+        let n = 33;
+        let grid = std::sync::Arc::new(Grid::new(n));
+        let op = Operator::new(grid.clone(), 0.22, 0.0);
+        let loop_theta: Vec<f64> = grid
+            .nodes()
+            .iter()
+            .map(|s| 2.0 * std::f64::consts::PI * s)
+            .collect();
+        let p = Params::kernel(8.0, 1.2, 0.22, 0.0);
+        let touching = System::new(&op, &p);
+        assert!(touching.touch_at(&loop_theta).is_some());
+        let general =
+            super::super::stability::constrained(&touching.jacobian(&loop_theta)).unwrap();
+        let mut direct = Mat::zeros(n - 1, n - 1);
+        assert!(touching.interior_operator_into(&loop_theta, &mut direct));
+        let free = System::new(&op, &p.without_contact());
+        let mut without = Mat::zeros(n - 1, n - 1);
+        assert!(free.interior_operator_into(&loop_theta, &mut without));
+        let (mut same, mut moved) = (true, 0.0f64);
+        for c in 0..n - 1 {
+            for r in 0..n - 1 {
+                same &= direct[(r, c)] == general[(r, c)];
+                moved = moved.max((direct[(r, c)] - without[(r, c)]).abs());
+            }
+        }
+        assert!(same, "the contact Jacobian's elimination differs");
+        assert!(moved > 1.0, "the penalty did not enter S: {moved}");
     }
 }

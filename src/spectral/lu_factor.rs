@@ -219,7 +219,7 @@ mod tests {
 
     #[test]
     fn both_copies_factor_with_rounding_defects_and_faers_determinant() {
-        for n in (1..=20).chain([31, 63, 64, 65, 66, 67, 129, 130]) {
+        for n in (1..=20).chain([31, 63, 64, 65, 66, 67, 129, 130, SMALL_LU]) {
             let a = random(n, n as u64);
             let faer_lu = a.as_ref().partial_piv_lu();
             let faer_det = a.as_ref().determinant();
@@ -259,17 +259,25 @@ mod tests {
         lu_factor(&mut lu, &mut perm, &mut inv, &mut panel);
         assert_eq!(defect(&a, &lu, &perm), 0.0);
         assert!((0..n).all(|i| lu[(i, i)] == 2.0));
-        // a zero column: its pivot is zero and nothing becomes NaN
-        let mut b = random(7, 3);
-        (0..7).for_each(|i| b[(i, 2)] = 0.0);
+        // a zero column in the second panel: its pivot is zero, nothing becomes NaN, and
+        // P A = L U still holds
+        let mut b = random(9, 3);
+        (0..9).for_each(|i| b[(i, 5)] = 0.0);
         let mut lu = b.clone();
-        lu_factor(
-            &mut lu,
-            &mut perm[..7].to_vec(),
-            &mut inv[..7].to_vec(),
-            &mut panel,
-        );
-        assert_eq!(lu[(2, 2)], 0.0);
-        assert!((0..7).all(|i| (0..7).all(|j| lu[(i, j)].is_finite())));
+        lu_factor(&mut lu, &mut perm, &mut inv, &mut panel);
+        assert_eq!(lu[(5, 5)], 0.0);
+        assert!((0..9).all(|i| (0..9).all(|j| lu[(i, j)].is_finite())));
+        assert!(defect(&b, &lu, &perm) < 1e-15);
+        // equal magnitudes: the first of them is the pivot (no interchange)
+        let mut c = Mat::from_fn(3, 3, |i, j| {
+            if j == 0 {
+                [1.0, -1.0, 1.0][i]
+            } else {
+                (i + 2 * j) as f64
+            }
+        });
+        let (mut perm, mut inv) = (vec![0; 3], vec![0; 3]);
+        lu_factor(&mut c, &mut perm, &mut inv, &mut panel);
+        assert_eq!(perm[0], 0);
     }
 }
