@@ -18,32 +18,43 @@ fn loop_params() -> Params {
     Params::kernel(30.0, 0.0, 0.3, 0.0)
 }
 
+/// `loop_params()` followed in A through `values` (from `start`, else solved at the
+/// first value), every solution kept.
+fn a_sweep(
+    solver: &mut Solver,
+    values: &[f64],
+    start: Option<Solution>,
+    stability: bool,
+) -> elastica::continuation::Branch {
+    let opts = SweepOptions {
+        keep_solutions: true,
+        stability,
+        ..SweepOptions::default()
+    };
+    natural(
+        solver,
+        &loop_params(),
+        SweepParam::A,
+        values,
+        start,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap()
+}
+
 /// The touching state at A on the coil: the snap from the sagging fold, then continued.
 fn coil_at(a: f64, n: usize) -> Solution {
     let mut solver = Solver::new(Resolution::Fixed(n));
     let values: Vec<f64> = (0..=40)
         .map(|i| -3.8 - (a.abs() - 3.8) * i as f64 / 40.0)
         .collect();
-    let opts = SweepOptions {
-        keep_solutions: true,
-        stability: false,
-        ..SweepOptions::default()
-    };
     let base = Params {
         a: -3.8,
         ..loop_params()
     };
     let start = solver.reach(&base).unwrap().0;
-    let b = natural(
-        &mut solver,
-        &loop_params(),
-        SweepParam::A,
-        &values,
-        Some(start),
-        &opts,
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let b = a_sweep(&mut solver, &values, Some(start), false);
     let sol = b.solutions.last().unwrap().clone().unwrap();
     assert!(sol.touching(), "the coil at A = {a} touches");
     sol
@@ -191,20 +202,12 @@ fn the_hysteresis_loop_rests_on_itself_and_has_a_new_fold() {
         .copied()
         .chain(down.iter().rev().skip(1).copied())
         .collect();
-    let opts = SweepOptions {
-        keep_solutions: true,
-        ..SweepOptions::default()
-    };
-    let b = natural(
+    let b = a_sweep(
         &mut solver,
-        &loop_params(),
-        SweepParam::A,
         &values,
         None,
-        &opts,
-        &mut |_, _| {},
-    )
-    .unwrap();
+        SweepOptions::default().stability,
+    );
     let jumps: Vec<_> = b.events_of(EventKind::Jump).collect();
     assert_eq!(jumps.len(), 2, "{:?}", b.events);
     // every state shown is stable, converged, resolved, free of crossings and within
@@ -323,21 +326,7 @@ fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
     // the sagging branch followed in A from the rod at rest under its own weight
     let mut solver = Solver::new(Resolution::Fixed(64));
     let values: Vec<f64> = (0..=77).map(|i| -0.05 * i as f64).collect();
-    let opts = SweepOptions {
-        keep_solutions: true,
-        stability: false,
-        ..SweepOptions::default()
-    };
-    let sweep = natural(
-        &mut solver,
-        &base,
-        SweepParam::A,
-        &values,
-        None,
-        &opts,
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let sweep = a_sweep(&mut solver, &values, None, false);
     let mut exercised = 0;
     for (k, sagging) in sweep.solutions.iter().enumerate().skip(60) {
         let sagging = sagging.clone().unwrap();

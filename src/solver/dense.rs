@@ -130,12 +130,8 @@ impl Lu {
     }
 
     /// An estimate of ‖A⁻¹‖∞ (largest absolute row sum) from a few solves with A and
-    /// Aᵀ: the 1-norm estimate of A⁻ᵀ (see `norm1_estimate`).
-    pub fn inv_norm_inf_estimate(&mut self) -> f64 {
-        self.inv_norm_inf_estimate_from(None).0
-    }
-
-    /// `inv_norm_inf_estimate` warm-started (see `norm1_estimate_from`).
+    /// Aᵀ: the 1-norm estimate of A⁻ᵀ (see `norm1_estimate_from`), started from column
+    /// `start` where given, with the column it ended on.
     pub fn inv_norm_inf_estimate_from(&mut self, start: Option<usize>) -> (f64, Option<usize>) {
         let n = self.dim();
         norm1_estimate_from(n, start, |x, transpose| {

@@ -626,9 +626,17 @@ mod tests {
     use super::*;
     use crate::spectral::Grid;
 
+    /// The first entry where two matrices of one size differ.
+    fn first_difference(a: &Mat<f64>, b: &Mat<f64>) -> Option<(usize, usize)> {
+        (0..a.ncols())
+            .flat_map(|c| (0..a.nrows()).map(move |r| (r, c)))
+            .find(|&(r, c)| a[(r, c)] != b[(r, c)])
+    }
+
     /// The interior operator written straight from L, the load and the tip row is the
-    /// general elimination of the full Jacobian, bit for bit, in every regime and tip
-    /// condition; a value that is not finite is refused.
+    /// general elimination of the full Jacobian (the same values, a zero's sign aside) in
+    /// every regime and tip condition; a value that is not finite is refused; where the
+    /// penalty acts, the general elimination is what runs.
     #[test]
     fn the_direct_interior_operator_is_the_elimination_of_the_jacobian() {
         let cases = [
@@ -654,15 +662,8 @@ mod tests {
                 let general = super::super::stability::constrained(&sys.jacobian(&theta)).unwrap();
                 let mut direct = Mat::zeros(n - 1, n - 1);
                 assert!(sys.interior_operator_into(&theta, &mut direct));
-                for c in 0..n - 1 {
-                    for r in 0..n - 1 {
-                        assert_eq!(
-                            direct[(r, c)],
-                            general[(r, c)],
-                            "{p:?}, N = {n}, ({r}, {c})"
-                        );
-                    }
-                }
+                let at = first_difference(&direct, &general);
+                assert!(at.is_none(), "{p:?}, N = {n}: differs at {at:?}");
                 let mut bad = theta.clone();
                 bad[n / 2] = f64::NAN;
                 assert!(
@@ -691,14 +692,12 @@ mod tests {
         let free = System::new(&op, &p.without_contact());
         let mut without = Mat::zeros(n - 1, n - 1);
         assert!(free.interior_operator_into(&loop_theta, &mut without));
-        let (mut same, mut moved) = (true, 0.0f64);
-        for c in 0..n - 1 {
-            for r in 0..n - 1 {
-                same &= direct[(r, c)] == general[(r, c)];
-                moved = moved.max((direct[(r, c)] - without[(r, c)]).abs());
-            }
-        }
-        assert!(same, "the contact Jacobian's elimination differs");
+        let at = first_difference(&direct, &general);
+        assert!(
+            at.is_none(),
+            "the contact Jacobian's elimination differs at {at:?}"
+        );
+        let moved = (&direct - &without).norm_max();
         assert!(moved > 1.0, "the penalty did not enter S: {moved}");
     }
 }

@@ -29,19 +29,26 @@ fn mat_vec_impl<const FMA: bool>(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
             m.col_as_slice(j + 2),
             m.col_as_slice(j + 3),
         );
-        let (x0, x1, x2, x3) = (x[j], x[j + 1], x[j + 2], x[j + 3]);
-        for ((((yi, &a0), &a1), &a2), &a3) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
-            *yi = madd::<FMA>(
-                a3,
-                x3,
-                madd::<FMA>(a2, x2, madd::<FMA>(a1, x1, madd::<FMA>(a0, x0, *yi))),
-            );
-        }
+        add_four_columns::<FMA>(y, [c0, c1, c2, c3], [x[j], x[j + 1], x[j + 2], x[j + 3]]);
         j += 4;
     }
     while j < cols {
         axpy_impl::<FMA>(y, x[j], m.col_as_slice(j));
         j += 1;
+    }
+}
+
+/// y += c₀ x₀ + c₁ x₁ + c₂ x₂ + c₃ x₃ entry by entry (in that order, fused where the copy
+/// is compiled for FMA): the pass over four columns that the mat-vec, the triangular
+/// solves and the LU's trailing update share, reading and writing y once.
+#[inline(always)]
+pub(super) fn add_four_columns<const FMA: bool>(y: &mut [f64], c: [&[f64]; 4], x: [f64; 4]) {
+    for ((((yi, &a0), &a1), &a2), &a3) in y.iter_mut().zip(c[0]).zip(c[1]).zip(c[2]).zip(c[3]) {
+        *yi = madd::<FMA>(
+            a3,
+            x[3],
+            madd::<FMA>(a2, x[2], madd::<FMA>(a1, x[1], madd::<FMA>(a0, x[0], *yi))),
+        );
     }
 }
 
@@ -175,7 +182,7 @@ fn lu_solve_impl<const FMA: bool>(
 /// v / d as v times the reciprocal of d, which does not wait for v; a division where
 /// the reciprocal overflows (a subnormal pivot), so that 0 / d stays 0.
 #[inline(always)]
-fn over(v: f64, d: f64) -> f64 {
+pub(super) fn over(v: f64, d: f64) -> f64 {
     let r = 1.0 / d;
     if r.is_finite() { v * r } else { v / d }
 }
@@ -198,20 +205,7 @@ fn update<const FMA: bool>(
     debug_assert_eq!(w, 4, "a narrow block with rows left to update");
     let xs = [-x[j], -x[j + 1], -x[j + 2], -x[j + 3]];
     let col = |k: usize| &m.col_as_slice(j + k)[from..to];
-    let y = &mut x[from..to];
-    for ((((yi, &a0), &a1), &a2), &a3) in
-        y.iter_mut().zip(col(0)).zip(col(1)).zip(col(2)).zip(col(3))
-    {
-        *yi = madd::<FMA>(
-            a3,
-            xs[3],
-            madd::<FMA>(
-                a2,
-                xs[2],
-                madd::<FMA>(a1, xs[1], madd::<FMA>(a0, xs[0], *yi)),
-            ),
-        );
-    }
+    add_four_columns::<FMA>(&mut x[from..to], [col(0), col(1), col(2), col(3)], xs);
 }
 
 /// d[k] = M[rows, j + k] · v[rows] for the w ≤ 4 columns from j, in one pass.

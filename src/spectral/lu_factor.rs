@@ -12,7 +12,7 @@
 //! spends much of its time in set-up and dispatch, 1.06–1.16 × at 129, even at 161;
 //! above that faer's cache blocking wins, and it is used there.
 
-use super::kernels::madd;
+use super::kernels::{add_four_columns, madd, over};
 use faer::Mat;
 
 /// Matrices up to this many rows are factored here, larger ones by faer.
@@ -111,12 +111,7 @@ fn lu_factor_impl<const FMA: bool>(
             }
             let d = ct[row];
             if d != 0.0 {
-                let r = 1.0 / d;
-                if r.is_finite() {
-                    ct[row + 1..].iter_mut().for_each(|v| *v *= r);
-                } else {
-                    ct[row + 1..].iter_mut().for_each(|v| *v /= d);
-                }
+                ct[row + 1..].iter_mut().for_each(|v| *v = over(*v, d));
             }
             let l = &ct[row + 1..];
             for cj in tail[..(w - t - 1) * n].chunks_exact_mut(n) {
@@ -140,15 +135,8 @@ fn lu_factor_impl<const FMA: bool>(
             for j in from..n {
                 let c = a.col_as_slice_mut(j);
                 let x = upper::<FMA>(&l, k, c);
-                let cols = l0[from..].iter().zip(&l1[from..]);
-                let cols = cols.zip(l2[from..].iter().zip(&l3[from..]));
-                for (v, ((&a0, &a1), (&a2, &a3))) in c[from..].iter_mut().zip(cols) {
-                    *v = madd::<FMA>(
-                        a3,
-                        x[3],
-                        madd::<FMA>(a2, x[2], madd::<FMA>(a1, x[1], madd::<FMA>(a0, x[0], *v))),
-                    );
-                }
+                let below = [&l0[from..], &l1[from..], &l2[from..], &l3[from..]];
+                add_four_columns::<FMA>(&mut c[from..], below, x);
             }
         }
         k += w;
