@@ -46,20 +46,25 @@ fn compare(base: Params, param: SweepParam, from: f64, to: f64, n: usize) -> (us
     let (plain, f_plain) = sweep(false, n, base, param, &values, None);
     let (chord, f_chord) = sweep(true, n, base, param, &values, None);
     assert_eq!(plain.points.len(), chord.points.len());
-    let mut worst = 0.0f64;
+    // the largest difference, and where: (size, point, what)
+    let mut worst = (0.0f64, 0, "");
+    let mut note = |d: f64, i: usize, what: &'static str| {
+        if d > worst.0 {
+            worst = (d, i, what);
+        }
+    };
     let mut flips = 0;
     for (i, (p, c)) in plain.points.iter().zip(&chord.points).enumerate() {
         assert_eq!(p.converged, c.converged, "point {i}");
         assert_eq!(p.jump, c.jump, "point {i}");
         assert_eq!(p.n, c.n, "point {i}");
-        worst = worst
-            .max((p.kappa0 - c.kappa0).abs())
-            .max((p.tip_y - c.tip_y).abs());
+        note((p.kappa0 - c.kappa0).abs(), i, "κ0");
+        note((p.tip_y - c.tip_y).abs(), i, "tip height");
         let (Some(sp), Some(sc)) = (&plain.solutions[i], &chord.solutions[i]) else {
             continue;
         };
         for (a, b) in sp.theta.iter().zip(&sc.theta) {
-            worst = worst.max((a - b).abs());
+            note((a - b).abs(), i, "θ");
         }
         assert_eq!(sp.det_sign, sc.det_sign, "determinant sign at point {i}");
         if i > 0
@@ -69,7 +74,13 @@ fn compare(base: Params, param: SweepParam, from: f64, to: f64, n: usize) -> (us
             flips += 1;
         }
     }
-    assert!(worst < 1e-10, "chord and Newton differ by {worst:e}");
+    let (d, at, what) = worst;
+    assert!(
+        d < 1e-10,
+        "chord and Newton differ by {d:e} in {what} at point {at} ({param} = {}, κ0 = {})",
+        values[at],
+        plain.points[at].kappa0
+    );
     let kinds = |b: &Branch| b.events.iter().map(|e| e.kind.name()).collect::<Vec<_>>();
     assert_eq!(kinds(&plain), kinds(&chord));
     (f_plain.factorizations, f_chord.factorizations, flips)

@@ -93,8 +93,8 @@ pub fn natural(
     };
     let mut cur_v = values[0];
     let mut prev: Option<(f64, Solution)> = None;
-    // the point before `prev` (its θ), for a quadratic prediction
-    let mut older: Option<(f64, Vec<f64>)> = None;
+    // the points before `prev` (their θ, the nearest first), for a higher-order prediction
+    let mut older: Vec<(f64, Vec<f64>)> = Vec::new();
     push(&mut branch, solver, opts, cur_v, &cur, false, on_point);
     for &v in &values[1..] {
         if cancelled(opts) {
@@ -118,9 +118,9 @@ pub fn natural(
             prev = None;
         }
         if prev.is_none() {
-            older = None;
+            older.clear();
         }
-        let behind = (prev.as_ref(), older.as_ref());
+        let behind = (prev.as_ref(), older.as_slice());
         match advance(solver, base, param, (cur_v, &cur), behind, v, opts) {
             Ok(Step::On(sol, sub_prev, sub_older)) => {
                 let sub_prev = *sub_prev;
@@ -135,7 +135,8 @@ pub fn natural(
                     ));
                 }
                 push(&mut branch, solver, opts, v, &sol, false, on_point);
-                older = sub_older.filter(|(_, t)| t.len() == sol.n + 1);
+                older = sub_older;
+                older.retain(|(_, t)| t.len() == sol.n + 1);
                 prev = (sub_prev.1.n == sol.n).then_some(sub_prev);
                 cur = sol;
                 cur_v = v;
@@ -287,15 +288,18 @@ fn push(
     branch.push_point(pt, opts.keep_solutions.then(|| sol.clone()));
 }
 
-/// The points behind the current one: the last (value, solution) and the θ of the one
-/// before it.
-type Behind<'a> = (Option<&'a (f64, Solution)>, Option<&'a (f64, Vec<f64>)>);
+/// The points behind the current one: the last (value, solution) and the θ of up to
+/// `OLDER` before it, the nearest first.
+type Behind<'a> = (Option<&'a (f64, Solution)>, &'a [(f64, Vec<f64>)]);
+
+/// How many θ's before the last point the prediction keeps (a cubic through four points).
+const OLDER: usize = 2;
 
 /// The outcome of one natural step.
 enum Step {
-    /// Still on the branch; with the last point before the target and the θ of the one
-    /// before that (for the prediction).
-    On(Box<Solution>, Box<(f64, Solution)>, Option<(f64, Vec<f64>)>),
+    /// Still on the branch; with the last point before the target and the θ's of the ones
+    /// before that, the nearest first (for the prediction).
+    On(Box<Solution>, Box<(f64, Solution)>, Vec<(f64, Vec<f64>)>),
     /// The branch ended; the rod relaxed to this stable state (note: how it got there).
     Jumped(Box<Solution>, Stability, String),
     /// The branch ended after the value given with the last shape on it, and the rod did
@@ -315,7 +319,7 @@ fn advance(
 ) -> Result<Step, SolveError> {
     let mut here = cur.clone();
     let mut before: Option<(f64, Solution)> = prev.cloned();
-    let mut older: Option<(f64, Vec<f64>)> = older.cloned();
+    let mut older: Vec<(f64, Vec<f64>)> = older.to_vec();
     let mut h = target - cur_v;
     let mut halvings = 0;
     loop {
@@ -328,7 +332,7 @@ fn advance(
             cur_v + h
         };
         let p = param.set(base, t);
-        let behind = (before.as_ref(), older.as_ref());
+        let behind = (before.as_ref(), older.as_slice());
         let guess = predict(solver, base, param, (cur_v, &here), behind, t);
         let attempt = solver
             .solve_from_theta(here.n, &p, guess.clone())
@@ -351,7 +355,10 @@ fn advance(
             });
         match attempt {
             Ok(sol) => {
-                older = before.take().map(|(v, s)| (v, s.theta));
+                if let Some((v, s)) = before.take() {
+                    older.insert(0, (v, s.theta));
+                    older.truncate(OLDER);
+                }
                 before = Some((cur_v, here));
                 here = sol;
                 cur_v = t;
@@ -411,7 +418,7 @@ fn advance(
             }
             if returns_to(solver, base, param, cur_v, &here, &solution) {
                 // It came back to the same branch: no jump after all (a slow stretch).
-                Ok(Step::On(solution, Box::new((cur_v, here)), None))
+                Ok(Step::On(solution, Box::new((cur_v, here)), Vec::new()))
             } else {
                 Ok(Step::Jumped(solution, stability, note))
             }
@@ -473,19 +480,41 @@ fn left_branch(here: &Solution, guess: &[f64], sol: &Solution) -> bool {
     miss > 0.5 * expected + 1e-3 * (1.0 + size)
 }
 
-/// Points at v0, v1, v2 and a target t spaced evenly enough for a quadratic through
-/// them: the last two steps within a factor 2 of each other, and the step to t at most
-/// twice the last. After a halving the spacing is uneven (a short step, then the whole
-/// remaining distance), and a quadratic's weights grow large exactly where the branch
-/// bends.
-fn even_steps(v0: f64, v1: f64, v2: f64, t: f64) -> bool {
-    let ratio = (v2 - v1) / (v1 - v0);
-    (0.5..=2.0).contains(&ratio) && (t - v2).abs() <= 2.0 * (v2 - v1).abs()
+/// Steps along the values (oldest first, then the target) even enough for a polynomial
+/// through them: all in one direction, each within a factor 2 of the one before, and the
+/// step to the target at most twice the last. After a halving the spacing is uneven (a
+/// short step, then the whole remaining distance), and the Lagrange weights grow large
+/// exactly where the branch bends.
+fn even_steps(values: &[f64], t: f64) -> bool {
+    let k = values.len();
+    k >= 2
+        && values.windows(3).all(|w| {
+            let ratio = (w[2] - w[1]) / (w[1] - w[0]);
+            (0.5..=2.0).contains(&ratio)
+        })
+        && (values[k - 1] - values[k - 2]) * (t - values[k - 1]) > 0.0
+        && (t - values[k - 1]).abs() <= 2.0 * (values[k - 1] - values[k - 2]).abs()
 }
 
-/// Quadratic extrapolation through the last three points (the error of a step h is
-/// O(h³) instead of the secant's O(h²), which saves chord steps) while they are monotone
-/// and `even_steps`, else the secant through the last two, or the tangent −J⁻¹R_λ at
+/// Lagrange weights at t of the polynomial through the nodes `values`.
+fn lagrange_weights(values: &[f64], t: f64) -> Vec<f64> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &vi)| {
+            values
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, &vj)| (t - vj) / (vi - vj))
+                .product()
+        })
+        .collect()
+}
+
+/// Polynomial extrapolation through the last points — up to four, a cubic with an error
+/// O(h⁴) for a step h where the secant's is O(h²), which saves chord steps — while they
+/// are `even_steps`, else the secant through the last two, or the tangent −J⁻¹R_λ at
 /// the first.
 fn predict(
     solver: &mut Solver,
@@ -496,23 +525,30 @@ fn predict(
     t: f64,
 ) -> Vec<f64> {
     if let Some((pv, ps)) = prev
-        && let Some((ov, ot)) = older
         && ps.n == cur.n
-        && ot.len() == cur.theta.len()
-        && (cur_v - pv) * (pv - ov) > 0.0
-        && even_steps(*ov, *pv, cur_v, t)
     {
-        // Lagrange weights of the nodes (ov, pv, cur_v) at t
-        let (v0, v1, v2) = (*ov, *pv, cur_v);
-        let l0 = (t - v1) * (t - v2) / ((v0 - v1) * (v0 - v2));
-        let l1 = (t - v0) * (t - v2) / ((v1 - v0) * (v1 - v2));
-        let l2 = (t - v0) * (t - v1) / ((v2 - v0) * (v2 - v1));
-        return ot
-            .iter()
-            .zip(&ps.theta)
-            .zip(&cur.theta)
-            .map(|((a, b), c)| l0 * a + l1 * b + l2 * c)
-            .collect();
+        // the nodes oldest first: as many of the older θ's as keep the steps even
+        let mut values = vec![*pv, cur_v];
+        let mut thetas: Vec<&[f64]> = vec![&ps.theta, &cur.theta];
+        for (ov, ot) in older {
+            let mut longer = vec![*ov];
+            longer.extend_from_slice(&values);
+            if ot.len() != cur.theta.len() || !even_steps(&longer, t) {
+                break;
+            }
+            values = longer;
+            thetas.insert(0, ot);
+        }
+        if values.len() > 2 {
+            let w = lagrange_weights(&values, t);
+            let mut out = vec![0.0; cur.theta.len()];
+            for (wk, th) in w.iter().zip(&thetas) {
+                for (o, x) in out.iter_mut().zip(th.iter()) {
+                    *o += wk * x;
+                }
+            }
+            return out;
+        }
     }
     if let Some((pv, ps)) = prev
         && ps.n == cur.n
@@ -539,18 +575,41 @@ fn predict(
 
 #[cfg(test)]
 mod tests {
-    use super::even_steps;
+    use super::{even_steps, lagrange_weights};
 
-    /// The quadratic serves evenly spaced points only: after a halving (a step of H/8,
-    /// then the remaining 7H/8) its Lagrange weights reach 14 (the reviewer's case:
-    /// −H, 0, H/8 → H), where the secant's are 8 and −7.
+    /// A polynomial serves evenly spaced points only: after a halving (a step of H/8,
+    /// then the remaining 7H/8) the quadratic's Lagrange weights reach 14 (the reviewer's
+    /// case: −H, 0, H/8 → H), where the secant's are 8 and −7.
     #[test]
     fn uneven_steps_fall_back_to_the_secant() {
-        assert!(even_steps(0.0, 1.0, 2.0, 3.0));
-        assert!(even_steps(3.0, 2.0, 1.0, 0.0));
-        assert!(even_steps(0.0, 1.0, 2.5, 4.0));
-        assert!(!even_steps(-1.0, 0.0, 0.125, 1.0));
-        assert!(!even_steps(0.0, 0.125, 1.0, 2.0));
-        assert!(!even_steps(0.0, 1.0, 2.0, 5.0));
+        assert!(even_steps(&[0.0, 1.0, 2.0], 3.0));
+        assert!(even_steps(&[3.0, 2.0, 1.0], 0.0));
+        assert!(even_steps(&[0.0, 1.0, 2.5], 4.0));
+        assert!(!even_steps(&[-1.0, 0.0, 0.125], 1.0));
+        assert!(!even_steps(&[0.0, 0.125, 1.0], 2.0));
+        assert!(!even_steps(&[0.0, 1.0, 2.0], 5.0));
+        // four points: every step within a factor 2 of the one before
+        assert!(even_steps(&[0.0, 1.0, 2.0, 3.0], 4.0));
+        assert!(!even_steps(&[0.0, 0.25, 1.0, 2.0], 3.0));
+        // the target behind the last point (a path turning back)
+        assert!(!even_steps(&[0.0, 1.0, 2.0], 1.5));
+    }
+
+    /// The weights reproduce a cubic exactly (and sum to one): at even spacing they are
+    /// −1, 4, −6, 4; at uneven nodes they are checked against the polynomial's value.
+    #[test]
+    fn lagrange_weights_reproduce_cubics() {
+        let w = lagrange_weights(&[0.0, 1.0, 2.0, 3.0], 4.0);
+        for (a, b) in w.iter().zip([-1.0, 4.0, -6.0, 4.0]) {
+            assert!((a - b).abs() < 1e-14, "{w:?}");
+        }
+        let nodes = [0.1, 0.35, 0.5, 0.9];
+        let f = |x: f64| 2.0 - 3.0 * x + 0.5 * x * x + 7.0 * x * x * x;
+        let t = 1.3;
+        let w = lagrange_weights(&nodes, t);
+        let value: f64 = w.iter().zip(nodes).map(|(w, x)| w * f(x)).sum();
+        assert!((value - f(t)).abs() < 1e-12, "{value} against {}", f(t));
+        let w = lagrange_weights(&[0.0, 1.0], 2.0);
+        assert!((w[0] + 1.0).abs() < 1e-15 && (w[1] - 2.0).abs() < 1e-15);
     }
 }

@@ -523,6 +523,8 @@ impl<'a> System<'a> {
         let mut iterations = 0;
         let mut r = self.residual(&theta);
         let mut prev_step = f64::INFINITY;
+        // the slowest contraction the chord steps have shown so far
+        let mut slowest = 0.0f64;
         let mut det_sign = 0.0;
         let chord = reuse;
         let mut chord_only = reuse;
@@ -559,12 +561,18 @@ impl<'a> System<'a> {
                 break;
             }
             let rate = step / prev_step;
+            if prev_step.is_finite() {
+                slowest = slowest.max(rate);
+            }
             let done = if chord {
-                // linear convergence at `rate`: the error left is about step·rate/(1 − rate)
+                // linear convergence at `rate`: the error left is about step·rate/(1 − rate).
+                // The rate wanders from step to step (0.02 after 0.09 was seen on the coil
+                // branch), so the slowest one seen stands for it: the last alone let an
+                // error of 2e-10 in κ0 pass.
                 step <= opts.step_tol * size
                     || (prev_step.is_finite()
-                        && rate < 0.5
-                        && step * rate / (1.0 - rate) <= opts.step_tol * size)
+                        && slowest < 0.5
+                        && step * slowest / (1.0 - slowest) <= opts.step_tol * size)
             } else {
                 // Stop when the update, or the error left after it (estimated from the
                 // observed contraction step/prev_step), is below tolerance. Stagnation at
