@@ -213,17 +213,18 @@ fn across_a_fold_the_kept_factorisation_does_not_lend_its_sign() {
 }
 
 #[test]
-fn the_quadratic_prediction_saves_chord_steps() {
+fn the_cubic_prediction_saves_chord_steps() {
     // the benchmark's mixed A path at N = 64: with the secant prediction a point took
-    // 4.19 linear solves on average; through three points the prediction's error is
-    // O(h³) and a point takes 3.11 (counts, not timings: deterministic)
+    // 4.19 linear solves on average, with the quadratic through three points (error
+    // O(h³)) 3.11, and with the cubic through four (O(h⁴)) 2.07 — two chord steps, the
+    // fewest that measure a contraction (counts, not timings: deterministic)
     let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
     let start = Solver::new(Resolution::Fixed(64)).reach(&base).unwrap().0;
     let values = elastica::continuation::grid(0.0, 1.6, 161);
     let (b, counts) = sweep(true, 64, base, SweepParam::A, &values, Some(start));
     assert_eq!(b.failed_count(), 0);
     let per_point = counts.linear_solves as f64 / 160.0;
-    assert!(per_point < 3.5, "{per_point} linear solves per point");
+    assert!(per_point < 2.5, "{per_point} linear solves per point");
     // and every point is the root plain Newton finds from the previous point's shape
     // (not the prediction the sweep started from)
     let mut plain = Solver::new(Resolution::Fixed(64));

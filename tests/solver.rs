@@ -666,3 +666,45 @@ fn lazily_built_profiles_carry_the_values_computed_up_front() {
         }
     }
 }
+
+/// `reach`'s direct landing refuses saddles by the determinant's sign. At G = 30,
+/// A = −3.89, W_s = 0.3 (just before the sagging branch's fold) the equilibria are the
+/// sagging state, the middle branch with one growing mode and one with two; counted from
+/// the eigenvalues, the Jacobian's determinant (from its LU) has the sign
+/// `det_sign_without_real_growth` exactly where the real growing modes are even in
+/// number. Newton from the straight rod once landed on the middle state (κ0 = −2.352)
+/// after a change of rounding; `reach` gives the sagging one (κ0 = −3.1252) whichever
+/// way it gets there.
+#[test]
+fn the_direct_landing_refuses_a_saddle_by_its_determinant_sign() {
+    let p = Params::kernel(30.0, -3.89, 0.3, 0.0);
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let states = elastica::continuation::equilibria(&mut solver, &p).unwrap();
+    let mut odd = 0;
+    for e in &states {
+        let sol = &e.solution;
+        let op = solver.operator(64, &p);
+        let system = System::new(&op, &p);
+        let eig = elastica::solver::spectrum_of(&system.jacobian(&sol.theta)).unwrap();
+        let real_growing = eig.iter().filter(|z| z.1 == 0.0 && z.0 > 0.0).count();
+        let expected = system.det_sign_without_real_growth();
+        assert_eq!(
+            sol.det_sign == expected,
+            real_growing % 2 == 0,
+            "κ0 = {}: det sign {}, {real_growing} real growing modes",
+            sol.kappa0,
+            sol.det_sign
+        );
+        odd += real_growing % 2;
+    }
+    assert!(
+        odd >= 1,
+        "no saddle among the equilibria: the test tests nothing"
+    );
+    let (sol, _) = solver.reach(&p).unwrap();
+    assert!(
+        (sol.kappa0 + 3.1252).abs() < 1e-3,
+        "reach gave κ0 = {}",
+        sol.kappa0
+    );
+}

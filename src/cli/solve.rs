@@ -39,6 +39,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         write_atomic(path, sol.shape_csv().as_bytes())?;
     }
     let summary = sol.summary();
+    // the linear stability of what is printed (a full decomposition: one point)
+    let stability = solver.stability_alone(&sol);
     let followed = (!report.direct).then_some(
         "reached from the straight rod by ramping G with the feedback off, then the gain: \
          this is the equilibrium connected to rest along that path; others may exist \
@@ -48,7 +50,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         let value = serde_json::json!({
             "solution": summary,
             "continuation": report,
-            "branch": followed.unwrap_or("Newton from the straight rod, every iteration reducing the residual, landing free of contact"),
+            "stability": stability,
+            "branch": followed.unwrap_or("Newton from the straight rod, every iteration reducing the residual, landing free of contact and self-crossing, with no saddle's determinant sign"),
         });
         say!("{value}");
     } else {
@@ -56,6 +59,20 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         say!("kappa0      {:.12}", summary.kappa0);
         say!("tip_y       {:.12}", summary.tip_y);
         say!("tip_x       {:.12}", summary.tip_x);
+        say!(
+            "stability   {}",
+            match stability {
+                Some(st) if st.unstable == 0 =>
+                    format!("stable (leading growth rate {:.6e})", st.leading),
+                Some(st) => format!(
+                    "UNSTABLE: {} growing mode{} (leading growth rate {:.6e})",
+                    st.unstable,
+                    if st.unstable == 1 { "" } else { "s" },
+                    st.leading
+                ),
+                None => "not classified (the eigenvalue solver failed)".to_string(),
+            }
+        );
         say!("iterations  {}", summary.iterations);
         say!("residual    {:.3e}", summary.residual);
         let test = match (sol.touching(), sol.n_check) {

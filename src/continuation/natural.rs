@@ -1,8 +1,9 @@
 //! Natural-parameter continuation: step the parameter through given values, each solve
-//! warm-started from a quadratic, secant or tangent prediction, halving the step when Newton
-//! fails, and when the branch ends following the rod's own dynamics to where it goes: a
-//! stable state (a jump), or a runaway / oscillation recorded as such. Under automatic
-//! resolution every accepted point passes the resolution test, N moving up or down.
+//! warm-started from a cubic (or quadratic), secant or tangent prediction, halving the
+//! step when Newton fails, and when the branch ends following the rod's own dynamics to
+//! where it goes: a stable state (a jump), or a runaway / oscillation recorded as such.
+//! Under automatic resolution every accepted point passes the resolution test, N moving
+//! up or down.
 
 use super::branch::{Branch, BranchPoint, Event, EventKind, PointKind};
 use super::cancel::CancelToken;

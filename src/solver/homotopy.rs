@@ -12,7 +12,8 @@ use serde::Serialize;
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct HomotopyReport {
     /// True when Newton from θ = 0 converged directly (every iteration lowering the
-    /// residual, landing on a state free of contact).
+    /// residual, landing on a state free of contact and of self-crossing whose
+    /// determinant sign shows no saddle).
     pub direct: bool,
     /// Converged intermediate solves in the G ramp and in the gain ramp.
     pub g_steps: usize,
@@ -36,9 +37,15 @@ impl Solver {
         // penalty switches on where the gap closes, the equations are not smooth there,
         // and which side of that switch an iterate falls on can decide the state reached
         // (at G = 30, A = −3.89, W_s = 0.3 a change of the LU's rounding alone moved the
-        // direct landing from the sagging branch to a coil resting on itself).
+        // direct landing from the sagging branch to a coil resting on itself). Nor is a
+        // landing whose Jacobian's determinant sign shows an odd number of real growing
+        // modes (a saddle: the same point once landed on the unstable middle branch,
+        // κ0 = −2.35, after a change of the cosine's rounding), or a shape that passes
+        // through itself.
         if let Ok(sol) = self.solve(target, None)
             && !sol.touching()
+            && sol.det_sign == self.det_sign_without_real_growth(&sol)
+            && sol.crossing().is_none()
             && sol
                 .residual_history
                 .windows(2)
@@ -91,6 +98,12 @@ impl Solver {
         }
         let sol = self.solve(target, Some(&current))?;
         Ok((sol, report))
+    }
+
+    /// `System::det_sign_without_real_growth` at `sol`'s grid and parameters.
+    fn det_sign_without_real_growth(&mut self, sol: &Solution) -> f64 {
+        let op = self.operator(sol.n, &sol.params);
+        super::newton::System::new(&op, &sol.params).det_sign_without_real_growth()
     }
 
     fn ramp(

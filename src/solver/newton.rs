@@ -5,6 +5,7 @@ use super::contact::{ContactBasis, ContactModel, Touch, samples_for};
 use super::dense::Lu;
 use super::operator::Operator;
 use crate::model::{Params, Regime, TipBc};
+use crate::spectral::trig;
 use faer::Mat;
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -181,6 +182,16 @@ impl<'a> System<'a> {
         }
     }
 
+    /// The sign det J takes where the interior operator S has no real positive
+    /// eigenvalue (every stable state among them): det J = t_N · det S with the clamp row
+    /// e₀ and the tip row t, and det S has the sign (−1)^(N−1) when S's real eigenvalues
+    /// are all negative (complex ones come in pairs of positive product).
+    pub fn det_sign_without_real_growth(&self) -> f64 {
+        let n = self.tip_row.len() - 1;
+        let interior = if (n - 1) % 2 == 0 { 1.0 } else { -1.0 };
+        interior * self.tip_row[n].signum()
+    }
+
     /// Whether the contact penalty may act on `theta` (cheap; false without contact).
     pub fn may_touch(&self, theta: &[f64]) -> bool {
         self.contact
@@ -219,9 +230,7 @@ impl<'a> System<'a> {
     /// R(θ) with the boundary rows in place of the end rows.
     pub fn residual(&self, theta: &[f64]) -> Vec<f64> {
         let mut r = crate::spectral::mat_vec(&self.lin, theta);
-        for ((ri, &t), &q) in r.iter_mut().zip(theta).zip(&self.load) {
-            *ri -= q * libm::cos(t);
-        }
+        trig::sub_scaled_cos(&mut r, &self.load, theta);
         if let Some((t, basis)) = self.touch_at(theta) {
             t.add_residual(basis, theta, &mut r);
         }
@@ -258,12 +267,25 @@ impl<'a> System<'a> {
         j
     }
 
-    /// Writes ∂R/∂θ into `j` (same size), allocating nothing.
+    /// G(1 − s_i) sin θ_i: the load's part of the Jacobian's diagonal.
+    fn load_diagonal(&self, theta: &[f64]) -> Vec<f64> {
+        let mut d = vec![0.0; theta.len()];
+        trig::sin_into(theta, &mut d);
+        d.iter_mut().zip(&self.load).for_each(|(v, q)| *v *= q);
+        d
+    }
+
+    /// Writes ∂R/∂θ into `j` (same size), allocating only the load's diagonal.
     pub fn jacobian_into(&self, theta: &[f64], j: &mut Mat<f64>) {
+        self.jacobian_with_diagonal(theta, &self.load_diagonal(theta), j)
+    }
+
+    /// `jacobian_into` with the load's diagonal (`load_diagonal`) given.
+    fn jacobian_with_diagonal(&self, theta: &[f64], diag: &[f64], j: &mut Mat<f64>) {
         let n = theta.len() - 1;
         j.copy_from(self.lin.as_ref());
-        for (i, (&t, &q)) in theta.iter().zip(&self.load).enumerate() {
-            j[(i, i)] += q * libm::sin(t);
+        for (i, &d) in diag.iter().enumerate() {
+            j[(i, i)] += d;
         }
         if let Some((t, basis)) = self.touch_at(theta) {
             t.add_jacobian(basis, theta, j);
@@ -309,6 +331,7 @@ impl<'a> System<'a> {
         // v · 0 is NaN exactly when v is not finite: one product per entry checks them
         // all (the clamp column too, which the general elimination multiplies by zero)
         let mut check: f64 = self.lin.col_as_slice(0)[1..n].iter().map(|v| v * 0.0).sum();
+        let diag = self.load_diagonal(theta);
         for c in 0..n - 1 {
             let x1 = inv * self.tip_row[c + 1];
             let out = s.col_as_slice_mut(c);
@@ -320,7 +343,7 @@ impl<'a> System<'a> {
                 *o = v - l * x1;
             }
             let i = c + 1;
-            out[c] = (self.lin[(i, i)] + self.load[i] * libm::sin(theta[i])) - last[c] * x1;
+            out[c] = (self.lin[(i, i)] + diag[i]) - last[c] * x1;
             check += out.iter().map(|v| v * 0.0).sum::<f64>();
         }
         check == 0.0
@@ -330,11 +353,9 @@ impl<'a> System<'a> {
     pub fn d_residual_d_g(&self, theta: &[f64]) -> Vec<f64> {
         let n = theta.len() - 1;
         let s = self.op.grid.nodes();
-        let mut v: Vec<f64> = theta
-            .iter()
-            .zip(s)
-            .map(|(&t, s)| -(1.0 - s) * libm::cos(t))
-            .collect();
+        let mut v = vec![0.0; theta.len()];
+        trig::cos_into(theta, &mut v);
+        v.iter_mut().zip(s).for_each(|(c, s)| *c *= -(1.0 - s));
         v[0] = 0.0;
         v[n] = 0.0;
         v
@@ -414,8 +435,9 @@ impl<'a> System<'a> {
         let Some(r) = reference.as_mut() else {
             return f64::INFINITY;
         };
+        let now = self.load_diagonal(theta);
         let diag = (1..n)
-            .map(|i| (self.load[i] * libm::sin(theta[i]) - r.load_diag[i]).abs())
+            .map(|i| (now[i] - r.load_diag[i]).abs())
             .fold(0.0f64, f64::max);
         let before = lu.solves();
         let inv = *r.inv_norm.get_or_insert_with(|| {
@@ -448,16 +470,14 @@ impl<'a> System<'a> {
     }
 
     fn factor_at(&self, theta: &[f64], ws: &mut NewtonWorkspace) {
-        ws.lu.refactor_with(|m| self.jacobian_into(theta, m));
+        let load_diag = self.load_diagonal(theta);
+        ws.lu
+            .refactor_with(|m| self.jacobian_with_diagonal(theta, &load_diag, m));
         ws.counts.factorizations += 1;
         ws.reference = Some(Reference {
             key: self.key,
             a: self.a,
-            load_diag: theta
-                .iter()
-                .zip(&self.load)
-                .map(|(&t, &q)| q * libm::sin(t))
-                .collect(),
+            load_diag,
             inv_norm: None,
             inv_gain_norm: None,
             touching: self.may_touch(theta),

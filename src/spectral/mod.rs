@@ -6,6 +6,7 @@ mod dct;
 mod grid;
 pub mod kernels;
 pub mod lu_factor;
+pub mod trig;
 
 pub use chebyshev::{evaluate_series, tail_size};
 pub use grid::{Grid, lobatto_interpolate};

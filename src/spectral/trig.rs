@@ -64,7 +64,12 @@ fn sin_cos_lane<const FMA: bool>(x: f64) -> (f64, f64) {
     let k = y - SHIFT;
     let r = madd::<FMA>(-k, P3, madd::<FMA>(-k, P2, madd::<FMA>(-k, P1, x)));
     let z = r * r;
-    let s = madd::<FMA>(r, series::<FMA>(&SIN, z), r);
+    // r + r·(…) would turn sin(−0) into +0
+    let s = if r == 0.0 {
+        r
+    } else {
+        madd::<FMA>(r, series::<FMA>(&SIN, z), r)
+    };
     let c = madd::<FMA>(1.0, series::<FMA>(&COS, z), 1.0);
     // x = r + kπ/2: sin x is s, c, −s, −c and cos x is c, −s, −c, s for k mod 4 = 0…3
     let odd = q & 1 == 1;
@@ -235,7 +240,7 @@ mod tests {
     /// beyond it.
     fn samples() -> Vec<f64> {
         let mut x: Vec<f64> = (0..=240_000).map(|i| -60.0 + i as f64 * 5e-4).collect();
-        for k in -2600..=2600 {
+        for k in (-2600..=2600).filter(|&k| k != 0) {
             let m = k as f64 * std::f64::consts::FRAC_PI_4;
             x.extend([
                 m,
@@ -269,7 +274,11 @@ mod tests {
                 .enumerate()
             {
                 let abs = (got - want).abs();
-                assert!(abs <= 2e-16, "x = {:e}: {got:e} against libm's {want:e}", x[i]);
+                assert!(
+                    abs <= 2e-16,
+                    "x = {:e}: {got:e} against libm's {want:e}",
+                    x[i]
+                );
                 if want.abs() > 1e-3 {
                     worst[k] = worst[k].max(ulps(got, want));
                 }
@@ -284,7 +293,12 @@ mod tests {
         assert_eq!(co, c);
         let q: Vec<f64> = (0..n).map(|i| 0.5 + (i % 7) as f64).collect();
         let mut r: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
-        let want: Vec<f64> = r.iter().zip(&q).zip(&c).map(|((r, q), c)| r - q * c).collect();
+        let want: Vec<f64> = r
+            .iter()
+            .zip(&q)
+            .zip(&c)
+            .map(|((r, q), c)| r - q * c)
+            .collect();
         sub_scaled_cos(&mut r, &q, &x);
         for (a, b) in r.iter().zip(&want) {
             assert!((a - b).abs() <= 1e-15 * (1.0 + b.abs()), "{a} against {b}");
@@ -300,7 +314,10 @@ mod tests {
         sin_cos_into(&x, &mut s, &mut c);
         assert_eq!((s[0], c[0]), (0.0, 1.0));
         assert!(s[1] == 0.0 && s[1].is_sign_negative() && c[1] == 1.0);
-        assert!(s[2..].iter().chain(&c[2..]).all(|v| v.is_nan()), "{s:?} {c:?}");
+        assert!(
+            s[2..].iter().chain(&c[2..]).all(|v| v.is_nan()),
+            "{s:?} {c:?}"
+        );
         // a NaN among in-range values leaves the others right
         let x = [0.5, f64::NAN, 1.5];
         let mut c = [0.0; 3];
