@@ -188,7 +188,7 @@ impl<'a> System<'a> {
     /// are all negative (complex ones come in pairs of positive product).
     pub fn det_sign_without_real_growth(&self) -> f64 {
         let n = self.tip_row.len() - 1;
-        let interior = if (n - 1) % 2 == 0 { 1.0 } else { -1.0 };
+        let interior = if (n - 1).is_multiple_of(2) { 1.0 } else { -1.0 };
         interior * self.tip_row[n].signum()
     }
 
