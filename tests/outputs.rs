@@ -646,3 +646,28 @@ fn sharded_landscape_parts_merge_into_the_unsharded_bytes() {
     assert!(e.contains("different grid"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `solve` says whether what it prints is stable: the sagging state just before the
+/// fold at G = 30, A = −3.89, W_s = 0.3 is, with its leading growth rate (−0.467); the
+/// JSON carries the same.
+#[test]
+fn solve_prints_the_stability_of_its_state() {
+    let args = [
+        "solve", "--G", "30", "--A", "-3.89", "--Ws", "0.3", "--N", "64",
+    ];
+    let out = common::elastica_ok(args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("stability"))
+        .unwrap_or_else(|| panic!("no stability line in\n{text}"));
+    assert!(line.contains("stable (leading growth rate -4.67"), "{line}");
+    let mut json = args.to_vec();
+    json.push("--json");
+    let out = common::elastica_ok(json);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["stability"]["unstable"].as_u64(), Some(0), "{v}");
+    let leading = v["stability"]["leading"].as_f64().unwrap();
+    assert!((leading + 0.4672).abs() < 1e-3, "{leading}");
+    assert!((v["solution"]["kappa0"].as_f64().unwrap() + 3.1252).abs() < 1e-3);
+}

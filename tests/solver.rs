@@ -669,42 +669,85 @@ fn lazily_built_profiles_carry_the_values_computed_up_front() {
 
 /// `reach`'s direct landing refuses saddles by the determinant's sign. At G = 30,
 /// A = −3.89, W_s = 0.3 (just before the sagging branch's fold) the equilibria are the
-/// sagging state, the middle branch with one growing mode and one with two; counted from
-/// the eigenvalues, the Jacobian's determinant (from its LU) has the sign
+/// sagging state, the middle branch with one growing mode and one with two (deflation
+/// may find more). Counted
+/// from the eigenvalues, the determinant (from the LU) has the sign
 /// `det_sign_without_real_growth` exactly where the real growing modes are even in
-/// number. Newton from the straight rod once landed on the middle state (κ0 = −2.352)
-/// after a change of rounding; `reach` gives the sagging one (κ0 = −3.1252) whichever
-/// way it gets there.
+/// number — an identity of linear algebra (det S is the product of the eigenvalues,
+/// det J = t_N det S), checked here at N − 1 odd and even so that the sign's formula
+/// and the LU's sign are both exercised. Then the rule at work: on fresh solvers, at
+/// A = −3.60 … −3.89, Newton from the straight rod lands on a saddle at least once (it
+/// did at −3.89 after the vectorised cosine changed the rounding; κ0 = −2.352), `reach`
+/// then does not report a direct landing, and everywhere it gives the sagging state that
+/// the gain's continuation from A = 0 reaches.
 #[test]
 fn the_direct_landing_refuses_a_saddle_by_its_determinant_sign() {
-    let p = Params::kernel(30.0, -3.89, 0.3, 0.0);
-    let mut solver = Solver::new(Resolution::Fixed(64));
-    let states = elastica::continuation::equilibria(&mut solver, &p).unwrap();
-    let mut odd = 0;
-    for e in &states {
-        let sol = &e.solution;
-        let op = solver.operator(64, &p);
-        let system = System::new(&op, &p);
-        let eig = elastica::solver::spectrum_of(&system.jacobian(&sol.theta)).unwrap();
-        let real_growing = eig.iter().filter(|z| z.1 == 0.0 && z.0 > 0.0).count();
-        let expected = system.det_sign_without_real_growth();
-        assert_eq!(
-            sol.det_sign == expected,
-            real_growing % 2 == 0,
-            "κ0 = {}: det sign {}, {real_growing} real growing modes",
+    let at = |a: f64| Params::kernel(30.0, a, 0.3, 0.0);
+    let p = at(-3.89);
+    for n in [63, 64] {
+        let mut solver = Solver::new(Resolution::Fixed(n));
+        let states = elastica::continuation::equilibria(&mut solver, &p).unwrap();
+        // deflation finds the three (and, depending on the grid, more far from rest)
+        assert!(states.len() >= 3, "N = {n}: {} equilibria", states.len());
+        let mut odd = 0;
+        for e in &states {
+            let sol = &e.solution;
+            let op = solver.operator(n, &p);
+            let system = System::new(&op, &p);
+            let eig = elastica::solver::spectrum_of(&system.jacobian(&sol.theta)).unwrap();
+            let real_growing = eig.iter().filter(|z| z.1 == 0.0 && z.0 > 0.0).count();
+            let expected = system.det_sign_without_real_growth();
+            assert_eq!(
+                sol.det_sign == expected,
+                real_growing % 2 == 0,
+                "N = {n}, κ0 = {}: det sign {}, {real_growing} real growing modes",
+                sol.kappa0,
+                sol.det_sign
+            );
+            odd += real_growing % 2;
+        }
+        assert!(odd >= 1, "N = {n}: no saddle among the equilibria");
+    }
+    // the sagging branch by the gain's continuation from A = 0, in steps of 0.01
+    let values = elastica::continuation::grid(0.0, -3.89, 390);
+    let mut sweeper = Solver::new(Resolution::Fixed(64));
+    let opts = elastica::continuation::SweepOptions {
+        stability: false,
+        ..Default::default()
+    };
+    let branch = elastica::continuation::natural(
+        &mut sweeper,
+        &at(0.0),
+        SweepParam::A,
+        &values,
+        None,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(branch.failed_count(), 0);
+    let mut saddles = 0;
+    for (pt, &a) in branch.points.iter().zip(&values).skip(360) {
+        let mut fresh = Solver::new(Resolution::Fixed(64));
+        if let Ok(direct) = fresh.solve(&at(a), None) {
+            let op = fresh.operator(64, &at(a));
+            let expected = System::new(&op, &at(a)).det_sign_without_real_growth();
+            let (_, report) = Solver::new(Resolution::Fixed(64)).reach(&at(a)).unwrap();
+            if direct.det_sign != expected {
+                saddles += 1;
+                assert!(!report.direct, "A = {a}: a saddle's landing taken");
+            }
+        }
+        let (sol, _) = Solver::new(Resolution::Fixed(64)).reach(&at(a)).unwrap();
+        assert!(
+            (sol.kappa0 - pt.kappa0).abs() < 1e-8,
+            "A = {a}: reach κ0 = {}, the branch {}",
             sol.kappa0,
-            sol.det_sign
+            pt.kappa0
         );
-        odd += real_growing % 2;
     }
     assert!(
-        odd >= 1,
-        "no saddle among the equilibria: the test tests nothing"
-    );
-    let (sol, _) = solver.reach(&p).unwrap();
-    assert!(
-        (sol.kappa0 + 3.1252).abs() < 1e-3,
-        "reach gave κ0 = {}",
-        sol.kappa0
+        saddles >= 1,
+        "no direct landing on a saddle: the rule goes untested"
     );
 }

@@ -23,6 +23,9 @@ pub struct SolveArgs {
     pub accept_under_resolved: bool,
 }
 
+/// The largest N at which `solve` classifies the stability of what it prints.
+const STABILITY_MAX_N: usize = 512;
+
 pub fn run(args: &SolveArgs) -> Result<()> {
     let (params, resolution) = args.model.params()?;
     let mut solver = Solver::new(resolution);
@@ -39,8 +42,11 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         write_atomic(path, sol.shape_csv().as_bytes())?;
     }
     let summary = sol.summary();
-    // the linear stability of what is printed (a full decomposition: one point)
-    let stability = solver.stability_alone(&sol);
+    // the linear stability of what is printed: a full decomposition, O(N³), so only up
+    // to STABILITY_MAX_N (about 1 s there)
+    let stability = (sol.n <= STABILITY_MAX_N)
+        .then(|| solver.stability_alone(&sol))
+        .flatten();
     let followed = (!report.direct).then_some(
         "reached from the straight rod by ramping G with the feedback off, then the gain: \
          this is the equilibrium connected to rest along that path; others may exist \
@@ -70,7 +76,14 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                     if st.unstable == 1 { "" } else { "s" },
                     st.leading
                 ),
-                None => "not classified (the eigenvalue solver failed)".to_string(),
+                None if sol.n > STABILITY_MAX_N => format!(
+                    "not classified at N = {} (a full decomposition above N = {STABILITY_MAX_N} \
+                     is too slow for one point; `elastica sweep` classifies along a branch)",
+                    sol.n
+                ),
+                None => "not classified (the eigenvalue solver failed or the boundary rows \
+                         are degenerate)"
+                    .to_string(),
             }
         );
         say!("iterations  {}", summary.iterations);

@@ -296,6 +296,10 @@ type Behind<'a> = (Option<&'a (f64, Solution)>, &'a [(f64, Vec<f64>)]);
 /// How many θ's before the last point the prediction keeps (a cubic through four points).
 const OLDER: usize = 2;
 
+/// The largest Σ|w| of the cubic's Lagrange weights taken (15 at even spacing); above it
+/// the quadratic through the last three serves.
+const CUBIC_WEIGHTS: f64 = 20.0;
+
 /// The outcome of one natural step.
 enum Step {
     /// Still on the branch; with the last point before the target and the θ's of the ones
@@ -540,8 +544,15 @@ fn predict(
             values = longer;
             thetas.insert(0, ot);
         }
+        let mut w = lagrange_weights(&values, t);
+        if values.len() == 4 && w.iter().map(|v| v.abs()).sum::<f64>() > CUBIC_WEIGHTS {
+            // steps even by the factor-2 rule can still give a cubic large weights
+            // (steps h, 2h, 4h, then 8h: Σ|w| = 269): the quadratic serves
+            values.remove(0);
+            thetas.remove(0);
+            w = lagrange_weights(&values, t);
+        }
         if values.len() > 2 {
-            let w = lagrange_weights(&values, t);
             let mut out = vec![0.0; cur.theta.len()];
             for (wk, th) in w.iter().zip(&thetas) {
                 for (o, x) in out.iter_mut().zip(th.iter()) {
@@ -596,8 +607,9 @@ mod tests {
         assert!(!even_steps(&[0.0, 1.0, 2.0], 1.5));
     }
 
-    /// The weights reproduce a cubic exactly (and sum to one): at even spacing they are
-    /// −1, 4, −6, 4; at uneven nodes they are checked against the polynomial's value.
+    /// The weights reproduce a cubic exactly: at even spacing they are −1, 4, −6, 4
+    /// (Σ|w| = 15, within `CUBIC_WEIGHTS`); at uneven nodes they are checked against the
+    /// polynomial's value; steps doubling each time give Σ|w| = 269, above it.
     #[test]
     fn lagrange_weights_reproduce_cubics() {
         let w = lagrange_weights(&[0.0, 1.0, 2.0, 3.0], 4.0);
@@ -610,6 +622,11 @@ mod tests {
         let w = lagrange_weights(&nodes, t);
         let value: f64 = w.iter().zip(nodes).map(|(w, x)| w * f(x)).sum();
         assert!((value - f(t)).abs() < 1e-12, "{value} against {}", f(t));
+        let doubling: f64 = lagrange_weights(&[0.0, 1.0, 3.0, 7.0], 15.0)
+            .iter()
+            .map(|v| v.abs())
+            .sum();
+        assert!((doubling - 269.0).abs() < 1e-9 && doubling > super::CUBIC_WEIGHTS);
         let w = lagrange_weights(&[0.0, 1.0], 2.0);
         assert!((w[0] + 1.0).abs() < 1e-15 && (w[1] - 2.0).abs() < 1e-15);
     }

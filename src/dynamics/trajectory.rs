@@ -355,8 +355,7 @@ pub fn touches(grid: &crate::spectral::Grid, theta: &[f64]) -> bool {
     if !can_cross(theta) {
         return false;
     }
-    let cos: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
-    let sin: Vec<f64> = theta.iter().map(|&t| libm::sin(t)).collect();
+    let (cos, sin) = crate::spectral::trig::cos_sin(theta);
     let (x, y) = (grid.cumulative(&cos), grid.cumulative(&sin));
     let m = crate::solver::SAMPLES;
     let s: Vec<f64> = (0..m).map(|i| i as f64 / (m - 1) as f64).collect();

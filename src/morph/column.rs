@@ -441,8 +441,7 @@ impl MorphSolution {
 
 /// x, y from θ: ∫₀ˢ (cos θ, sin θ) from the clamp at the origin.
 fn centreline(grid: &Grid, theta: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let c: Vec<f64> = theta.iter().map(|t| libm::cos(*t)).collect();
-    let s: Vec<f64> = theta.iter().map(|t| libm::sin(*t)).collect();
+    let (c, s) = crate::spectral::trig::cos_sin(theta);
     (grid.cumulative(&c), grid.cumulative(&s))
 }
 

@@ -196,8 +196,7 @@ impl Touch {
     /// Finds the penetrating pairs and wall samples of the shape `theta` and their forces.
     pub fn find(model: &ContactModel, basis: &ContactBasis, theta: &[f64]) -> Self {
         let m = basis.m;
-        let cos: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
-        let sin: Vec<f64> = theta.iter().map(|&t| libm::sin(t)).collect();
+        let (cos, sin) = crate::spectral::trig::cos_sin(theta);
         let x = crate::spectral::mat_vec(&basis.q, &cos);
         let y = crate::spectral::mat_vec(&basis.q, &sin);
         let node_x = basis.grid.cumulative(&cos);

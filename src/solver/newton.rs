@@ -394,23 +394,20 @@ impl<'a> System<'a> {
         let n = x.len() - 1;
         let moment_tip = !self.key.global && self.key.bc == TipBc::Moment;
         let f = &self.op.feedback;
+        let mut y = vec![0.0; n + 1];
         if transpose {
             let w_tip = x[n];
             x[0] = 0.0;
             x[n] = 0.0;
-            let y: Vec<f64> = (0..=n)
-                .map(|j| {
-                    let tip = if moment_tip {
-                        self.op.moment[(n, j)] * w_tip
-                    } else {
-                        0.0
-                    };
-                    crate::spectral::kernels::dot(f.col_as_slice(j), x) + tip
-                })
-                .collect();
+            crate::spectral::kernels::mat_t_vec_into(f, x, &mut y);
+            if moment_tip {
+                for (j, yj) in y.iter_mut().enumerate() {
+                    *yj += self.op.moment[(n, j)] * w_tip;
+                }
+            }
             x.copy_from_slice(&y);
         } else {
-            let mut y = crate::spectral::mat_vec(f, x);
+            crate::spectral::kernels::mat_vec_into(f, x, &mut y);
             y[0] = 0.0;
             y[n] = if moment_tip {
                 (0..=n).map(|j| self.op.moment[(n, j)] * x[j]).sum()

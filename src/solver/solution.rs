@@ -409,8 +409,7 @@ impl Profiles {
         let n = grid.degree();
         let mut kappa = grid.derivative(theta);
         kappa[0] = kappa0;
-        let (mut cos, mut sin) = (vec![0.0; n + 1], vec![0.0; n + 1]);
-        crate::spectral::trig::sin_cos_into(theta, &mut sin, &mut cos);
+        let (cos, sin) = crate::spectral::trig::cos_sin(theta);
         let (mut x, mut y) = (grid.cumulative(&cos), grid.cumulative(&sin));
         // The clamp is the origin by definition; remove the rounding of the integral there.
         (x[0], y[0], x[n], y[n]) = (0.0, 0.0, tip_x, tip_y);
@@ -423,8 +422,7 @@ impl Profiles {
 /// these same numbers).
 pub fn end_values(grid: &Grid, theta: &[f64]) -> (f64, f64, f64) {
     let q = grid.cumulative_last_row();
-    let (mut sin, mut cos) = (vec![0.0; theta.len()], vec![0.0; theta.len()]);
-    crate::spectral::trig::sin_cos_into(theta, &mut sin, &mut cos);
+    let (cos, sin) = crate::spectral::trig::cos_sin(theta);
     let (mut tip_x, mut tip_y) = (0.0, 0.0);
     for ((&w, c), s) in q.iter().zip(cos).zip(sin) {
         tip_x += w * c;

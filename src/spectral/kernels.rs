@@ -287,6 +287,11 @@ mod wide {
     pub(super) fn dot(x: &[f64], y: &[f64]) -> f64 {
         super::dot_impl::<true>(x, y)
     }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn mat_t_vec(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+        super::mat_t_vec_impl::<true>(m, x, y)
+    }
 }
 
 /// The CPU runs the AVX2 + FMA copies (detected once; std caches the answer).
@@ -392,6 +397,38 @@ pub fn dot(x: &[f64], y: &[f64]) -> f64 {
     dot_impl::<false>(x, y)
 }
 
+#[inline(always)]
+fn mat_t_vec_impl<const FMA: bool>(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+    let rows = m.nrows();
+    let mut j = 0;
+    while j < y.len() {
+        let w = (y.len() - j).min(4);
+        let mut d = [0.0f64; 4];
+        dots::<FMA>(m, j, w, 0, rows, x, &mut d);
+        y[j..j + w].copy_from_slice(&d[..w]);
+        j += w;
+    }
+}
+
+/// y = Mᵀ x (y has M's column count, x its row count): four column dot products per
+/// pass over x.
+pub fn mat_t_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+    assert!(
+        x.len() == m.nrows() && y.len() == m.ncols(),
+        "mat_t_vec: {}×{} matrix, x of {}, y of {}",
+        m.nrows(),
+        m.ncols(),
+        x.len(),
+        y.len()
+    );
+    #[cfg(target_arch = "x86_64")]
+    if wide() {
+        // SAFETY: as above.
+        return unsafe { wide::mat_t_vec(m, x, y) };
+    }
+    mat_t_vec_impl::<false>(m, x, y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -443,6 +480,16 @@ mod tests {
                 let tol = 2.0 * f64::EPSILON * (col[i].abs() + (0.7 * plain[i]).abs());
                 assert!((out[i] - e).abs() <= tol, "{r}×{c} add_scaled row {i}");
                 assert_eq!(portable[i], e, "{r}×{c} portable add_scaled row {i}");
+            }
+            // Mᵀ x, both copies, against the plain sums over each column
+            let xt: Vec<f64> = (0..r).map(|i| (i as f64 * 0.61).sin() - 0.2).collect();
+            let (mut t, mut tp) = (vec![f64::NAN; c], vec![f64::NAN; c]);
+            mat_t_vec_into(&m, &xt, &mut t);
+            mat_t_vec_impl::<false>(&m, &xt, &mut tp);
+            for j in 0..c {
+                let e: f64 = (0..r).map(|i| m[(i, j)] * xt[i]).sum();
+                assert!((t[j] - e).abs() < 1e-14 * r as f64, "{r}×{c} Mᵀx {j}");
+                assert!((tp[j] - e).abs() < 1e-14 * r as f64, "{r}×{c} Mᵀx {j}");
             }
         }
     }

@@ -3,18 +3,21 @@
 //! sin θ of every collocation value, and libm's scalar calls were 7–9 % of a warm solve.
 //!
 //! Each value is reduced to r = x − k·π/2 with |r| ≤ π/4 (π/2 in three parts, the first
-//! two of 33 bits, so k·part is exact for the k allowed here), then sin r and cos r come
+//! two of 31 and 32 significant bits, so k·part is exact for the k allowed here; the
+//! three hold π/2 to about 123 bits), then sin r and cos r come
 //! from their Taylor series to r¹⁷ and r¹⁶ (truncation below 3·10⁻¹⁸ on |r| ≤ π/4), and
 //! k mod 4 picks which one and its sign. Branch-free, so the loops vectorise. Values of
-//! magnitude above `FAST_LIMIT` (and NaN, ±∞) go to libm. The results are within a couple
-//! of ulps of libm's (tested), not bit for bit.
+//! magnitude above `FAST_LIMIT` (and NaN, ±∞) go to libm. The results are within 2 ulps
+//! of libm's (tested; 1 was the worst seen), not bit for bit.
 
-/// |x| up to which the three-part reduction is used: k < 2¹¹ keeps k·part exact and the
-/// cancellation near multiples of π/2 far inside the 99 bits of π/2 held.
+/// |x| up to which the three-part reduction is used: k < 2¹¹ keeps k·part exact, and the
+/// closest a double here comes to a multiple of π/2 (|r| ≈ 6·10⁻¹⁹ near x ≈ 45.55) is
+/// far above the ≈ 10⁻³⁵ left of π/2 by the three parts.
 pub const FAST_LIMIT: f64 = 2048.0;
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
-/// π/2 = P1 + P2 + P3 (P1 and P2 of 33 significant bits).
+/// π/2 = P1 + P2 + P3 (P1 and P2 of 31 and 32 significant bits, cut at 33 bits of
+/// magnitude; the sum is π/2 to about 123 bits).
 const P1: f64 = 1.570_796_326_734_125_6;
 const P2: f64 = 6.077_100_506_303_966e-11;
 const P3: f64 = 2.022_266_248_795_950_6e-21;
@@ -203,6 +206,14 @@ pub fn sin_cos_into(x: &[f64], s: &mut [f64], c: &mut [f64]) {
     sin_cos_impl::<false>(x, s, c)
 }
 
+/// (cos x_i, sin x_i) as two new arrays: what the centreline x, y = ∫ (cos θ, sin θ)
+/// integrates, wherever the shape is built.
+pub fn cos_sin(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let (mut c, mut s) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+    sin_cos_into(x, &mut s, &mut c);
+    (c, s)
+}
+
 /// r_i −= q_i cos x_i (the residual's load term).
 pub fn sub_scaled_cos(r: &mut [f64], q: &[f64], x: &[f64]) {
     check("sub_scaled_cos", x.len(), &[r.len(), q.len()]);
@@ -234,33 +245,38 @@ mod tests {
         (a - b).abs() / ulp
     }
 
-    /// The values tested: a dense sweep of [−60, 60] (coils reach a few turns), values
-    /// at and next to multiples of π/4 and π/2 (where the reduction cancels and the
-    /// quadrant switches), tiny and subnormal ones, the edge of the fast range, and
-    /// beyond it.
-    fn samples() -> Vec<f64> {
+    /// The values the branch-free arm takes: a dense sweep of [−60, 60] (coils reach a
+    /// few turns), values at and next to multiples of π/4 (where the reduction cancels
+    /// and the quadrant switches), x ≈ 45.553 (the double closest to a multiple of π/2
+    /// in range: |r| ≈ 6·10⁻¹⁹), tiny and subnormal ones, and the edge of the range.
+    fn in_range() -> Vec<f64> {
         let mut x: Vec<f64> = (0..=240_000).map(|i| -60.0 + i as f64 * 5e-4).collect();
         for k in (-2600..=2600).filter(|&k| k != 0) {
             let m = k as f64 * std::f64::consts::FRAC_PI_4;
             x.extend([
                 m,
                 f64::from_bits(m.to_bits() + 1),
-                f64::from_bits(m.to_bits().wrapping_sub(1)),
+                f64::from_bits(m.to_bits() - 1),
             ]);
         }
+        let near = 29.0 * std::f64::consts::FRAC_PI_2;
+        for d in -40..=40i64 {
+            x.push(f64::from_bits((near.to_bits() as i64 + d) as u64));
+        }
         x.extend([
-            0.0, -0.0, 1e-300, -1e-300, 5e-324, 1e-8, -1e-8, 2047.9, 2048.0, -2048.0, 2048.5, 1e6,
-            -3.7e9, 1e300,
+            0.0, -0.0, 1e-300, -1e-300, 5e-324, 1e-8, -1e-8, 2047.9, 2048.0, -2048.0,
         ]);
         x
     }
 
-    /// Against libm (correctly rounded or within an ulp of it): at most 2 ulps apart
-    /// where the value is not tiny, and within 2·10⁻¹⁶ absolutely everywhere — for
-    /// both copies, through every entry point.
+    /// Against libm (correctly rounded or within an ulp of it): at most 2 ulps of the
+    /// value apart everywhere (near multiples of π/2 too, where the values are tiny and
+    /// a reduction short of P3 would be 10⁵ ulps off) — for both copies, through every
+    /// entry point, with every value in range (the branch-free arm, checked to run).
     #[test]
     fn sin_and_cos_agree_with_libm() {
-        let x = samples();
+        let x = in_range();
+        assert!(all_fast(&x), "the samples must take the branch-free arm");
         let n = x.len();
         let (mut s, mut c) = (vec![0.0; n], vec![0.0; n]);
         let (mut s2, mut c2) = (vec![0.0; n], vec![0.0; n]);
@@ -273,15 +289,13 @@ mod tests {
                 .into_iter()
                 .enumerate()
             {
-                let abs = (got - want).abs();
+                let u = ulps(got, want);
                 assert!(
-                    abs <= 2e-16,
-                    "x = {:e}: {got:e} against libm's {want:e}",
+                    u <= 2.0,
+                    "x = {:e}: {got:e} against libm's {want:e} ({u} ulps)",
                     x[i]
                 );
-                if want.abs() > 1e-3 {
-                    worst[k] = worst[k].max(ulps(got, want));
-                }
+                worst[k] = worst[k].max(u);
             }
         }
         assert!(worst.iter().all(|&w| w <= 2.0), "worst ulps {worst:?}");
@@ -305,6 +319,25 @@ mod tests {
         }
     }
 
+    /// Out of range, the values are libm's exactly, and the in-range ones beside them
+    /// still agree.
+    #[test]
+    fn values_out_of_range_are_libms() {
+        let x = [2048.5, 1e6, -3.7e9, 1e300, 0.3];
+        assert!(!all_fast(&x));
+        let (mut s, mut c) = ([0.0; 5], [0.0; 5]);
+        sin_cos_into(&x, &mut s, &mut c);
+        for i in 0..4 {
+            assert_eq!(
+                (s[i], c[i]),
+                (libm::sin(x[i]), libm::cos(x[i])),
+                "x = {}",
+                x[i]
+            );
+        }
+        assert!(ulps(s[4], libm::sin(0.3)) <= 2.0 && ulps(c[4], libm::cos(0.3)) <= 2.0);
+    }
+
     /// Exact values where the series and the reduction must give them, and NaN and ±∞
     /// (out of range: libm's answer, NaN).
     #[test]
@@ -312,7 +345,7 @@ mod tests {
         let x = [0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
         let (mut s, mut c) = ([9.0; 5], [9.0; 5]);
         sin_cos_into(&x, &mut s, &mut c);
-        assert_eq!((s[0], c[0]), (0.0, 1.0));
+        assert!(s[0] == 0.0 && s[0].is_sign_positive() && c[0] == 1.0);
         assert!(s[1] == 0.0 && s[1].is_sign_negative() && c[1] == 1.0);
         assert!(
             s[2..].iter().chain(&c[2..]).all(|v| v.is_nan()),
