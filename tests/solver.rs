@@ -675,7 +675,8 @@ fn lazily_built_profiles_carry_the_values_computed_up_front() {
 /// `det_sign_without_real_growth` exactly where the real growing modes are even in
 /// number — an identity of linear algebra (det S is the product of the eigenvalues,
 /// det J = t_N det S), checked here at N − 1 odd and even so that the sign's formula
-/// and the LU's sign are both exercised. Then the rule at work: on fresh solvers, at
+/// and the LU's sign are both exercised; `Solver::admits_direct_landing` refuses
+/// exactly the saddles among them. Then the rule at work: on fresh solvers, at
 /// A = −3.60 … −3.89, Newton from the straight rod lands on a saddle at least once (it
 /// did at −3.89 after the vectorised cosine changed the rounding; κ0 = −2.352), `reach`
 /// then does not report a direct landing, and everywhere it gives the sagging state that
@@ -705,6 +706,14 @@ fn the_direct_landing_refuses_a_saddle_by_its_determinant_sign() {
                 sol.det_sign
             );
             odd += real_growing % 2;
+            // the rule itself, independent of where rounding sends Newton: a saddle is
+            // refused, the others (free of contact and crossing here) are admitted
+            assert_eq!(
+                solver.admits_direct_landing(sol),
+                real_growing % 2 == 0 && !sol.touching() && sol.crossing().is_none(),
+                "N = {n}, κ0 = {}",
+                sol.kappa0
+            );
         }
         assert!(odd >= 1, "N = {n}: no saddle among the equilibria");
     }
@@ -746,8 +755,10 @@ fn the_direct_landing_refuses_a_saddle_by_its_determinant_sign() {
             pt.kappa0
         );
     }
-    assert!(
-        saddles >= 1,
-        "no direct landing on a saddle: the rule goes untested"
-    );
+    // with the AVX2 + FMA copies' rounding Newton lands on a saddle in this range;
+    // other rounding may not, and the rule is checked on the equilibria above
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        assert!(saddles >= 1, "no direct landing on a saddle in the scan");
+    }
 }

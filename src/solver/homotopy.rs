@@ -43,9 +43,7 @@ impl Solver {
         // κ0 = −2.35, after a change of the cosine's rounding), or a shape that passes
         // through itself.
         if let Ok(sol) = self.solve(target, None)
-            && !sol.touching()
-            && sol.det_sign == self.det_sign_without_real_growth(&sol)
-            && sol.crossing().is_none()
+            && self.admits_direct_landing(&sol)
             && sol
                 .residual_history
                 .windows(2)
@@ -100,10 +98,15 @@ impl Solver {
         Ok((sol, report))
     }
 
-    /// `System::det_sign_without_real_growth` at `sol`'s grid and parameters.
-    fn det_sign_without_real_growth(&mut self, sol: &Solution) -> f64 {
+    /// Whether `reach` may take `sol` as Newton's direct landing from the straight rod,
+    /// as far as the state itself goes (the residual's history is checked apart): free
+    /// of contact, not passing through itself, and with the determinant sign of a state
+    /// without an odd number of real growing modes
+    /// (`System::det_sign_without_real_growth`), which rules out saddles.
+    pub fn admits_direct_landing(&mut self, sol: &Solution) -> bool {
         let op = self.operator(sol.n, &sol.params);
-        super::newton::System::new(&op, &sol.params).det_sign_without_real_growth()
+        let sign = super::newton::System::new(&op, &sol.params).det_sign_without_real_growth();
+        !sol.touching() && sol.det_sign == sign && sol.crossing().is_none()
     }
 
     fn ramp(
