@@ -738,16 +738,15 @@ fn the_direct_landing_refuses_a_saddle_by_its_determinant_sign() {
     let mut saddles = 0;
     for (pt, &a) in branch.points.iter().zip(&values).skip(360) {
         let mut fresh = Solver::new(Resolution::Fixed(64));
-        if let Ok(direct) = fresh.solve(&at(a), None) {
+        let saddle = fresh.solve(&at(a), None).is_ok_and(|direct| {
             let op = fresh.operator(64, &at(a));
-            let expected = System::new(&op, &at(a)).det_sign_without_real_growth();
-            let (_, report) = Solver::new(Resolution::Fixed(64)).reach(&at(a)).unwrap();
-            if direct.det_sign != expected {
-                saddles += 1;
-                assert!(!report.direct, "A = {a}: a saddle's landing taken");
-            }
+            direct.det_sign != System::new(&op, &at(a)).det_sign_without_real_growth()
+        });
+        let (sol, report) = Solver::new(Resolution::Fixed(64)).reach(&at(a)).unwrap();
+        if saddle {
+            saddles += 1;
+            assert!(!report.direct, "A = {a}: a saddle's landing taken");
         }
-        let (sol, _) = Solver::new(Resolution::Fixed(64)).reach(&at(a)).unwrap();
         assert!(
             (sol.kappa0 - pt.kappa0).abs() < 1e-8,
             "A = {a}: reach κ0 = {}, the branch {}",

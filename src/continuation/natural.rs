@@ -501,6 +501,29 @@ fn even_steps(values: &[f64], t: f64) -> bool {
         && (t - values[k - 1]).abs() <= 2.0 * (values[k - 1] - values[k - 2]).abs()
 }
 
+/// How many of the last `values` (oldest first) the prediction at t goes through: the
+/// most, up to four, whose steps are `even_steps`, and three where the cubic's weights
+/// would exceed Σ|w| = `CUBIC_WEIGHTS`; 2 means the secant.
+fn polynomial_nodes(values: &[f64], t: f64) -> usize {
+    let n = values.len();
+    let mut k = 2.min(n);
+    while k < n.min(OLDER + 2) && even_steps(&values[n - k - 1..], t) {
+        k += 1;
+    }
+    if k == 4
+        && lagrange_weights(&values[n - 4..], t)
+            .iter()
+            .map(|w| w.abs())
+            .sum::<f64>()
+            > CUBIC_WEIGHTS
+    {
+        // steps even by the factor-2 rule can still give a cubic large weights
+        // (steps h, 2h, 4h, then 8h: Σ|w| = 269): the quadratic serves
+        k = 3;
+    }
+    k
+}
+
 /// Lagrange weights at t of the polynomial through the nodes `values`.
 fn lagrange_weights(values: &[f64], t: f64) -> Vec<f64> {
     values
@@ -532,29 +555,20 @@ fn predict(
     if let Some((pv, ps)) = prev
         && ps.n == cur.n
     {
-        // the nodes oldest first: as many of the older θ's as keep the steps even
-        let mut values = vec![*pv, cur_v];
-        let mut thetas: Vec<&[f64]> = vec![&ps.theta, &cur.theta];
-        for (ov, ot) in older {
-            let mut longer = vec![*ov];
-            longer.extend_from_slice(&values);
-            if ot.len() != cur.theta.len() || !even_steps(&longer, t) {
-                break;
-            }
-            values = longer;
-            thetas.insert(0, ot);
-        }
-        let mut w = lagrange_weights(&values, t);
-        if values.len() == 4 && w.iter().map(|v| v.abs()).sum::<f64>() > CUBIC_WEIGHTS {
-            // steps even by the factor-2 rule can still give a cubic large weights
-            // (steps h, 2h, 4h, then 8h: Σ|w| = 269): the quadratic serves
-            values.remove(0);
-            thetas.remove(0);
-            w = lagrange_weights(&values, t);
-        }
-        if values.len() > 2 {
+        // the candidates oldest first: the older θ's on this grid, then the last two
+        let usable: Vec<&(f64, Vec<f64>)> = older
+            .iter()
+            .take_while(|(_, th)| th.len() == cur.theta.len())
+            .collect();
+        let mut values: Vec<f64> = usable.iter().rev().map(|(v, _)| *v).collect();
+        values.extend([*pv, cur_v]);
+        let mut thetas: Vec<&[f64]> = usable.iter().rev().map(|(_, th)| th.as_slice()).collect();
+        thetas.extend([ps.theta.as_slice(), cur.theta.as_slice()]);
+        let k = polynomial_nodes(&values, t);
+        if k > 2 {
+            let w = lagrange_weights(&values[values.len() - k..], t);
             let mut out = vec![0.0; cur.theta.len()];
-            for (wk, th) in w.iter().zip(&thetas) {
+            for (wk, th) in w.iter().zip(&thetas[thetas.len() - k..]) {
                 for (o, x) in out.iter_mut().zip(th.iter()) {
                     *o += wk * x;
                 }
@@ -587,7 +601,7 @@ fn predict(
 
 #[cfg(test)]
 mod tests {
-    use super::{even_steps, lagrange_weights};
+    use super::{even_steps, lagrange_weights, polynomial_nodes};
 
     /// A polynomial serves evenly spaced points only: after a halving (a step of H/8,
     /// then the remaining 7H/8) the quadratic's Lagrange weights reach 14 (the reviewer's
@@ -605,6 +619,13 @@ mod tests {
         assert!(!even_steps(&[0.0, 0.25, 1.0, 2.0], 3.0));
         // the target behind the last point (a path turning back)
         assert!(!even_steps(&[0.0, 1.0, 2.0], 1.5));
+        // how many nodes the prediction takes: four at even spacing, three when the
+        // oldest step is uneven, two (the secant) after a halving, never more than four
+        assert_eq!(polynomial_nodes(&[0.0, 1.0, 2.0, 3.0], 4.0), 4);
+        assert_eq!(polynomial_nodes(&[-1.0, 0.0, 0.25, 0.5], 0.75), 3);
+        assert_eq!(polynomial_nodes(&[-1.0, 0.0, 0.125], 1.0), 2);
+        assert_eq!(polynomial_nodes(&[0.0, 1.0, 2.0, 3.0, 4.0], 5.0), 4);
+        assert_eq!(polynomial_nodes(&[0.0, 1.0], 2.0), 2);
     }
 
     /// The weights reproduce a cubic exactly: at even spacing they are −1, 4, −6, 4
@@ -627,6 +648,8 @@ mod tests {
             .map(|v| v.abs())
             .sum();
         assert!((doubling - 269.0).abs() < 1e-9 && doubling > super::CUBIC_WEIGHTS);
+        // and the prediction then goes through three points, not four
+        assert_eq!(polynomial_nodes(&[0.0, 1.0, 3.0, 7.0], 15.0), 3);
         let w = lagrange_weights(&[0.0, 1.0], 2.0);
         assert!((w[0] + 1.0).abs() < 1e-15 && (w[1] - 2.0).abs() < 1e-15);
     }

@@ -43,11 +43,11 @@ impl Solver {
         // κ0 = −2.35, after a change of the cosine's rounding), or a shape that passes
         // through itself.
         if let Ok(sol) = self.solve(target, None)
-            && self.admits_direct_landing(&sol)
             && sol
                 .residual_history
                 .windows(2)
                 .all(|w| w[1] < w[0].max(1e-8).max(10.0 * sol.residual))
+            && self.admits_direct_landing(&sol)
         {
             report.direct = true;
             return Ok((sol, report));

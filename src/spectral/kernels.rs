@@ -307,6 +307,21 @@ pub(super) fn wide() -> bool {
     }
 }
 
+/// Runs `$wide(args)`, the AVX2 + FMA copy, where the CPU has them, else
+/// `$portable(args)`: the dispatch every kernel entry point ends with (a `return`
+/// inside, so it stands last in a function).
+macro_rules! wide_or_portable {
+    ($wide:path, $portable:path, $($arg:expr),* $(,)?) => {{
+        #[cfg(target_arch = "x86_64")]
+        if $crate::spectral::kernels::wide() {
+            // SAFETY: the CPU was just found to support AVX2 and FMA.
+            return unsafe { $wide($($arg),*) };
+        }
+        $portable($($arg),*)
+    }};
+}
+pub(super) use wide_or_portable;
+
 /// y = M x (y has M's row count, x its column count).
 pub fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
     assert!(
@@ -317,12 +332,7 @@ pub fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
         x.len(),
         y.len()
     );
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { wide::mat_vec(m, x, y) };
-    }
-    mat_vec_impl::<false>(m, x, y)
+    wide_or_portable!(wide::mat_vec, mat_vec_impl::<false>, m, x, y)
 }
 
 /// Solves A x = b (or Aᵀ x = b) in place with the LU factorisation P A = L U held in
@@ -350,12 +360,15 @@ pub fn lu_solve(
         perm.len(),
         scratch.len()
     );
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { wide::lu_solve(lu, perm, b, scratch, transpose) };
-    }
-    lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
+    wide_or_portable!(
+        wide::lu_solve,
+        lu_solve_impl::<false>,
+        lu,
+        perm,
+        b,
+        scratch,
+        transpose
+    )
 }
 
 /// `lu_solve`'s portable copy, for tests on machines where the wide one runs.
@@ -379,22 +392,12 @@ pub fn add_scaled(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
         base.len(),
         v.len()
     );
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: as above.
-        return unsafe { wide::add_scaled(out, base, a, v) };
-    }
-    add_scaled_impl::<false>(out, base, a, v)
+    wide_or_portable!(wide::add_scaled, add_scaled_impl::<false>, out, base, a, v)
 }
 
 /// x · y over the shorter of the two (eight partial sums).
 pub fn dot(x: &[f64], y: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: as above.
-        return unsafe { wide::dot(x, y) };
-    }
-    dot_impl::<false>(x, y)
+    wide_or_portable!(wide::dot, dot_impl::<false>, x, y)
 }
 
 #[inline(always)]
@@ -421,12 +424,7 @@ pub fn mat_t_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
         x.len(),
         y.len()
     );
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: as above.
-        return unsafe { wide::mat_t_vec(m, x, y) };
-    }
-    mat_t_vec_impl::<false>(m, x, y)
+    wide_or_portable!(wide::mat_t_vec, mat_t_vec_impl::<false>, m, x, y)
 }
 
 #[cfg(test)]

@@ -47,7 +47,7 @@ const SIN: [f64; 8] = [
     1.0 / 355_687_428_096_000.0,
 ];
 
-use super::kernels::madd;
+use super::kernels::{madd, wide_or_portable};
 
 /// Σ coefficients[k] z^(k+1), by Horner.
 #[inline(always)]
@@ -176,34 +176,19 @@ fn check(what: &str, x: usize, outs: &[usize]) {
 /// out_i = sin x_i.
 pub fn sin_into(x: &[f64], out: &mut [f64]) {
     check("sin_into", x.len(), &[out.len()]);
-    #[cfg(target_arch = "x86_64")]
-    if super::kernels::wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { wide::sin(x, out) };
-    }
-    sin_impl::<false>(x, out)
+    wide_or_portable!(wide::sin, sin_impl::<false>, x, out)
 }
 
 /// out_i = cos x_i.
 pub fn cos_into(x: &[f64], out: &mut [f64]) {
     check("cos_into", x.len(), &[out.len()]);
-    #[cfg(target_arch = "x86_64")]
-    if super::kernels::wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { wide::cos(x, out) };
-    }
-    cos_impl::<false>(x, out)
+    wide_or_portable!(wide::cos, cos_impl::<false>, x, out)
 }
 
 /// s_i = sin x_i and c_i = cos x_i.
 pub fn sin_cos_into(x: &[f64], s: &mut [f64], c: &mut [f64]) {
     check("sin_cos_into", x.len(), &[s.len(), c.len()]);
-    #[cfg(target_arch = "x86_64")]
-    if super::kernels::wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { wide::sin_cos(x, s, c) };
-    }
-    sin_cos_impl::<false>(x, s, c)
+    wide_or_portable!(wide::sin_cos, sin_cos_impl::<false>, x, s, c)
 }
 
 /// (cos x_i, sin x_i) as two new arrays: what the centreline x, y = ∫ (cos θ, sin θ)
@@ -217,12 +202,7 @@ pub fn cos_sin(x: &[f64]) -> (Vec<f64>, Vec<f64>) {
 /// r_i −= q_i cos x_i (the residual's load term).
 pub fn sub_scaled_cos(r: &mut [f64], q: &[f64], x: &[f64]) {
     check("sub_scaled_cos", x.len(), &[r.len(), q.len()]);
-    #[cfg(target_arch = "x86_64")]
-    if super::kernels::wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { wide::sub_scaled_cos(r, q, x) };
-    }
-    sub_scaled_cos_impl::<false>(r, q, x)
+    wide_or_portable!(wide::sub_scaled_cos, sub_scaled_cos_impl::<false>, r, q, x)
 }
 
 /// The portable copies, for tests on machines where the wide ones run.
