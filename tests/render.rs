@@ -86,14 +86,15 @@ fn marker(img: &RgbaImage) -> Option<(f64, f64)> {
 }
 
 /// One frame of the video layout at G = 8, A = 0.8, W_s = 0.22, with the given rod style.
-fn one_frame(rod: RodStyle) -> RgbaImage {
+/// Runs `f` on a frame of the si-video-3 path at A = 0.8.
+fn with_frame<R>(rod: RodStyle, f: impl FnOnce(&VideoFrame<'_>) -> R) -> R {
     let sol = Solver::new(Resolution::Auto)
         .reach(&Params::kernel(8.0, 0.8, 0.22, 0.0))
         .unwrap()
         .0;
     let shape = ShapeView::from_solution(&sol, 400, Some(true));
     let current = shape.as_point(0.8);
-    let frame = VideoFrame {
+    f(&VideoFrame {
         title: "test",
         param: "A",
         points: std::slice::from_ref(&current),
@@ -104,11 +105,35 @@ fn one_frame(rod: RodStyle) -> RgbaImage {
         x_range: (0.0, 1.6),
         y_ranges: None,
         rod,
-    };
-    Offscreen::new(640, 360)
-        .expect("offscreen target (needs mesa-vulkan-drivers)")
-        .render(|ui| video_frame(ui, &frame))
-        .unwrap()
+    })
+}
+
+fn one_frame(rod: RodStyle) -> RgbaImage {
+    with_frame(rod, |frame| {
+        Offscreen::new(640, 360)
+            .expect("offscreen target (needs mesa-vulkan-drivers)")
+            .render(|ui| video_frame(ui, frame))
+            .unwrap()
+    })
+}
+
+#[test]
+fn copied_plot_backgrounds_leave_every_pixel_as_drawn() {
+    // the plots' backgrounds are written by a buffer copy instead of rasterised; the
+    // frame must be the same to the byte as the one drawn with everything rasterised
+    with_frame(RodStyle::default(), |frame| {
+        let mut target = Offscreen::new(1280, 720).expect("offscreen target");
+        let copied = target.render(|ui| video_frame(ui, frame)).unwrap();
+        let blocks = target.solid_fills();
+        target.set_solid_fills(false);
+        let drawn = target.render(|ui| video_frame(ui, frame)).unwrap();
+        assert_eq!(target.solid_fills(), 0);
+        assert!(blocks >= 2, "both plot backgrounds copied, {blocks} blocks");
+        let differ = copied
+            .enumerate_pixels()
+            .find(|(x, y, p)| drawn.get_pixel(*x, *y) != *p);
+        assert!(differ.is_none(), "first differing pixel {differ:?}");
+    });
 }
 
 #[test]

@@ -9,6 +9,7 @@ mod motion_scenario;
 mod offscreen;
 mod scenario;
 mod sink;
+mod solid_fill;
 
 pub use frames::{RenderReport, RenderSettings, data_csv, encode_png, render};
 pub use morph_frames::{MorphReport, figure_png, landscape_png, render_morph};

@@ -2,6 +2,7 @@
 //! egui-wgpu into an offscreen texture, copied back and returned as an RGBA image. On a
 //! machine without a GPU wgpu finds Mesa's software Vulkan (lavapipe).
 
+use super::solid_fill::{MIN_PIXELS, SolidRect, lift_solid_rects};
 use egui_wgpu::wgpu;
 use image::RgbaImage;
 use std::sync::Arc;
@@ -34,6 +35,12 @@ pub struct Offscreen {
     width: u32,
     height: u32,
     padded_row: u32,
+    /// Whether large opaque rectangles are copied instead of rasterised (`solid_fill`).
+    lift_solid: bool,
+    /// The rectangles copied into the last frame, and the staging buffer holding their
+    /// pixels (rewritten only when they change).
+    fills: Vec<SolidRect>,
+    fill_buffer: Option<wgpu::Buffer>,
     /// Name of the adapter in use (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)").
     pub adapter: String,
 }
@@ -95,7 +102,9 @@ impl Offscreen {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
@@ -120,8 +129,22 @@ impl Offscreen {
             width,
             height,
             padded_row,
+            lift_solid: true,
+            fills: Vec::new(),
+            fill_buffer: None,
             adapter,
         })
+    }
+
+    /// Whether large opaque one-colour rectangles are written by a buffer copy instead of
+    /// being rasterised (on by default; the frames are the same either way, tested).
+    pub fn set_solid_fills(&mut self, on: bool) {
+        self.lift_solid = on;
+    }
+
+    /// How many rectangles the last frame copied instead of rasterising.
+    pub fn solid_fills(&self) -> usize {
+        self.fills.len()
     }
 
     /// Runs `draw` in a central panel filling the frame and returns the pixels.
@@ -151,6 +174,11 @@ impl Offscreen {
         }
         let output = output.expect("two passes ran");
         let primitives = self.ctx.tessellate(output.shapes, 1.0);
+        let (primitives, fills) = if self.lift_solid {
+            lift_solid_rects(primitives, 1.0, [self.width, self.height], MIN_PIXELS)
+        } else {
+            (primitives, Vec::new())
+        };
         for (id, deltas) in &textures.set {
             for delta in deltas {
                 self.renderer
@@ -175,28 +203,27 @@ impl Offscreen {
             .visuals
             .panel_fill
             .to_normalized_gamma_f32();
+        let clear = wgpu::Color {
+            r: bg[0] as f64,
+            g: bg[1] as f64,
+            b: bg[2] as f64,
+            a: 1.0,
+        };
+        let load = if fills.is_empty() {
+            self.fills.clear();
+            wgpu::LoadOp::Clear(clear)
+        } else {
+            // clear, then the copied rectangles, then everything else drawn over them
+            drop(begin_pass(
+                &mut encoder,
+                &self.view,
+                wgpu::LoadOp::Clear(clear),
+            ));
+            self.copy_fills(&mut encoder, fills);
+            wgpu::LoadOp::Load
+        };
         {
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("elastica egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: bg[0] as f64,
-                            g: bg[1] as f64,
-                            b: bg[2] as f64,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let pass = begin_pass(&mut encoder, &self.view, load);
             let mut pass = pass.forget_lifetime();
             self.renderer.render(&mut pass, &primitives, &screen);
         }
@@ -227,6 +254,74 @@ impl Offscreen {
             self.renderer.free_texture(id);
         }
         self.read_back()
+    }
+
+    /// Writes the rectangles' pixels after the clear: each block of one colour is copied
+    /// from a staging buffer, refilled only when the rectangles change.
+    fn copy_fills(&mut self, encoder: &mut wgpu::CommandEncoder, fills: Vec<SolidRect>) {
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let rows: Vec<u32> = fills
+            .iter()
+            .map(|f| (4 * f.width).div_ceil(align) * align)
+            .collect();
+        let total: u64 = fills
+            .iter()
+            .zip(&rows)
+            .map(|(f, r)| u64::from(*r) * u64::from(f.height))
+            .sum();
+        let stale = self.fill_buffer.as_ref().is_none_or(|b| b.size() < total);
+        if stale {
+            self.fill_buffer = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("elastica solid fills"),
+                size: total,
+                usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        let Some(buffer) = &self.fill_buffer else {
+            return;
+        };
+        if stale || fills != self.fills {
+            let mut bytes = Vec::with_capacity(total as usize);
+            for (f, &row) in fills.iter().zip(&rows) {
+                let mut line: Vec<u8> = f.rgba.repeat(f.width as usize);
+                line.resize(row as usize, 0);
+                for _ in 0..f.height {
+                    bytes.extend_from_slice(&line);
+                }
+            }
+            self.queue.write_buffer(buffer, 0, &bytes);
+        }
+        let mut offset = 0;
+        for (f, &row) in fills.iter().zip(&rows) {
+            encoder.copy_buffer_to_texture(
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(f.height),
+                    },
+                },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &self.texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: f.x,
+                        y: f.y,
+                        z: 0,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::Extent3d {
+                    width: f.width,
+                    height: f.height,
+                    depth_or_array_layers: 1,
+                },
+            );
+            offset += u64::from(row) * u64::from(f.height);
+        }
+        self.fills = fills;
     }
 
     fn read_back(&mut self) -> Result<RgbaImage, RenderError> {
@@ -260,4 +355,28 @@ impl Offscreen {
         RgbaImage::from_raw(self.width, self.height, pixels)
             .ok_or_else(|| RenderError::Readback("size mismatch".into()))
     }
+}
+
+/// A render pass on the frame's texture that starts with `load`.
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    load: wgpu::LoadOp<wgpu::Color>,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("elastica egui"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
