@@ -137,6 +137,66 @@ fn copied_plot_backgrounds_leave_every_pixel_as_drawn() {
 }
 
 #[test]
+fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
+    // a marker moving along a fixed branch, the rod and the value box changing: the
+    // incremental target draws only the changed tiles, and every frame must equal to the
+    // byte the one a target drawing whole frames gives
+    let values: Vec<f64> = (0..7).map(|i| 0.2 + 0.2 * i as f64).collect();
+    let shapes: Vec<ShapeView> = values
+        .iter()
+        .map(|&a| {
+            let sol = Solver::new(Resolution::Fixed(64))
+                .reach(&Params::kernel(8.0, a, 0.22, 0.0))
+                .unwrap()
+                .0;
+            ShapeView::from_solution(&sol, 400, Some(true))
+        })
+        .collect();
+    let points: Vec<_> = shapes
+        .iter()
+        .zip(&values)
+        .map(|(s, &a)| s.as_point(a))
+        .collect();
+    let mut incremental = Offscreen::new(1280, 720).expect("offscreen target");
+    let mut whole = Offscreen::new(1280, 720).expect("offscreen target");
+    whole.set_incremental(false);
+    let mut shares = Vec::new();
+    // titles whose digits change as in si-video-4's first frames, where new glyphs
+    // entered the font atlas in consecutive frames under one tile
+    let titles = [0.350, 0.342, 0.334, 0.325, 0.317, 0.308, 0.300]
+        .map(|w: f64| format!("K = 1.20, W = {w:.3}: E = {:.4e}", 0.5 - w));
+    for (i, shape) in shapes.iter().enumerate() {
+        let frame = VideoFrame {
+            title: &titles[i],
+            param: "A",
+            points: &points,
+            current: Some(&points[i]),
+            shape: Some(shape),
+            ghost: None,
+            tip_reference: None,
+            x_range: (0.0, 1.6),
+            y_ranges: None,
+            rod: RodStyle::default(),
+        };
+        let a = incremental.render(|ui| video_frame(ui, &frame)).unwrap();
+        let b = whole.render(|ui| video_frame(ui, &frame)).unwrap();
+        assert_eq!(whole.drawn_share(), 1.0);
+        let differ = a
+            .enumerate_pixels()
+            .find(|(x, y, p)| b.get_pixel(*x, *y) != *p);
+        assert!(
+            differ.is_none(),
+            "frame {i}: first differing pixel {differ:?}"
+        );
+        shares.push(incremental.drawn_share());
+    }
+    assert_eq!(shares[0], 1.0, "the first frame is drawn whole");
+    // the plots' grids, axes and branch are not drawn again (measured: 0.064–0.074)
+    let later = &shares[1..];
+    assert!(later.iter().all(|&s| s > 0.0 && s < 0.6), "{shares:?}");
+}
+
+#[test]
 fn the_rod_pixel_checks_see_the_rod_and_nothing_else() {
     // The same frame with the rod drawn grey instead of in the colour map: every other
     // element (plots, marker, colour bar, footprints, clamp, text) is still there, so what

@@ -1,12 +1,15 @@
 //! Headless rendering: scenario files, an offscreen egui/wgpu target, and the frame
 //! sequences that stand in for the paper's SI videos.
 
+mod damage;
 mod frames;
 mod morph_frames;
 mod morph_scenario;
 mod motion_frames;
 mod motion_scenario;
 mod offscreen;
+#[cfg(test)]
+mod reference;
 mod scenario;
 mod sink;
 mod solid_fill;

@@ -2,7 +2,8 @@
 //! egui-wgpu into an offscreen texture, copied back and returned as an RGBA image. On a
 //! machine without a GPU wgpu finds Mesa's software Vulkan (lavapipe).
 
-use super::solid_fill::{MIN_PIXELS, SolidRect, lift_solid_rects};
+use super::damage::{TexelChange, TileHashes, area_fills, restrict};
+use super::solid_fill::{Block, MIN_PIXELS, SolidRect, lift_solid_rects};
 use egui_wgpu::wgpu;
 use image::RgbaImage;
 use std::sync::Arc;
@@ -41,6 +42,13 @@ pub struct Offscreen {
     /// pixels (rewritten only when they change).
     fills: Vec<SolidRect>,
     fill_buffer: Option<wgpu::Buffer>,
+    /// Whether only the tiles that changed since the last frame are drawn (`damage`),
+    /// the last frame's tiles, and the share of the last frame's pixels drawn.
+    incremental: bool,
+    last_tiles: Option<(TileHashes, egui::Color32)>,
+    drawn_share: f64,
+    /// Sizes of the textures egui has set, to place its partial updates.
+    texture_sizes: std::collections::HashMap<egui::TextureId, [usize; 2]>,
     /// Name of the adapter in use (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)").
     pub adapter: String,
 }
@@ -132,6 +140,10 @@ impl Offscreen {
             lift_solid: true,
             fills: Vec::new(),
             fill_buffer: None,
+            incremental: true,
+            last_tiles: None,
+            drawn_share: 1.0,
+            texture_sizes: Default::default(),
             adapter,
         })
     }
@@ -145,6 +157,18 @@ impl Offscreen {
     /// How many rectangles the last frame copied instead of rasterising.
     pub fn solid_fills(&self) -> usize {
         self.fills.len()
+    }
+
+    /// Whether a frame draws only the tiles that changed since the frame before (on by
+    /// default; the frames are the same either way, tested).
+    pub fn set_incremental(&mut self, on: bool) {
+        self.incremental = on;
+        self.last_tiles = None;
+    }
+
+    /// The share of the last frame's pixels that were drawn (1 for a whole frame).
+    pub fn drawn_share(&self) -> f64 {
+        self.drawn_share
     }
 
     /// Runs `draw` in a central panel filling the frame and returns the pixels.
@@ -174,11 +198,36 @@ impl Offscreen {
         }
         let output = output.expect("two passes ran");
         let primitives = self.ctx.tessellate(output.shapes, 1.0);
+        let size = [self.width, self.height];
+        // the tiles to draw again (all after a failed frame, when none are known)
+        let changes = self.texel_changes(&textures);
+
+        let tiles = self
+            .incremental
+            .then(|| TileHashes::of(&primitives, 1.0, size, &changes));
+        let panel = self.ctx.global_style().visuals.panel_fill;
+        let areas = match (&tiles, self.last_tiles.take()) {
+            (Some(now), Some((before, clear))) if clear == panel => {
+                Some(now.changed_since(&before, size))
+            }
+            _ => None,
+        };
         let (primitives, fills) = if self.lift_solid {
-            lift_solid_rects(primitives, 1.0, [self.width, self.height], MIN_PIXELS)
+            lift_solid_rects(primitives, 1.0, size, MIN_PIXELS)
         } else {
             (primitives, Vec::new())
         };
+        let (primitives, fills) = match &areas {
+            None => (primitives, fills),
+            Some(areas) => (
+                restrict(&primitives, 1.0, size, areas),
+                area_fills(areas, &fills, [panel.r(), panel.g(), panel.b(), 255]),
+            ),
+        };
+        self.drawn_share = areas.as_ref().map_or(1.0, |a| {
+            a.iter().map(Block::pixels).sum::<u64>() as f64
+                / (f64::from(self.width) * f64::from(self.height))
+        });
         for (id, deltas) in &textures.set {
             for delta in deltas {
                 self.renderer
@@ -197,19 +246,18 @@ impl Offscreen {
             &primitives,
             &screen,
         );
-        let bg = self
-            .ctx
-            .global_style()
-            .visuals
-            .panel_fill
-            .to_normalized_gamma_f32();
+        let bg = panel.to_normalized_gamma_f32();
         let clear = wgpu::Color {
             r: bg[0] as f64,
             g: bg[1] as f64,
             b: bg[2] as f64,
             a: 1.0,
         };
-        let load = if fills.is_empty() {
+        let load = if areas.is_some() {
+            // the frame before stays; the areas are cleared by their copies
+            self.copy_fills(&mut encoder, fills);
+            wgpu::LoadOp::Load
+        } else if fills.is_empty() {
             self.fills.clear();
             wgpu::LoadOp::Clear(clear)
         } else {
@@ -253,12 +301,51 @@ impl Offscreen {
         for id in &textures.free {
             self.renderer.free_texture(id);
         }
-        self.read_back()
+        let image = self.read_back()?;
+        self.last_tiles = tiles.map(|t| (t, panel));
+        Ok(image)
+    }
+
+    /// The texels this frame's texture updates change, grown by a texel for the
+    /// bilinear filter (a texture replaced whole, or one of unknown size, changes
+    /// everywhere); records the sizes of textures set whole.
+    fn texel_changes(&mut self, textures: &egui::TexturesDelta) -> Vec<TexelChange> {
+        let everywhere = egui::Rect::from_min_max(egui::pos2(-1.0, -1.0), egui::pos2(2.0, 2.0));
+        let mut changes = Vec::new();
+        for (&texture, deltas) in &textures.set {
+            for delta in deltas {
+                let uv = match (delta.pos, self.texture_sizes.get(&texture)) {
+                    (None, _) => {
+                        self.texture_sizes.insert(texture, delta.image.size());
+                        everywhere
+                    }
+                    (Some(pos), Some(&[w, h])) if w > 0 && h > 0 => {
+                        let [pw, ph] = delta.image.size();
+                        let texel = |x: usize, n: usize| x as f32 / n as f32;
+                        egui::Rect::from_min_max(
+                            egui::pos2(texel(pos[0], w), texel(pos[1], h)),
+                            egui::pos2(texel(pos[0] + pw, w), texel(pos[1] + ph, h)),
+                        )
+                        .expand2(egui::vec2(1.0 / w as f32, 1.0 / h as f32))
+                    }
+                    _ => everywhere,
+                };
+                changes.push(TexelChange { texture, uv });
+            }
+        }
+        for texture in &textures.free {
+            self.texture_sizes.remove(texture);
+        }
+        changes
     }
 
     /// Writes the rectangles' pixels after the clear: each block of one colour is copied
     /// from a staging buffer, refilled only when the rectangles change.
     fn copy_fills(&mut self, encoder: &mut wgpu::CommandEncoder, fills: Vec<SolidRect>) {
+        if fills.is_empty() {
+            self.fills = fills;
+            return;
+        }
         let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let rows: Vec<u32> = fills
             .iter()

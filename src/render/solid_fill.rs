@@ -29,21 +29,52 @@ pub struct SolidRect {
     pub rgba: [u8; 4],
 }
 
+impl SolidRect {
+    pub(super) fn new(b: &Block, rgba: [u8; 4]) -> Self {
+        Self {
+            x: b.x0 as u32,
+            y: b.y0 as u32,
+            width: (b.x1 - b.x0) as u32,
+            height: (b.y1 - b.y0) as u32,
+            rgba,
+        }
+    }
+
+    pub(super) fn block(&self) -> Block {
+        Block {
+            x0: i64::from(self.x),
+            y0: i64::from(self.y),
+            x1: i64::from(self.x) + i64::from(self.width),
+            y1: i64::from(self.y) + i64::from(self.height),
+        }
+    }
+}
+
 /// Pixel rectangle `[x0, x1) × [y0, y1)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Block {
-    x0: i64,
-    y0: i64,
-    x1: i64,
-    y1: i64,
+pub(super) struct Block {
+    pub(super) x0: i64,
+    pub(super) y0: i64,
+    pub(super) x1: i64,
+    pub(super) y1: i64,
 }
 
 impl Block {
-    fn is_empty(&self) -> bool {
+    pub(super) fn is_empty(&self) -> bool {
         self.x1 <= self.x0 || self.y1 <= self.y0
     }
 
-    fn pixels(&self) -> u64 {
+    /// The pixels in both (empty if none).
+    pub(super) fn meet(&self, o: &Block) -> Block {
+        Block {
+            x0: self.x0.max(o.x0),
+            y0: self.y0.max(o.y0),
+            x1: self.x1.min(o.x1),
+            y1: self.y1.min(o.y1),
+        }
+    }
+
+    pub(super) fn pixels(&self) -> u64 {
         if self.is_empty() {
             0
         } else {
@@ -52,7 +83,7 @@ impl Block {
     }
 
     /// The clip rectangle (in points) that egui-wgpu turns back into this block.
-    fn clip(&self, ppp: f32) -> Rect {
+    pub(super) fn clip(&self, ppp: f32) -> Rect {
         let p = |x: i64, y: i64| Pos2::new(x as f32 / ppp, y as f32 / ppp);
         Rect::from_min_max(p(self.x0, self.y0), p(self.x1, self.y1))
     }
@@ -136,7 +167,7 @@ pub fn lift_solid_rects(
 }
 
 /// egui-wgpu's scissor rectangle for a clip rectangle.
-fn scissor(clip: Rect, ppp: f32, size: [u32; 2]) -> Block {
+pub(super) fn scissor(clip: Rect, ppp: f32, size: [u32; 2]) -> Block {
     let round = |v: f32, hi: u32| i64::from(((ppp * v).round() as u32).min(hi));
     let (x0, y0) = (round(clip.min.x, size[0]), round(clip.min.y, size[1]));
     Block {
@@ -204,13 +235,7 @@ fn lift_from_mesh(
             pieces.push((k..fan.end, region.clip(ppp)));
         }
         painted.extend((k..fan.end).map(tri_box));
-        blocks.push(SolidRect {
-            x: block.x0 as u32,
-            y: block.y0 as u32,
-            width: (block.x1 - block.x0) as u32,
-            height: (block.y1 - block.y0) as u32,
-            rgba: fan.color.to_array(),
-        });
+        blocks.push(SolidRect::new(&block, fan.color.to_array()));
         k = fan.end;
         segment = k;
     }
@@ -232,19 +257,24 @@ fn lift_from_mesh(
     }
 }
 
-/// Triangles `range` of `mesh` with only the vertices they use.
-fn sub_mesh(mesh: &Mesh, range: std::ops::Range<usize>) -> Mesh {
-    let indices = &mesh.indices[3 * range.start..3 * range.end];
-    let mut remap = std::collections::HashMap::new();
+/// The triangles `triangles` (indices into the mesh's triangle list, in order) of `mesh`
+/// with only the vertices they use.
+pub(super) fn sub_mesh(mesh: &Mesh, triangles: impl IntoIterator<Item = usize>) -> Mesh {
+    let mut remap = vec![u32::MAX; mesh.vertices.len()];
     let mut sub = Mesh::with_texture(mesh.texture_id);
-    for &i in indices {
-        let j = *remap.entry(i).or_insert_with(|| {
-            if let Some(v) = mesh.vertices.get(i as usize) {
-                sub.vertices.push(*v);
+    for k in triangles {
+        let t = &mesh.indices[3 * k..3 * k + 3];
+        if t.iter().any(|&i| i as usize >= mesh.vertices.len()) {
+            continue;
+        }
+        for &i in t {
+            let slot = &mut remap[i as usize];
+            if *slot == u32::MAX {
+                *slot = sub.vertices.len() as u32;
+                sub.vertices.push(mesh.vertices[i as usize]);
             }
-            sub.vertices.len() as u32 - 1
-        });
-        sub.indices.push(j);
+            sub.indices.push(*slot);
+        }
     }
     sub
 }
