@@ -46,8 +46,9 @@ fn mix(h: u64, v: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The pixels a triangle of `mesh` can touch: its box grown by a pixel (rounding and
-/// the rasteriser's sub-pixel snapping stay inside), cut to the scissor; a triangle
+/// The pixels a triangle of `mesh` can touch: its box grown by one to two pixels
+/// (rounding and the rasteriser's sub-pixel snapping stay inside; truncation instead of
+/// floor and ceiling keeps it cheap), cut to the scissor; a triangle
 /// that cannot be read (an index past the vertices, a coordinate not finite) counts as
 /// reaching its whole scissor.
 fn reach(mesh: &Mesh, k: usize, ppp: f32, scissor: &Block) -> Block {
@@ -65,10 +66,12 @@ fn reach(mesh: &Mesh, k: usize, ppp: f32, scissor: &Block) -> Block {
         if !(x.is_finite() && y.is_finite()) {
             return *scissor;
         }
-        b.x0 = b.x0.min(x.floor() as i64 - 1);
-        b.y0 = b.y0.min(y.floor() as i64 - 1);
-        b.x1 = b.x1.max(x.ceil() as i64 + 1);
-        b.y1 = b.y1.max(y.ceil() as i64 + 1);
+        // trunc(v) − 2 ≤ floor(v) − 1 and trunc(v) + 2 ≥ ceil(v) + 1 for every finite v
+        let (xi, yi) = (x as i64, y as i64);
+        b.x0 = b.x0.min(xi.saturating_sub(2));
+        b.y0 = b.y0.min(yi.saturating_sub(2));
+        b.x1 = b.x1.max(xi.saturating_add(2));
+        b.y1 = b.y1.max(yi.saturating_add(2));
     }
     b.meet(scissor)
 }
@@ -278,29 +281,38 @@ pub fn restrict(
     size: [u32; 2],
     areas: &[Block],
 ) -> Vec<ClippedPrimitive> {
+    // the areas are disjoint, so the order among them does not matter
     let mut out = Vec::new();
-    for area in areas {
-        for prim in primitives {
-            let s = scissor(prim.clip_rect, ppp, size).meet(area);
-            if s.is_empty() {
-                continue;
-            }
-            let primitive = match &prim.primitive {
-                Primitive::Callback(c) => Primitive::Callback(c.clone()),
-                Primitive::Mesh(mesh) => {
-                    let keep = (0..mesh.indices.len() / 3)
-                        .filter(|&k| !reach(mesh, k, ppp, &s).is_empty());
+    for prim in primitives {
+        let s = scissor(prim.clip_rect, ppp, size);
+        let cuts: Vec<Block> = areas
+            .iter()
+            .map(|a| s.meet(a))
+            .filter(|c| !c.is_empty())
+            .collect();
+        if cuts.is_empty() {
+            continue;
+        }
+        match &prim.primitive {
+            Primitive::Callback(c) => out.extend(cuts.iter().map(|cut| ClippedPrimitive {
+                clip_rect: cut.clip(ppp),
+                primitive: Primitive::Callback(c.clone()),
+            })),
+            Primitive::Mesh(mesh) => {
+                let reaches: Vec<Block> = (0..mesh.indices.len() / 3)
+                    .map(|k| reach(mesh, k, ppp, &s))
+                    .collect();
+                for cut in &cuts {
+                    let keep = (0..reaches.len()).filter(|&k| !reaches[k].meet(cut).is_empty());
                     let sub = sub_mesh(mesh, keep);
-                    if sub.indices.is_empty() {
-                        continue;
+                    if !sub.indices.is_empty() {
+                        out.push(ClippedPrimitive {
+                            clip_rect: cut.clip(ppp),
+                            primitive: Primitive::Mesh(sub),
+                        });
                     }
-                    Primitive::Mesh(sub)
                 }
-            };
-            out.push(ClippedPrimitive {
-                clip_rect: s.clip(ppp),
-                primitive,
-            });
+            }
         }
     }
     out

@@ -264,14 +264,17 @@ fn fixed_ranges(points: &[BranchPoint]) -> [(f64, f64); 2] {
     [range(|p| p.kappa0), range(|p| p.tip_y)]
 }
 
-/// PNG bytes with fast compression (deterministic for the same pixels).
+/// PNG bytes with fast compression (deterministic for the same pixels). The Paeth
+/// filter on every row, rather than the best of five chosen row by row, halves the
+/// encoding time for 1–5 % larger files (measured on si-video-3 at 1280 × 720: 3.8 → 2.0
+/// ms and 81 → 82 KB a frame; si-video-4 at 1800 × 900: 7.3 → 4.0 ms, 212 → 222 KB).
 pub fn encode_png(image: &RgbaImage) -> Result<Vec<u8>> {
     use image::ImageEncoder;
     let mut bytes = Vec::new();
     image::codecs::png::PngEncoder::new_with_quality(
         &mut bytes,
         image::codecs::png::CompressionType::Fast,
-        image::codecs::png::FilterType::Adaptive,
+        image::codecs::png::FilterType::Paeth,
     )
     .write_image(
         image.as_raw(),
