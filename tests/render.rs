@@ -123,6 +123,8 @@ fn copied_plot_backgrounds_leave_every_pixel_as_drawn() {
     // frame must be the same to the byte as the one drawn with everything rasterised
     with_frame(RodStyle::default(), |frame| {
         let mut target = Offscreen::new(1280, 720).expect("offscreen target");
+        // whole frames both times: the second is drawn again, not kept from the first
+        target.set_incremental(false);
         let copied = target.render(|ui| video_frame(ui, frame)).unwrap();
         let blocks = target.solid_fills();
         target.set_solid_fills(false);
@@ -159,7 +161,9 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
         .collect();
     let mut incremental = Offscreen::new(1280, 720).expect("offscreen target");
     let mut whole = Offscreen::new(1280, 720).expect("offscreen target");
+    // the reference uses neither shortcut: every frame rasterised whole
     whole.set_incremental(false);
+    whole.set_solid_fills(false);
     let mut shares = Vec::new();
     // titles whose digits change as in si-video-4's first frames, where new glyphs
     // entered the font atlas in consecutive frames under one tile
@@ -178,9 +182,17 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
             y_ranges: None,
             rod: RodStyle::default(),
         };
+        if i == 4 {
+            // another panel colour: the clear changes, so the frame is drawn whole
+            for t in [&mut incremental, &mut whole] {
+                let mut v = egui::Visuals::light();
+                v.panel_fill = egui::Color32::from_gray(236);
+                t.ctx.set_visuals(v);
+            }
+        }
         let a = incremental.render(|ui| video_frame(ui, &frame)).unwrap();
         let b = whole.render(|ui| video_frame(ui, &frame)).unwrap();
-        assert_eq!(whole.drawn_share(), 1.0);
+        assert_eq!((whole.drawn_share(), whole.solid_fills()), (1.0, 0));
         let differ = a
             .enumerate_pixels()
             .find(|(x, y, p)| b.get_pixel(*x, *y) != *p);
@@ -190,10 +202,15 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
         );
         shares.push(incremental.drawn_share());
     }
-    assert_eq!(shares[0], 1.0, "the first frame is drawn whole");
-    // the plots' grids, axes and branch are not drawn again (measured: 0.064–0.074)
-    let later = &shares[1..];
-    assert!(later.iter().all(|&s| s > 0.0 && s < 0.6), "{shares:?}");
+    assert_eq!(
+        (shares[0], shares[4]),
+        (1.0, 1.0),
+        "first and recoloured frames whole"
+    );
+    // elsewhere the plots' grids, axes and branch are not drawn again (measured:
+    // 0.064–0.074)
+    let later = [1, 2, 3, 5, 6].map(|i| shares[i]);
+    assert!(later.iter().all(|&s| s > 0.0 && s < 0.2), "{shares:?}");
 }
 
 #[test]

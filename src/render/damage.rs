@@ -3,18 +3,19 @@
 //! grid, axes, labels and branch), and a software rasteriser pays for every line of it.
 //!
 //! The frame is cut into square tiles. Each tile keeps a hash of the ordered list of
-//! triangles whose pixel box (grown by a pixel, cut to the triangle's scissor) meets it:
-//! their vertices, scissor and texture. A tile whose hash is unchanged is painted by the
-//! same triangles in the same order over the same clear colour, so its pixels are those
-//! already in the frame, unless one of those triangles samples texels that changed (egui
-//! adds glyphs to its font atlas as new text appears): the tiles of every triangle whose
-//! texture box, grown by a texel for the bilinear filter, meets a changed region count
-//! as changed. The changed tiles are gathered
-//! into disjoint rectangles; inside them the frame is cleared and drawn again with every
-//! triangle that reaches them, each under its own scissor cut to the rectangle, so
-//! every pixel there is rasterised exactly as in a full drawing.
+//! triangles whose pixel box (grown by one to two pixels, cut to the triangle's scissor)
+//! meets it: their vertices, scissor and texture. A tile whose hash is unchanged is
+//! painted by the same triangles in the same order over the same clear colour, so its
+//! pixels are those already in the frame, unless one of those triangles samples texels
+//! that changed (egui adds glyphs to its font atlas as new text appears): the tiles of
+//! every triangle whose texture box meets a changed region (`plan::texel_changes`) are
+//! drawn again whatever their hash. The changed tiles are gathered into disjoint
+//! rectangles; inside them the frame is cleared and drawn again with every triangle that
+//! reaches them, each under its own scissor cut to the rectangle, so every pixel there
+//! is rasterised exactly as in a full drawing.
 
-use super::solid_fill::{Block, SolidRect, scissor, sub_mesh};
+use super::pixels::{Block, scissor, sub_mesh};
+use super::solid_fill::SolidRect;
 use egui::epaint::{ClippedPrimitive, Mesh, Primitive, Rect, TextureId};
 
 /// A changed part of a texture, in texture coordinates (0…1), grown by a texel.
@@ -26,6 +27,9 @@ pub struct TexelChange {
 
 /// Tile edge in pixels.
 pub const TILE: i64 = 32;
+/// More separate groups of changed tiles than this are drawn as one rectangle (the
+/// merging below is quadratic in their number).
+const MAX_GROUPS: usize = 32;
 
 /// Per-tile hashes of one frame's drawing.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -92,6 +96,7 @@ fn samples(mesh: &Mesh, k: usize, regions: &[Rect]) -> bool {
     })
 }
 
+/// A texture's id as one word for the hash (managed and user ids apart).
 fn texture_word(id: TextureId) -> u64 {
     match id {
         TextureId::Managed(n) => n.wrapping_mul(2),
@@ -219,6 +224,15 @@ impl TileHashes {
                 }
                 boxes.push(b);
             }
+        }
+        if boxes.len() > MAX_GROUPS {
+            let all = boxes.iter().fold(boxes[0], |a, b| Block {
+                x0: a.x0.min(b.x0),
+                y0: a.y0.min(b.y0),
+                x1: a.x1.max(b.x1),
+                y1: a.y1.max(b.y1),
+            });
+            boxes = vec![all];
         }
         // boxes that overlap become one, until none do
         let mut merged = true;

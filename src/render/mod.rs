@@ -8,6 +8,8 @@ mod morph_scenario;
 mod motion_frames;
 mod motion_scenario;
 mod offscreen;
+mod pixels;
+mod plan;
 #[cfg(test)]
 mod reference;
 mod scenario;

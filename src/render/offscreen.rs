@@ -2,8 +2,8 @@
 //! egui-wgpu into an offscreen texture, copied back and returned as an RGBA image. On a
 //! machine without a GPU wgpu finds Mesa's software Vulkan (lavapipe).
 
-use super::damage::{TexelChange, TileHashes, area_fills, restrict};
-use super::solid_fill::{Block, MIN_PIXELS, SolidRect, lift_solid_rects};
+use super::plan::Planner;
+use super::solid_fill::SolidRect;
 use egui_wgpu::wgpu;
 use image::RgbaImage;
 use std::sync::Arc;
@@ -36,19 +36,15 @@ pub struct Offscreen {
     width: u32,
     height: u32,
     padded_row: u32,
-    /// Whether large opaque rectangles are copied instead of rasterised (`solid_fill`).
-    lift_solid: bool,
-    /// The rectangles copied into the last frame, and the staging buffer holding their
-    /// pixels (rewritten only when they change).
+    /// What each frame draws (the solid-fill and changed-tile shortcuts).
+    planner: Planner,
+    /// The blocks copied into the last frame, and the staging buffer holding their pixels
+    /// (rewritten only when they change).
     fills: Vec<SolidRect>,
     fill_buffer: Option<wgpu::Buffer>,
-    /// Whether only the tiles that changed since the last frame are drawn (`damage`),
-    /// the last frame's tiles, and the share of the last frame's pixels drawn.
-    incremental: bool,
-    last_tiles: Option<(TileHashes, egui::Color32)>,
+    /// Solid-fill blocks of the last frame, and the share of its pixels drawn.
+    lifted: usize,
     drawn_share: f64,
-    /// Sizes of the textures egui has set, to place its partial updates.
-    texture_sizes: std::collections::HashMap<egui::TextureId, [usize; 2]>,
     /// Name of the adapter in use (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)").
     pub adapter: String,
 }
@@ -116,14 +112,17 @@ impl Offscreen {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let padded_row = (4 * width).div_ceil(align) * align;
+        let padded_row = padded_row(width);
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("elastica readback"),
             size: (padded_row * height) as u64,
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
+        // the copies before a frame's drawing cover at most the frame twice over (the
+        // changed areas' clears and the solid blocks inside them)
+        let copies_fit =
+            2 * u64::from(padded_row) * u64::from(height) <= device.limits().max_buffer_size;
         let ctx = egui::Context::default();
         ctx.set_visuals(egui::Visuals::light());
         Ok(Self {
@@ -137,13 +136,11 @@ impl Offscreen {
             width,
             height,
             padded_row,
-            lift_solid: true,
+            planner: Planner::new(copies_fit),
             fills: Vec::new(),
             fill_buffer: None,
-            incremental: true,
-            last_tiles: None,
+            lifted: 0,
             drawn_share: 1.0,
-            texture_sizes: Default::default(),
             adapter,
         })
     }
@@ -151,19 +148,19 @@ impl Offscreen {
     /// Whether large opaque one-colour rectangles are written by a buffer copy instead of
     /// being rasterised (on by default; the frames are the same either way, tested).
     pub fn set_solid_fills(&mut self, on: bool) {
-        self.lift_solid = on;
+        self.planner.solid_fills = on;
     }
 
-    /// How many rectangles the last frame copied instead of rasterising.
+    /// How many solid-fill blocks the last frame copied instead of rasterising.
     pub fn solid_fills(&self) -> usize {
-        self.fills.len()
+        self.lifted
     }
 
     /// Whether a frame draws only the tiles that changed since the frame before (on by
     /// default; the frames are the same either way, tested).
     pub fn set_incremental(&mut self, on: bool) {
-        self.incremental = on;
-        self.last_tiles = None;
+        self.planner.incremental = on;
+        self.planner.forget();
     }
 
     /// The share of the last frame's pixels that were drawn (1 for a whole frame).
@@ -193,41 +190,18 @@ impl Offscreen {
                     egui::Frame::NONE.inner_margin(8.0).show(ui, |ui| draw(ui));
                 });
             });
-            textures.append(out.textures_delta.clone());
+            let mut out = out;
+            textures.append(std::mem::take(&mut out.textures_delta));
             output = Some(out);
         }
         let output = output.expect("two passes ran");
         let primitives = self.ctx.tessellate(output.shapes, 1.0);
-        let size = [self.width, self.height];
-        // the tiles to draw again (all after a failed frame, when none are known)
-        let changes = self.texel_changes(&textures);
-
-        let tiles = self
-            .incremental
-            .then(|| TileHashes::of(&primitives, 1.0, size, &changes));
         let panel = self.ctx.global_style().visuals.panel_fill;
-        let areas = match (&tiles, self.last_tiles.take()) {
-            (Some(now), Some((before, clear))) if clear == panel => {
-                Some(now.changed_since(&before, size))
-            }
-            _ => None,
-        };
-        let (primitives, fills) = if self.lift_solid {
-            lift_solid_rects(primitives, 1.0, size, MIN_PIXELS)
-        } else {
-            (primitives, Vec::new())
-        };
-        let (primitives, fills) = match &areas {
-            None => (primitives, fills),
-            Some(areas) => (
-                restrict(&primitives, 1.0, size, areas),
-                area_fills(areas, &fills, [panel.r(), panel.g(), panel.b(), 255]),
-            ),
-        };
-        self.drawn_share = areas.as_ref().map_or(1.0, |a| {
-            a.iter().map(Block::pixels).sum::<u64>() as f64
-                / (f64::from(self.width) * f64::from(self.height))
-        });
+        let mut plan = self
+            .planner
+            .plan(primitives, &textures, panel, [self.width, self.height]);
+        self.lifted = plan.lifted;
+        self.drawn_share = plan.drawn_share;
         for (id, deltas) in &textures.set {
             for delta in deltas {
                 self.renderer
@@ -243,7 +217,7 @@ impl Offscreen {
             &self.device,
             &self.queue,
             &mut encoder,
-            &primitives,
+            &plan.primitives,
             &screen,
         );
         let bg = panel.to_normalized_gamma_f32();
@@ -253,15 +227,16 @@ impl Offscreen {
             b: bg[2] as f64,
             a: 1.0,
         };
-        let load = if areas.is_some() {
-            // the frame before stays; the areas are cleared by their copies
+        let fills = std::mem::take(&mut plan.fills);
+        let load = if plan.over_last {
+            // the frame before stays; the changed areas are cleared by their copies
             self.copy_fills(&mut encoder, fills);
             wgpu::LoadOp::Load
         } else if fills.is_empty() {
             self.fills.clear();
             wgpu::LoadOp::Clear(clear)
         } else {
-            // clear, then the copied rectangles, then everything else drawn over them
+            // clear, then the copied blocks, then everything else drawn over them
             drop(begin_pass(
                 &mut encoder,
                 &self.view,
@@ -273,7 +248,7 @@ impl Offscreen {
         {
             let pass = begin_pass(&mut encoder, &self.view, load);
             let mut pass = pass.forget_lifetime();
-            self.renderer.render(&mut pass, &primitives, &screen);
+            self.renderer.render(&mut pass, &plan.primitives, &screen);
         }
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -301,42 +276,10 @@ impl Offscreen {
         for id in &textures.free {
             self.renderer.free_texture(id);
         }
+        textures.clear();
         let image = self.read_back()?;
-        self.last_tiles = tiles.map(|t| (t, panel));
+        self.planner.drawn(plan);
         Ok(image)
-    }
-
-    /// The texels this frame's texture updates change, grown by a texel for the
-    /// bilinear filter (a texture replaced whole, or one of unknown size, changes
-    /// everywhere); records the sizes of textures set whole.
-    fn texel_changes(&mut self, textures: &egui::TexturesDelta) -> Vec<TexelChange> {
-        let everywhere = egui::Rect::from_min_max(egui::pos2(-1.0, -1.0), egui::pos2(2.0, 2.0));
-        let mut changes = Vec::new();
-        for (&texture, deltas) in &textures.set {
-            for delta in deltas {
-                let uv = match (delta.pos, self.texture_sizes.get(&texture)) {
-                    (None, _) => {
-                        self.texture_sizes.insert(texture, delta.image.size());
-                        everywhere
-                    }
-                    (Some(pos), Some(&[w, h])) if w > 0 && h > 0 => {
-                        let [pw, ph] = delta.image.size();
-                        let texel = |x: usize, n: usize| x as f32 / n as f32;
-                        egui::Rect::from_min_max(
-                            egui::pos2(texel(pos[0], w), texel(pos[1], h)),
-                            egui::pos2(texel(pos[0] + pw, w), texel(pos[1] + ph, h)),
-                        )
-                        .expand2(egui::vec2(1.0 / w as f32, 1.0 / h as f32))
-                    }
-                    _ => everywhere,
-                };
-                changes.push(TexelChange { texture, uv });
-            }
-        }
-        for texture in &textures.free {
-            self.texture_sizes.remove(texture);
-        }
-        changes
     }
 
     /// Writes the rectangles' pixels after the clear: each block of one colour is copied
@@ -346,11 +289,7 @@ impl Offscreen {
             self.fills = fills;
             return;
         }
-        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let rows: Vec<u32> = fills
-            .iter()
-            .map(|f| (4 * f.width).div_ceil(align) * align)
-            .collect();
+        let rows: Vec<u32> = fills.iter().map(|f| padded_row(f.width)).collect();
         let total: u64 = fills
             .iter()
             .zip(&rows)
@@ -358,16 +297,17 @@ impl Offscreen {
             .sum();
         let stale = self.fill_buffer.as_ref().is_none_or(|b| b.size() < total);
         if stale {
-            self.fill_buffer = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+            self.fill_buffer = None;
+        }
+        let device = &self.device;
+        let buffer = self.fill_buffer.get_or_insert_with(|| {
+            device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("elastica solid fills"),
                 size: total,
                 usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
-            }));
-        }
-        let Some(buffer) = &self.fill_buffer else {
-            return;
-        };
+            })
+        });
         if stale || fills != self.fills {
             let mut bytes = Vec::with_capacity(total as usize);
             for (f, &row) in fills.iter().zip(&rows) {
@@ -442,6 +382,12 @@ impl Offscreen {
         RgbaImage::from_raw(self.width, self.height, pixels)
             .ok_or_else(|| RenderError::Readback("size mismatch".into()))
     }
+}
+
+/// Bytes of a row of `width` RGBA pixels in a buffer copy (rows are 256-byte aligned).
+fn padded_row(width: u32) -> u32 {
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    (4 * width).div_ceil(align) * align
 }
 
 /// A render pass on the frame's texture that starts with `load`.

@@ -3,7 +3,8 @@
 //! as egui-wgpu rounds them, premultiplied blending into 8-bit pixels. Slow and plain, so
 //! that a frame drawn with a shortcut can be compared with the frame drawn without.
 
-use super::solid_fill::{SolidRect, scissor};
+use super::pixels::{cross, scissor};
+use super::solid_fill::SolidRect;
 use egui::epaint::{
     ClippedPrimitive, ClippedShape, Color32, Pos2, Primitive, Rect, RectShape, Shape, Stroke,
     StrokeKind, TessellationOptions, Tessellator,
@@ -14,11 +15,6 @@ pub const H: u32 = 240;
 
 /// The clear colour of the reference frames.
 pub const CLEAR: [u8; 4] = [200, 200, 200, 255];
-
-/// (b − a) × (c − a).
-fn cross(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-}
 
 /// Whether a pixel centre on edge a → b (of a triangle oriented so that inside is
 /// positive) belongs to it: of two triangles sharing the edge exactly one takes it.

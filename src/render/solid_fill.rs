@@ -13,7 +13,8 @@
 //! and before any drawing, so it is taken only when nothing painted earlier (in egui's
 //! order) can reach it.
 
-use egui::epaint::{ClippedPrimitive, Color32, Mesh, Pos2, Primitive, Rect, TextureId, WHITE_UV};
+use super::pixels::{Block, cross, scissor, sub_mesh};
+use egui::epaint::{ClippedPrimitive, Color32, Mesh, Primitive, Rect, TextureId, WHITE_UV};
 
 /// Areas with fewer copied pixels than this are left to the rasteriser.
 pub const MIN_PIXELS: u64 = 4096;
@@ -47,45 +48,6 @@ impl SolidRect {
             x1: i64::from(self.x) + i64::from(self.width),
             y1: i64::from(self.y) + i64::from(self.height),
         }
-    }
-}
-
-/// Pixel rectangle `[x0, x1) × [y0, y1)`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) struct Block {
-    pub(super) x0: i64,
-    pub(super) y0: i64,
-    pub(super) x1: i64,
-    pub(super) y1: i64,
-}
-
-impl Block {
-    pub(super) fn is_empty(&self) -> bool {
-        self.x1 <= self.x0 || self.y1 <= self.y0
-    }
-
-    /// The pixels in both (empty if none).
-    pub(super) fn meet(&self, o: &Block) -> Block {
-        Block {
-            x0: self.x0.max(o.x0),
-            y0: self.y0.max(o.y0),
-            x1: self.x1.min(o.x1),
-            y1: self.y1.min(o.y1),
-        }
-    }
-
-    pub(super) fn pixels(&self) -> u64 {
-        if self.is_empty() {
-            0
-        } else {
-            ((self.x1 - self.x0) * (self.y1 - self.y0)) as u64
-        }
-    }
-
-    /// The clip rectangle (in points) that egui-wgpu turns back into this block.
-    pub(super) fn clip(&self, ppp: f32) -> Rect {
-        let p = |x: i64, y: i64| Pos2::new(x as f32 / ppp, y as f32 / ppp);
-        Rect::from_min_max(p(self.x0, self.y0), p(self.x1, self.y1))
     }
 }
 
@@ -166,18 +128,6 @@ pub fn lift_solid_rects(
     (out, blocks)
 }
 
-/// egui-wgpu's scissor rectangle for a clip rectangle.
-pub(super) fn scissor(clip: Rect, ppp: f32, size: [u32; 2]) -> Block {
-    let round = |v: f32, hi: u32| i64::from(((ppp * v).round() as u32).min(hi));
-    let (x0, y0) = (round(clip.min.x, size[0]), round(clip.min.y, size[1]));
-    Block {
-        x0,
-        y0,
-        x1: round(clip.max.x, size[0]).max(x0),
-        y1: round(clip.max.y, size[1]).max(y0),
-    }
-}
-
 /// A run of triangles `start..end` of a mesh forming a convex fan, with its polygon in
 /// pixels and its colour.
 struct Fan {
@@ -255,28 +205,6 @@ fn lift_from_mesh(
             primitive: Primitive::Mesh(sub_mesh(&mesh, range)),
         });
     }
-}
-
-/// The triangles `triangles` (indices into the mesh's triangle list, in order) of `mesh`
-/// with only the vertices they use.
-pub(super) fn sub_mesh(mesh: &Mesh, triangles: impl IntoIterator<Item = usize>) -> Mesh {
-    let mut remap = vec![u32::MAX; mesh.vertices.len()];
-    let mut sub = Mesh::with_texture(mesh.texture_id);
-    for k in triangles {
-        let t = &mesh.indices[3 * k..3 * k + 3];
-        if t.iter().any(|&i| i as usize >= mesh.vertices.len()) {
-            continue;
-        }
-        for &i in t {
-            let slot = &mut remap[i as usize];
-            if *slot == u32::MAX {
-                *slot = sub.vertices.len() as u32;
-                sub.vertices.push(mesh.vertices[i as usize]);
-            }
-            sub.indices.push(*slot);
-        }
-    }
-    sub
 }
 
 /// The convex fan starting at triangle `k`: at least two triangles in one opaque colour
@@ -366,11 +294,6 @@ fn solid_color(mesh: &Mesh, t: [u32; 3]) -> Option<Color32> {
         }
     }
     color
-}
-
-/// (b − a) × (c − a): exact in f64 for f32 inputs, so its sign is right.
-fn cross(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
 
 /// Whether the fan around `p[0]` through `p[1], p[2], …` has wedges of one orientation,

@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::render::reference::{H, W, paint, plot, screen, tessellate};
-use egui::epaint::{ClippedShape, CornerRadius, RectShape, Shape};
+use egui::epaint::{ClippedShape, CornerRadius, Pos2, RectShape, Shape};
 
 /// The frame painted with and without lifting; panics where they differ.
 fn check(shapes: Vec<ClippedShape>, ppp: f32) -> Vec<SolidRect> {
