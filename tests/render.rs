@@ -165,6 +165,7 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
     whole.set_incremental(false);
     whole.set_solid_fills(false);
     let mut shares = Vec::new();
+    let mut fills = Vec::new();
     // titles whose digits change as in si-video-4's first frames, where new glyphs
     // entered the font atlas in consecutive frames under one tile
     let titles = [0.350, 0.342, 0.334, 0.325, 0.317, 0.308, 0.300]
@@ -201,6 +202,7 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
             "frame {i}: first differing pixel {differ:?}"
         );
         shares.push(incremental.drawn_share());
+        fills.push(incremental.solid_fills());
     }
     assert_eq!(
         (shares[0], shares[4]),
@@ -211,6 +213,9 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
     // 0.064–0.074)
     let later = [1, 2, 3, 5, 6].map(|i| shares[i]);
     assert!(later.iter().all(|&s| s > 0.0 && s < 0.2), "{shares:?}");
+    // and the partly drawn frames still copy solid blocks into their changed areas
+    // (measured: 3 a frame)
+    assert!([1, 2, 3, 5, 6].iter().all(|&i| fills[i] > 0), "{fills:?}");
 }
 
 #[test]

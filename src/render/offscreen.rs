@@ -2,6 +2,7 @@
 //! egui-wgpu into an offscreen texture, copied back and returned as an RGBA image. On a
 //! machine without a GPU wgpu finds Mesa's software Vulkan (lavapipe).
 
+use super::pixels::{Staging, padded_row};
 use super::plan::Planner;
 use super::solid_fill::SolidRect;
 use egui_wgpu::wgpu;
@@ -38,9 +39,9 @@ pub struct Offscreen {
     padded_row: u32,
     /// What each frame draws (the solid-fill and changed-tile shortcuts).
     planner: Planner,
-    /// The blocks copied into the last frame, and the staging buffer holding their pixels
-    /// (rewritten only when they change).
-    fills: Vec<SolidRect>,
+    /// The staging buffer of the copied blocks and its layout (rewritten only when that
+    /// changes).
+    staging: Staging,
     fill_buffer: Option<wgpu::Buffer>,
     /// Solid-fill blocks of the last frame, and the share of its pixels drawn.
     lifted: usize,
@@ -119,12 +120,9 @@ impl Offscreen {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        // the copies before a frame's drawing cover at most the frame twice over (the
-        // changed areas' clears and the solid blocks inside them)
-        let copies_fit =
-            2 * u64::from(padded_row) * u64::from(height) <= device.limits().max_buffer_size;
         let ctx = egui::Context::default();
         ctx.set_visuals(egui::Visuals::light());
+        let planner = Planner::new(device.limits().max_buffer_size);
         Ok(Self {
             ctx,
             device,
@@ -136,8 +134,8 @@ impl Offscreen {
             width,
             height,
             padded_row,
-            planner: Planner::new(copies_fit),
-            fills: Vec::new(),
+            planner,
+            staging: Staging::default(),
             fill_buffer: None,
             lifted: 0,
             drawn_share: 1.0,
@@ -233,7 +231,6 @@ impl Offscreen {
             self.copy_fills(&mut encoder, fills);
             wgpu::LoadOp::Load
         } else if fills.is_empty() {
-            self.fills.clear();
             wgpu::LoadOp::Clear(clear)
         } else {
             // clear, then the copied blocks, then everything else drawn over them
@@ -282,19 +279,18 @@ impl Offscreen {
         Ok(image)
     }
 
-    /// Writes the rectangles' pixels after the clear: each block of one colour is copied
-    /// from a staging buffer, refilled only when the rectangles change.
+    /// Writes the blocks' pixels after the clear (or over the last frame): each is
+    /// copied from its colour's region of a staging buffer, rewritten only when the
+    /// regions change.
     fn copy_fills(&mut self, encoder: &mut wgpu::CommandEncoder, fills: Vec<SolidRect>) {
+        let mut staging = Staging::default();
+        for f in &fills {
+            staging.add(f.rgba, f.width, f.height);
+        }
         if fills.is_empty() {
-            self.fills = fills;
             return;
         }
-        let rows: Vec<u32> = fills.iter().map(|f| padded_row(f.width)).collect();
-        let total: u64 = fills
-            .iter()
-            .zip(&rows)
-            .map(|(f, r)| u64::from(*r) * u64::from(f.height))
-            .sum();
+        let total = staging.bytes();
         let stale = self.fill_buffer.as_ref().is_none_or(|b| b.size() < total);
         if stale {
             self.fill_buffer = None;
@@ -308,19 +304,13 @@ impl Offscreen {
                 mapped_at_creation: false,
             })
         });
-        if stale || fills != self.fills {
-            let mut bytes = Vec::with_capacity(total as usize);
-            for (f, &row) in fills.iter().zip(&rows) {
-                let mut line: Vec<u8> = f.rgba.repeat(f.width as usize);
-                line.resize(row as usize, 0);
-                for _ in 0..f.height {
-                    bytes.extend_from_slice(&line);
-                }
-            }
-            self.queue.write_buffer(buffer, 0, &bytes);
+        if stale || staging != self.staging {
+            self.queue.write_buffer(buffer, 0, &staging.contents());
         }
-        let mut offset = 0;
-        for (f, &row) in fills.iter().zip(&rows) {
+        for f in &fills {
+            let Some((offset, row)) = staging.region(f.rgba) else {
+                continue; // every colour was laid out above
+            };
             encoder.copy_buffer_to_texture(
                 wgpu::TexelCopyBufferInfo {
                     buffer,
@@ -346,9 +336,8 @@ impl Offscreen {
                     depth_or_array_layers: 1,
                 },
             );
-            offset += u64::from(row) * u64::from(f.height);
         }
-        self.fills = fills;
+        self.staging = staging;
     }
 
     fn read_back(&mut self) -> Result<RgbaImage, RenderError> {
@@ -382,12 +371,6 @@ impl Offscreen {
         RgbaImage::from_raw(self.width, self.height, pixels)
             .ok_or_else(|| RenderError::Readback("size mismatch".into()))
     }
-}
-
-/// Bytes of a row of `width` RGBA pixels in a buffer copy (rows are 256-byte aligned).
-fn padded_row(width: u32) -> u32 {
-    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    (4 * width).div_ceil(align) * align
 }
 
 /// A render pass on the frame's texture that starts with `load`.

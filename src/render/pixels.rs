@@ -81,6 +81,67 @@ pub fn cross(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }
 
+/// Bytes of a row of `width` RGBA pixels in a buffer copy (rows are 256-byte aligned).
+pub fn padded_row(width: u32) -> u32 {
+    const ALIGN: u32 = 256; // wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+    (4 * width).div_ceil(ALIGN) * ALIGN
+}
+
+/// The staging buffer of one-colour copies: a region per colour, as wide and as tall as
+/// that colour's largest copy, since a narrower or shorter copy of the colour reads a
+/// part of the same rows.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Staging {
+    /// (colour, width, height) of each region, in the order laid out.
+    regions: Vec<([u8; 4], u32, u32)>,
+}
+
+impl Staging {
+    /// Makes room for a `width × height` copy in `rgba`.
+    pub fn add(&mut self, rgba: [u8; 4], width: u32, height: u32) {
+        match self.regions.iter_mut().find(|r| r.0 == rgba) {
+            Some(r) => {
+                r.1 = r.1.max(width);
+                r.2 = r.2.max(height);
+            }
+            None => self.regions.push((rgba, width, height)),
+        }
+    }
+
+    /// The buffer's size in bytes.
+    pub fn bytes(&self) -> u64 {
+        self.regions
+            .iter()
+            .map(|&(_, w, h)| u64::from(padded_row(w)) * u64::from(h))
+            .sum()
+    }
+
+    /// Where the colour's region starts and its row length in bytes.
+    pub fn region(&self, rgba: [u8; 4]) -> Option<(u64, u32)> {
+        let mut offset = 0;
+        for &(c, w, h) in &self.regions {
+            if c == rgba {
+                return Some((offset, padded_row(w)));
+            }
+            offset += u64::from(padded_row(w)) * u64::from(h);
+        }
+        None
+    }
+
+    /// The buffer's bytes: each region's rows in its colour (padding zero).
+    pub fn contents(&self) -> Vec<u8> {
+        let mut bytes = Vec::with_capacity(self.bytes() as usize);
+        for &(rgba, w, h) in &self.regions {
+            let mut row = rgba.repeat(w as usize);
+            row.resize(padded_row(w) as usize, 0);
+            for _ in 0..h {
+                bytes.extend_from_slice(&row);
+            }
+        }
+        bytes
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,5 +212,25 @@ mod tests {
                 [x, y, w, h].map(i64::from)
             );
         }
+    }
+
+    #[test]
+    fn one_staging_region_per_colour_serves_all_its_copies() {
+        let mut s = Staging::default();
+        s.add([255; 4], 10, 300); // a row of 40 bytes, padded to 256
+        s.add([1, 2, 3, 255], 100, 20); // 400 bytes, padded to 512
+        s.add([255; 4], 70, 5); // 280 bytes: the white region widens to 512 a row
+        assert_eq!(s.bytes(), 512 * 300 + 512 * 20);
+        assert_eq!(s.region([255; 4]), Some((0, 512)));
+        assert_eq!(s.region([1, 2, 3, 255]), Some((512 * 300, 512)));
+        assert_eq!(s.region([9; 4]), None);
+        let bytes = s.contents();
+        assert_eq!(bytes.len() as u64, s.bytes());
+        assert_eq!(&bytes[..8], &[255; 8]);
+        assert_eq!(&bytes[276..280], &[255; 4]);
+        assert_eq!(bytes[280], 0, "padding after 70 pixels");
+        let second = 512 * 300;
+        assert_eq!(&bytes[second..second + 4], &[1, 2, 3, 255]);
+        assert_eq!(bytes[second + 400], 0, "padding");
     }
 }

@@ -6,10 +6,10 @@
 //! whole.
 
 use super::damage::{TexelChange, TileHashes, area_fills, restrict};
-use super::pixels::Block;
+use super::pixels::{Block, padded_row};
 use super::solid_fill::{MIN_PIXELS, SolidRect, lift_solid_rects};
 use egui::epaint::{ClippedPrimitive, Primitive};
-use egui::{Color32, Rect, TextureId, TextureWrapMode, TexturesDelta};
+use egui::{Color32, Rect, TextureId, TextureOptions, TextureWrapMode, TexturesDelta};
 use std::collections::HashMap;
 
 /// Above this share of changed pixels a frame is drawn whole: as cheap, and no
@@ -35,22 +35,22 @@ pub struct Plan {
 pub struct Planner {
     pub solid_fills: bool,
     pub incremental: bool,
-    /// Whether the copies of a whole frame (area clears and blocks) fit the device's
-    /// largest buffer; without that no shortcut is taken.
-    copies_fit: bool,
+    /// The device's largest buffer: the staging buffer of a frame's copies (the changed
+    /// areas' clears, at most a frame, and the blocks' colour regions) must fit in it.
+    max_buffer: u64,
     last: Option<(TileHashes, Color32)>,
-    /// Sizes of the textures egui has set whole, to place its partial updates.
-    texture_sizes: HashMap<TextureId, [usize; 2]>,
+    /// Sizes and options of the textures egui has set whole, to place its partial updates.
+    textures: HashMap<TextureId, ([usize; 2], TextureOptions)>,
 }
 
 impl Planner {
-    pub fn new(copies_fit: bool) -> Self {
+    pub fn new(max_buffer: u64) -> Self {
         Self {
             solid_fills: true,
             incremental: true,
-            copies_fit,
+            max_buffer,
             last: None,
-            texture_sizes: HashMap::new(),
+            textures: HashMap::new(),
         }
     }
 
@@ -68,12 +68,13 @@ impl Planner {
         clear: Color32,
         size: [u32; 2],
     ) -> Plan {
-        let changes = texel_changes(textures, &mut self.texture_sizes);
+        let changes = texel_changes(textures, &mut self.textures);
         let last = self.last.take();
         let plain = primitives
             .iter()
             .all(|p| matches!(&p.primitive, Primitive::Mesh(m) if m.is_valid()));
-        let shortcuts = self.copies_fit && plain;
+        let clears = u64::from(padded_row(size[0])) * u64::from(size[1]);
+        let shortcuts = plain && clears <= self.max_buffer;
         let tiles = (self.incremental && shortcuts)
             .then(|| TileHashes::of(&primitives, 1.0, size, &changes));
         let frame = f64::from(size[0]) * f64::from(size[1]);
@@ -85,7 +86,13 @@ impl Planner {
         }
         .filter(|a| a.iter().map(Block::pixels).sum::<u64>() as f64 <= MAX_SHARE * frame);
         let (primitives, blocks) = if self.solid_fills && shortcuts {
-            lift_solid_rects(primitives, 1.0, size, MIN_PIXELS)
+            lift_solid_rects(
+                primitives,
+                1.0,
+                size,
+                MIN_PIXELS,
+                self.max_buffer.saturating_sub(clears),
+            )
         } else {
             (primitives, Vec::new())
         };
@@ -119,29 +126,30 @@ impl Planner {
 }
 
 /// The texels this frame's texture updates change, grown by a texel for the bilinear
-/// filter. A texture set whole, one of unknown size, or one that wraps (where a patch's
-/// texels recur across the texture coordinates) changes everywhere. Records the sizes of
-/// textures set whole and forgets freed ones.
+/// filter, and to the end of the texture coordinates where a patch touches a clamped
+/// edge (beyond it the edge texels are sampled). A texture set whole, one of unknown
+/// size, one that wraps (a patch's texels recur across the coordinates), and a patch that
+/// changes the texture's options (egui-wgpu then remakes its sampler) change everywhere.
+/// Records the sizes and options of textures set whole and forgets freed ones.
 pub fn texel_changes(
     textures: &TexturesDelta,
-    sizes: &mut HashMap<TextureId, [usize; 2]>,
+    known: &mut HashMap<TextureId, ([usize; 2], TextureOptions)>,
 ) -> Vec<TexelChange> {
     let mut changes = Vec::new();
     for (&texture, deltas) in &textures.set {
         for delta in deltas {
-            if delta.pos.is_none() {
-                sizes.insert(texture, delta.image.size());
-            }
+            let before = known.get(&texture).copied();
+            let size = match (delta.pos, before) {
+                (None, _) => delta.image.size(),
+                (Some(_), Some((size, _))) => size,
+                (Some(_), None) => [0, 0],
+            };
+            known.insert(texture, (size, delta.options));
+            let same = before.is_some_and(|(_, o)| o == delta.options);
             let clamped = delta.options.wrap_mode == TextureWrapMode::ClampToEdge;
-            let uv = match (delta.pos, sizes.get(&texture)) {
-                (Some(pos), Some(&[w, h])) if clamped && w > 0 && h > 0 => {
-                    let [pw, ph] = delta.image.size();
-                    let at = |x: usize, n: usize| x as f32 / n as f32;
-                    Rect::from_min_max(
-                        egui::pos2(at(pos[0], w), at(pos[1], h)),
-                        egui::pos2(at(pos[0] + pw, w), at(pos[1] + ph, h)),
-                    )
-                    .expand2(egui::vec2(1.0 / w as f32, 1.0 / h as f32))
+            let uv = match delta.pos {
+                Some(pos) if same && clamped && size[0] > 0 && size[1] > 0 => {
+                    patch_region(pos, delta.image.size(), size)
                 }
                 _ => Rect::EVERYTHING,
             };
@@ -149,9 +157,30 @@ pub fn texel_changes(
         }
     }
     for texture in &textures.free {
-        sizes.remove(texture);
+        known.remove(texture);
     }
     changes
+}
+
+/// The texture coordinates a `patch`-sized update at `pos` of a `size` texture can
+/// change under bilinear sampling with clamping.
+fn patch_region(pos: [usize; 2], patch: [usize; 2], size: [usize; 2]) -> Rect {
+    let span = |k: usize| {
+        let n = size[k] as f32;
+        let lo = if pos[k] == 0 {
+            f32::NEG_INFINITY
+        } else {
+            (pos[k] as f32 - 1.0) / n
+        };
+        let hi = if pos[k] + patch[k] >= size[k] {
+            f32::INFINITY
+        } else {
+            (pos[k] + patch[k]) as f32 / n + 1.0 / n
+        };
+        (lo, hi)
+    };
+    let ((x0, x1), (y0, y1)) = (span(0), span(1));
+    Rect::from_min_max(egui::pos2(x0, y0), egui::pos2(x1, y1))
 }
 
 #[cfg(test)]
@@ -171,24 +200,21 @@ mod tests {
     #[test]
     fn texture_updates_become_the_texels_they_change() {
         let font = TextureId::Managed(0);
-        let mut sizes = HashMap::new();
+        let mut known = HashMap::new();
         let mut set = |d: ImageDelta| {
             let mut t = TexturesDelta::default();
             t.set.insert(font, vec![d].into());
-            let c = texel_changes(&t, &mut sizes);
+            let c = texel_changes(&t, &mut known);
             t.clear();
-            c
+            c[0].uv
         };
+        let linear = TextureOptions::LINEAR;
         // a patch before the texture's size is known changes everywhere
-        let unknown = set(delta([4, 4], Some([8, 0]), TextureOptions::LINEAR));
-        assert_eq!(unknown[0].uv, Rect::EVERYTHING);
+        assert_eq!(set(delta([4, 4], Some([8, 8]), linear)), Rect::EVERYTHING);
         // set whole (1024 × 512): everywhere, and the size is kept
-        assert_eq!(
-            set(delta([1024, 512], None, TextureOptions::LINEAR))[0].uv,
-            Rect::EVERYTHING
-        );
-        // a 16 × 8 patch at (256, 128): [0.25, 0.2656] × [0.25, 0.2656], grown by a texel
-        let patch = set(delta([16, 8], Some([256, 128]), TextureOptions::LINEAR))[0].uv;
+        assert_eq!(set(delta([1024, 512], None, linear)), Rect::EVERYTHING);
+        // a 16 × 8 patch at (256, 128): texels 255…272 × 127…136 with the filter's reach
+        let patch = set(delta([16, 8], Some([256, 128]), linear));
         let expected = Rect::from_min_max(
             egui::pos2(255.0 / 1024.0, 127.0 / 512.0),
             egui::pos2(273.0 / 1024.0, 137.0 / 512.0),
@@ -198,13 +224,28 @@ mod tests {
                 && (patch.max - expected.max).length() < 1e-6,
             "{patch:?}"
         );
+        // a patch on the left and bottom edges reaches every coordinate beyond them
+        let edge = set(delta([16, 8], Some([0, 504]), linear));
+        assert_eq!((edge.min.x, edge.max.y), (f32::NEG_INFINITY, f32::INFINITY));
+        assert!(
+            (edge.max.x - 17.0 / 1024.0).abs() < 1e-6 && (edge.min.y - 503.0 / 512.0).abs() < 1e-6
+        );
         // a texture that repeats: its patch recurs, so it changes everywhere
         let wrapping = TextureOptions {
             wrap_mode: TextureWrapMode::Repeat,
-            ..TextureOptions::LINEAR
+            ..linear
         };
         assert_eq!(
-            set(delta([16, 8], Some([256, 128]), wrapping))[0].uv,
+            set(delta([16, 8], Some([256, 128]), wrapping)),
+            Rect::EVERYTHING
+        );
+        // options changed by a patch (the sampler is remade): everywhere, once
+        assert_eq!(
+            set(delta([16, 8], Some([256, 128]), TextureOptions::NEAREST)),
+            Rect::EVERYTHING
+        );
+        assert_ne!(
+            set(delta([16, 8], Some([256, 128]), TextureOptions::NEAREST)),
             Rect::EVERYTHING
         );
     }
@@ -212,6 +253,7 @@ mod tests {
     #[test]
     fn frames_that_cannot_be_drawn_in_part_are_drawn_whole() {
         use crate::render::reference::{plot, tessellate};
+        use egui::epaint::ClippedPrimitive;
         let prims = || {
             tessellate(
                 plot(
@@ -225,7 +267,7 @@ mod tests {
         };
         let size = [320, 240];
         let none = TexturesDelta::default();
-        let mut planner = Planner::new(true);
+        let mut planner = Planner::new(u64::MAX);
         let first = planner.plan(prims(), &none, Color32::GRAY, size);
         assert!(!first.over_last && first.lifted == 1);
         planner.drawn(first);
@@ -250,8 +292,34 @@ mod tests {
         }
         let malformed = planner.plan(bad, &none, Color32::LIGHT_GRAY, size);
         assert!(!malformed.over_last && malformed.lifted == 0);
-        // copies that would not fit one buffer: neither shortcut, ever
-        let mut small = Planner::new(false);
+        // a paint callback: whole, and nothing lifted
+        let mut with_callback = prims();
+        with_callback.push(ClippedPrimitive {
+            clip_rect: Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(10.0, 10.0)),
+            primitive: Primitive::Callback(egui::epaint::PaintCallback {
+                rect: Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(10.0, 10.0)),
+                callback: std::sync::Arc::new(()),
+            }),
+        });
+        let callback = planner.plan(with_callback, &none, Color32::LIGHT_GRAY, size);
+        assert!(!callback.over_last && callback.lifted == 0);
+        // more than half the frame changed: whole
+        let mut fresh = Planner::new(u64::MAX);
+        let small_plot = fresh.plan(prims(), &none, Color32::GRAY, size);
+        fresh.drawn(small_plot);
+        let big = tessellate(
+            plot(
+                Rect::from_min_max(egui::pos2(2.0, 2.0), egui::pos2(318.0, 238.0)),
+                2,
+                true,
+            ),
+            1.0,
+            true,
+        );
+        let changed = fresh.plan(big, &none, Color32::GRAY, size);
+        assert!(!changed.over_last && changed.drawn_share == 1.0 && changed.lifted == 1);
+        // a buffer too small for a frame's clears: neither shortcut, ever
+        let mut small = Planner::new(1000);
         let p = small.plan(prims(), &none, Color32::GRAY, size);
         assert!(!p.over_last && p.lifted == 0);
         small.drawn(p);

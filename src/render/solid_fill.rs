@@ -13,7 +13,7 @@
 //! and before any drawing, so it is taken only when nothing painted earlier (in egui's
 //! order) can reach it.
 
-use super::pixels::{Block, cross, scissor, sub_mesh};
+use super::pixels::{Block, Staging, cross, scissor, sub_mesh};
 use egui::epaint::{ClippedPrimitive, Color32, Mesh, Primitive, Rect, TextureId, WHITE_UV};
 
 /// Areas with fewer copied pixels than this are left to the rasteriser.
@@ -92,40 +92,63 @@ impl PixelBox {
 
 /// Takes the blocks out of `primitives` (see the module's note) and returns the new
 /// primitives with the blocks, in painting order, to be written after the clear and
-/// before the drawing. `ppp` is pixels per point and `size` the frame in pixels.
+/// before the drawing. `ppp` is pixels per point and `size` the frame in pixels. Blocks
+/// are taken while their staging regions (`Staging`) fit in `budget` bytes.
 pub fn lift_solid_rects(
     primitives: Vec<ClippedPrimitive>,
     ppp: f32,
     size: [u32; 2],
     min_pixels: u64,
+    budget: u64,
 ) -> (Vec<ClippedPrimitive>, Vec<SolidRect>) {
     let mut out = Vec::with_capacity(primitives.len());
-    let mut blocks = Vec::new();
-    // boxes of everything the rasteriser will draw, so far in painting order
-    let mut painted: Vec<PixelBox> = Vec::new();
+    let mut state = State {
+        painted: Vec::new(),
+        blocks: Vec::new(),
+        staging: Staging::default(),
+        min_pixels,
+        budget,
+    };
     for prim in primitives {
         let clip = prim.clip_rect;
         match prim.primitive {
             Primitive::Callback(_) => {
-                painted.push(PixelBox::everything());
+                state.painted.push(PixelBox::everything());
                 out.push(prim);
             }
             Primitive::Mesh(mesh) => {
                 let scissor = scissor(clip, ppp, size);
-                lift_from_mesh(
-                    mesh,
-                    clip,
-                    ppp,
-                    scissor,
-                    min_pixels,
-                    &mut painted,
-                    &mut out,
-                    &mut blocks,
-                );
+                lift_from_mesh(mesh, clip, ppp, scissor, &mut state, &mut out);
             }
         }
     }
-    (out, blocks)
+    (out, state.blocks)
+}
+
+/// What the lifting has found so far, and its limits.
+struct State {
+    /// Boxes of everything the rasteriser will draw, so far in painting order.
+    painted: Vec<PixelBox>,
+    blocks: Vec<SolidRect>,
+    staging: Staging,
+    min_pixels: u64,
+    budget: u64,
+}
+
+impl State {
+    /// Whether `block` can be copied: large enough, reached by nothing painted before,
+    /// and its colour's staging region within the budget.
+    fn takes(&self, block: &Block, rgba: [u8; 4]) -> bool {
+        let mut staging = self.staging.clone();
+        staging.add(
+            rgba,
+            (block.x1 - block.x0) as u32,
+            (block.y1 - block.y0) as u32,
+        );
+        block.pixels() >= self.min_pixels
+            && staging.bytes() <= self.budget
+            && !self.painted.iter().any(|b| b.reaches(block))
+    }
 }
 
 /// A run of triangles `start..end` of a mesh forming a convex fan, with its polygon in
@@ -136,16 +159,13 @@ struct Fan {
     color: Color32,
 }
 
-#[allow(clippy::too_many_arguments)]
 fn lift_from_mesh(
     mesh: Mesh,
     clip: Rect,
     ppp: f32,
     scissor: Block,
-    min_pixels: u64,
-    painted: &mut Vec<PixelBox>,
+    state: &mut State,
     out: &mut Vec<ClippedPrimitive>,
-    blocks: &mut Vec<SolidRect>,
 ) {
     let n = mesh.indices.len() / 3;
     let pixel = |i: u32| {
@@ -170,11 +190,12 @@ fn lift_from_mesh(
             .flatten()
             .and_then(|fan| {
                 let block = inner_block(&fan.polygon, scissor)?;
-                (block.pixels() >= min_pixels && !painted.iter().any(|b| b.reaches(&block)))
+                state
+                    .takes(&block, fan.color.to_array())
                     .then_some((fan, block))
             });
         let Some((fan, block)) = lifted else {
-            painted.push(tri_box(k));
+            state.painted.push(tri_box(k));
             k += 1;
             continue;
         };
@@ -184,8 +205,10 @@ fn lift_from_mesh(
         for region in around(scissor, block) {
             pieces.push((k..fan.end, region.clip(ppp)));
         }
-        painted.extend((k..fan.end).map(tri_box));
-        blocks.push(SolidRect::new(&block, fan.color.to_array()));
+        state.painted.extend((k..fan.end).map(tri_box));
+        let rect = SolidRect::new(&block, fan.color.to_array());
+        state.staging.add(rect.rgba, rect.width, rect.height);
+        state.blocks.push(rect);
         k = fan.end;
         segment = k;
     }

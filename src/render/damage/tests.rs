@@ -56,7 +56,7 @@ fn redraw(
     let areas = TileHashes::of(&next, 1.0, size, &[])
         .changed_since(&TileHashes::of(before, 1.0, size, &[]), size);
     let (prims, fills) = if lift {
-        lift_solid_rects(next, 1.0, size, MIN_PIXELS)
+        lift_solid_rects(next, 1.0, size, MIN_PIXELS, u64::MAX)
     } else {
         (next, Vec::new())
     };

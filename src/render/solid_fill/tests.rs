@@ -13,7 +13,7 @@ fn check(shapes: Vec<ClippedShape>, ppp: f32) -> Vec<SolidRect> {
 fn check_with(shapes: Vec<ClippedShape>, ppp: f32, feathering: bool) -> Vec<SolidRect> {
     let prims = tessellate(shapes, ppp, feathering);
     let before = paint(&prims, &[], ppp);
-    let (lifted, blocks) = lift_solid_rects(prims, ppp, [W, H], MIN_PIXELS);
+    let (lifted, blocks) = lift_solid_rects(prims, ppp, [W, H], MIN_PIXELS, u64::MAX);
     let after = paint(&lifted, &blocks, ppp);
     if let Some(i) = (0..before.len()).find(|&i| before[i] != after[i]) {
         panic!(
@@ -125,7 +125,7 @@ fn translucent_small_and_textured_fills_stay_with_the_rasteriser() {
                     .for_each(|v| v.uv = Pos2::new(0.5, 0.5)),
             }
         }
-        let (_, blocks) = lift_solid_rects(prims, 1.0, [W, H], MIN_PIXELS);
+        let (_, blocks) = lift_solid_rects(prims, 1.0, [W, H], MIN_PIXELS, u64::MAX);
         assert!(blocks.is_empty(), "change {change}");
     }
 }
