@@ -213,8 +213,8 @@ fn frames_drawn_only_where_they_changed_equal_frames_drawn_whole() {
     // 0.064–0.074)
     let later = [1, 2, 3, 5, 6].map(|i| shares[i]);
     assert!(later.iter().all(|&s| s > 0.0 && s < 0.2), "{shares:?}");
-    // and the partly drawn frames still copy solid blocks into their changed areas
-    // (measured: 3 a frame)
+    // and the partly drawn frames still copy pieces of solid blocks into their changed
+    // areas (measured: 6–7 pieces a frame; 3 blocks in the whole frames 0 and 4)
     assert!([1, 2, 3, 5, 6].iter().all(|&i| fills[i] > 0), "{fills:?}");
 }
 

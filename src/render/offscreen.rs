@@ -149,7 +149,8 @@ impl Offscreen {
         self.planner.solid_fills = on;
     }
 
-    /// How many solid-fill blocks the last frame copied instead of rasterising.
+    /// How many solid-fill blocks the last frame copied instead of rasterising (in a
+    /// frame drawn over the one before, the pieces of them inside its changed areas).
     pub fn solid_fills(&self) -> usize {
         self.lifted
     }

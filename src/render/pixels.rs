@@ -220,6 +220,7 @@ mod tests {
         s.add([255; 4], 10, 300); // a row of 40 bytes, padded to 256
         s.add([1, 2, 3, 255], 100, 20); // 400 bytes, padded to 512
         s.add([255; 4], 70, 5); // 280 bytes: the white region widens to 512 a row
+        s.add([255; 4], 20, 1); // narrower and shorter: the region keeps its size
         assert_eq!(s.bytes(), 512 * 300 + 512 * 20);
         assert_eq!(s.region([255; 4]), Some((0, 512)));
         assert_eq!(s.region([1, 2, 3, 255]), Some((512 * 300, 512)));
@@ -232,5 +233,11 @@ mod tests {
         let second = 512 * 300;
         assert_eq!(&bytes[second..second + 4], &[1, 2, 3, 255]);
         assert_eq!(bytes[second + 400], 0, "padding");
+        // the same sizes in other colours are another layout (the buffer is rewritten)
+        let mut other = Staging::default();
+        other.add([0, 0, 0, 255], 70, 300);
+        other.add([1, 2, 3, 255], 100, 20);
+        assert_eq!(other.bytes(), s.bytes());
+        assert_ne!(other, s);
     }
 }

@@ -23,7 +23,8 @@ pub struct Plan {
     pub fills: Vec<SolidRect>,
     /// Whether the drawing goes over the last frame (only the changed areas).
     pub over_last: bool,
-    /// Solid-fill blocks taken out of the rasteriser's work.
+    /// Solid-fill blocks taken out of the rasteriser's work (in a frame drawn over the
+    /// last, the pieces of them copied into its changed areas).
     pub lifted: usize,
     /// Share of the frame's pixels drawn.
     pub drawn_share: f64,
@@ -96,26 +97,29 @@ impl Planner {
         } else {
             (primitives, Vec::new())
         };
-        let lifted = blocks.len();
         match areas {
             None => Plan {
                 primitives,
+                lifted: blocks.len(),
                 fills: blocks,
                 over_last: false,
-                lifted,
                 drawn_share: 1.0,
                 tiles,
                 clear,
             },
-            Some(areas) => Plan {
-                primitives: restrict(&primitives, 1.0, size, &areas),
-                fills: area_fills(&areas, &blocks, [clear.r(), clear.g(), clear.b(), 255]),
-                over_last: true,
-                lifted,
-                drawn_share: areas.iter().map(Block::pixels).sum::<u64>() as f64 / frame,
-                tiles,
-                clear,
-            },
+            Some(areas) => {
+                let fills = area_fills(&areas, &blocks, [clear.r(), clear.g(), clear.b(), 255]);
+                Plan {
+                    primitives: restrict(&primitives, 1.0, size, &areas),
+                    // the pieces of blocks copied into the areas (after one clear each)
+                    lifted: fills.len() - areas.len(),
+                    fills,
+                    over_last: true,
+                    drawn_share: areas.iter().map(Block::pixels).sum::<u64>() as f64 / frame,
+                    tiles,
+                    clear,
+                }
+            }
         }
     }
 
@@ -324,5 +328,57 @@ mod tests {
         assert!(!p.over_last && p.lifted == 0);
         small.drawn(p);
         assert!(!small.plan(prims(), &none, Color32::GRAY, size).over_last);
+    }
+
+    #[test]
+    fn blocks_share_the_buffer_with_the_clears_and_are_copied_into_changed_areas() {
+        use crate::render::reference::{plot, screen, tessellate};
+        use egui::epaint::{ClippedShape, RectShape};
+        let background = Rect::from_min_max(egui::pos2(10.0, 10.0), egui::pos2(200.0, 150.0));
+        let shapes = |marker: bool| {
+            let mut s = plot(background, 2, true);
+            if marker {
+                let r = Rect::from_min_max(egui::pos2(60.0, 40.0), egui::pos2(66.0, 46.0));
+                s.push(ClippedShape::new(
+                    screen(),
+                    RectShape::filled(r, 0, Color32::RED),
+                ));
+            }
+            tessellate(s, 1.0, true)
+        };
+        let size = [320, 240];
+        let none = TexturesDelta::default();
+        let clears = u64::from(padded_row(320)) * 240;
+        let mut whole = Planner::new(u64::MAX);
+        let block = whole.plan(shapes(false), &none, Color32::GRAY, size).fills[0];
+        let region = u64::from(padded_row(block.width)) * u64::from(block.height);
+        // room for the clears and the block's region; one byte less (measured: a block
+        // one row shorter, from fewer of the fan's triangles); the clears alone
+        for (room, lifted) in [(clears + region, 1), (clears + region - 1, 1), (clears, 0)] {
+            let mut planner = Planner::new(room);
+            let first = planner.plan(shapes(false), &none, Color32::GRAY, size);
+            assert_eq!(first.lifted, lifted, "room {room}: {:?}", first.fills);
+            let staged: u64 = first
+                .fills
+                .iter()
+                .map(|f| u64::from(padded_row(f.width)) * u64::from(f.height))
+                .sum();
+            assert!(clears + staged <= room, "room {room}: {:?}", first.fills);
+            let full = first.fills.first() == Some(&block);
+            assert_eq!(full, room == clears + region, "room {room}");
+            let lifted_block = first.fills.first().copied();
+            planner.drawn(first);
+            // the marker changes a few tiles inside the plot: drawn over the last frame,
+            // the block's piece under them copied (when there was room for it)
+            let next = planner.plan(shapes(true), &none, Color32::GRAY, size);
+            assert!(next.over_last && next.drawn_share < 0.1, "room {room}");
+            assert_eq!(next.lifted, lifted, "room {room}");
+            if let Some(b) = lifted_block {
+                let piece = next.fills.last().unwrap();
+                assert_eq!(piece.rgba, [255; 4]);
+                assert!(piece.block().meet(&b.block()) == piece.block());
+                assert!(piece.block().pixels() > 0 && piece.width < b.width);
+            }
+        }
     }
 }

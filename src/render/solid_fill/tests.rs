@@ -2,6 +2,7 @@
 //! (`render::reference`), on shapes tessellated by egui's own tessellator.
 
 use super::*;
+use crate::render::pixels::padded_row;
 use crate::render::reference::{H, W, paint, plot, screen, tessellate};
 use egui::epaint::{ClippedShape, CornerRadius, Pos2, RectShape, Shape};
 
@@ -11,9 +12,19 @@ fn check(shapes: Vec<ClippedShape>, ppp: f32) -> Vec<SolidRect> {
 }
 
 fn check_with(shapes: Vec<ClippedShape>, ppp: f32, feathering: bool) -> Vec<SolidRect> {
+    check_within(shapes, ppp, feathering, u64::MAX)
+}
+
+/// `check_with` with a staging budget of `budget` bytes.
+fn check_within(
+    shapes: Vec<ClippedShape>,
+    ppp: f32,
+    feathering: bool,
+    budget: u64,
+) -> Vec<SolidRect> {
     let prims = tessellate(shapes, ppp, feathering);
     let before = paint(&prims, &[], ppp);
-    let (lifted, blocks) = lift_solid_rects(prims, ppp, [W, H], MIN_PIXELS, u64::MAX);
+    let (lifted, blocks) = lift_solid_rects(prims, ppp, [W, H], MIN_PIXELS, budget);
     let after = paint(&lifted, &blocks, ppp);
     if let Some(i) = (0..before.len()).find(|&i| before[i] != after[i]) {
         panic!(
@@ -128,6 +139,41 @@ fn translucent_small_and_textured_fills_stay_with_the_rasteriser() {
         let (_, blocks) = lift_solid_rects(prims, 1.0, [W, H], MIN_PIXELS, u64::MAX);
         assert!(blocks.is_empty(), "change {change}");
     }
+}
+
+#[test]
+fn blocks_are_lifted_while_their_colour_regions_fit_the_budget() {
+    let rect = |x: f32, y: f32, w: f32, h: f32, c: Color32| {
+        let r = Rect::from_min_size(Pos2::new(x, y), egui::vec2(w, h));
+        ClippedShape::new(screen(), RectShape::filled(r, CornerRadius::ZERO, c))
+    };
+    let blue = Color32::from_rgb(30, 60, 90);
+    let pair = |second: Color32| {
+        vec![
+            rect(10.0, 10.0, 150.0, 100.0, Color32::WHITE),
+            rect(10.0, 130.0, 120.0, 90.0, second),
+        ]
+    };
+    let all = check_within(pair(blue), 1.0, true, u64::MAX);
+    assert_eq!(all.len(), 2);
+    let region = |b: &SolidRect| u64::from(padded_row(b.width)) * u64::from(b.height);
+    let (first, second) = (region(&all[0]), region(&all[1]));
+    // two colours: a region each, counted together
+    assert_eq!(check_within(pair(blue), 1.0, true, first + second), all);
+    assert_eq!(
+        check_within(pair(blue), 1.0, true, first + second - 1),
+        all[..1]
+    );
+    // one colour: the smaller block shares the larger one's region
+    let white = check_within(pair(Color32::WHITE), 1.0, true, first);
+    assert_eq!(white.len(), 2, "{white:?}");
+    // too little for the first block: only the second, in a region of its own size
+    let last = check_within(pair(Color32::WHITE), 1.0, true, first - 1);
+    assert_eq!(last.len(), 1);
+    assert_eq!(
+        (last[0].width, last[0].height),
+        (all[1].width, all[1].height)
+    );
 }
 
 #[test]
