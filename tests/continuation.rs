@@ -99,6 +99,74 @@ fn hysteresis_loop_jumps_at_different_gains_each_way() {
     assert!((start.kappa0 - stop.kappa0).abs() < 1e-8 && (start.tip_y - stop.tip_y).abs() < 1e-8);
 }
 
+/// The folds of the hysteresis loop (pseudo-arclength, `arclength_goes_around…` below).
+const DOWN_FOLD: f64 = -3.45267358;
+const UP_FOLD: f64 = -2.37414010;
+
+/// Coarse natural steps must not step over a fold onto another branch: with 11 to 51
+/// points from A = 0 to −4 (steps of 0.4 to 0.08, across which κ0 changes by up to 5),
+/// the way down snaps once, in the step that holds the lower fold, and the way back stays
+/// on the coil until the step that holds the upper one; every point is the state a fine
+/// sweep (401 points, whose jumps `hysteresis_loop_jumps_at_different_gains_each_way`
+/// checks) has at the same A on the same leg, and none is unstable. (Seen failing before
+/// the step-change bound: at 21 points the way down went from the sagging state at −3.4
+/// to the coil at −3.6 with no jump, and the way back stepped from the coil onto the
+/// unstable middle branch.)
+#[test]
+fn coarse_steps_do_not_step_over_the_folds() {
+    let legs = |solver: &mut Solver, count: usize| {
+        let down = grid(0.0, -4.0, count);
+        let b = sweep(solver, &HYSTERESIS, SweepParam::A, &down, None);
+        let end = b.solutions.last().unwrap().clone().unwrap();
+        let up: Vec<f64> = down.iter().rev().copied().collect();
+        let back = sweep(solver, &HYSTERESIS, SweepParam::A, &up, Some(end));
+        (b, back)
+    };
+    let (fine_down, fine_up) = legs(&mut Solver::new(Resolution::Auto), 401);
+    let same_as = |fine: &Branch, p: &BranchPoint, case: &str| {
+        let q = fine
+            .points
+            .iter()
+            .find(|q| (q.value - p.value).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("{case}: no fine point at A = {}", p.value));
+        assert!(
+            (q.kappa0 - p.kappa0).abs() < 1e-6 && (q.tip_y - p.tip_y).abs() < 1e-6,
+            "{case}: A = {}: κ0 {} where the fine sweep has {}",
+            p.value,
+            p.kappa0,
+            q.kappa0
+        );
+    };
+    for count in [11, 21, 26, 51] {
+        for resolution in [Resolution::Auto, Resolution::Fixed(48)] {
+            let (down, up) = legs(&mut Solver::new(resolution), count);
+            for (b, fine, fold, name) in [
+                (&down, &fine_down, DOWN_FOLD, "down"),
+                (&up, &fine_up, UP_FOLD, "back"),
+            ] {
+                let case = format!("{count} points, {resolution:?}, {name}");
+                let jumps: Vec<&Event> = b.events_of(EventKind::Jump).collect();
+                assert_eq!(jumps.len(), 1, "{case}: {:?}", b.events);
+                let at = jumps[0].index;
+                let (before, after) = (b.points[at - 1].value, b.points[at].value);
+                assert!(
+                    (before - fold) * (after - fold) < 0.0,
+                    "{case}: jump between {before} and {after}"
+                );
+                assert!(
+                    b.events_of(EventKind::Branch).next().is_none(),
+                    "{case}: {:?}",
+                    b.events
+                );
+                for p in &b.points {
+                    assert_eq!(p.stability.unwrap().unstable, 0, "{case}: A = {}", p.value);
+                    same_as(fine, p, &case);
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn arclength_goes_around_the_s_curve_and_locates_its_folds() {
     let mut solver = Solver::new(Resolution::Fixed(64));
@@ -456,4 +524,45 @@ fn phase_grid_is_deterministic_and_finds_the_negative_gain_transitions() {
             .iter()
             .all(|l| l.transitions.is_empty() && l.failed == 0)
     );
+}
+
+/// Along the gain axis the events are reported on that axis (A/W), not in A: the
+/// hysteresis line at G = 20, W = 0.3 snaps in the step holding A/W = −3.45267/0.3 =
+/// −11.509, with 21 points as with 81 (the coarse line used to step over the fold and
+/// report no transition). Seen failing with the event left in A (at = −3.45).
+#[test]
+fn phase_lines_along_the_gain_report_events_on_the_gain_axis() {
+    for count in [21, 81] {
+        let spec = PhaseSpec {
+            kind: PhaseKind::Mixed,
+            g: Range::parse("G", "20").unwrap(),
+            w: Range::parse("W", "0.3").unwrap(),
+            gain: Range::parse("AoverW", &format!("0:{}:{count}", -4.0 / 0.3)).unwrap(),
+            along: Along::Gain,
+            bc: TipBc::Paper,
+            resolution: Resolution::Fixed(48),
+            convention: elastica::Convention::Stated,
+        };
+        let lines = spec.run(&|| {}).unwrap();
+        assert_eq!(lines.len(), 1);
+        let jumps: Vec<&Transition> = lines[0]
+            .transitions
+            .iter()
+            .filter(|t| t.kind == EventKind::Jump)
+            .collect();
+        assert_eq!(jumps.len(), 1, "{count} points: {:?}", lines[0].transitions);
+        let fold = DOWN_FOLD / 0.3;
+        let step = 4.0 / 0.3 / (count - 1) as f64;
+        assert!(
+            (jumps[0].at - fold).abs() <= step,
+            "{count} points: jump at A/W = {}, the fold at {fold}",
+            jumps[0].at
+        );
+        // the CSV carries the axis value in the axis' column
+        let (csv, _) = phase_csv(&spec, &lines);
+        let row = csv.lines().find(|l| l.contains(",jump,")).unwrap();
+        let at: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+        assert!((at - jumps[0].at).abs() < 1e-9, "{row}");
+        assert!(csv.starts_with("G,W,kind,AoverW,"), "{csv}");
+    }
 }

@@ -1,6 +1,6 @@
 //! Natural-parameter continuation: step the parameter through given values, each solve
 //! warm-started from a cubic (or quadratic), secant or tangent prediction, halving the
-//! step when Newton fails, and when the branch ends following the rod's own dynamics to
+//! step when Newton fails or the shape would change by more than 2 %, and when the branch ends following the rod's own dynamics to
 //! where it goes: a stable state (a jump), or a runaway / oscillation recorded as such.
 //! Under automatic resolution every accepted point passes the resolution test, N moving
 //! up or down.
@@ -22,7 +22,8 @@ pub struct SweepOptions {
     /// Keep every converged solution in `Branch::solutions` (for drawing).
     pub keep_solutions: bool,
     pub cancel: Option<CancelToken>,
-    /// Step halvings before a target is declared unreachable on the current branch.
+    /// Halvings of a step: the shortest step tried is the step over 2^max_halvings, and a
+    /// target that steps this short do not reach is unreachable on the current branch.
     pub max_halvings: u32,
     /// What natural continuation does after the rod ran away from an ended branch.
     pub after_loss: AfterLoss,
@@ -326,7 +327,8 @@ fn advance(
     let mut before: Option<(f64, Solution)> = prev.cloned();
     let mut older: Vec<(f64, Vec<f64>)> = older.to_vec();
     let mut h = target - cur_v;
-    let mut halvings = 0;
+    // the shortest step tried before the branch is declared to end
+    let shortest = h.abs() * 0.5f64.powi(opts.max_halvings as i32);
     loop {
         if cancelled(opts) {
             return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
@@ -346,6 +348,7 @@ fn advance(
                 // failed step, so the step shrinks until the prediction is trusted or the
                 // branch is shown to end.
                 let suspicious = left_branch(&here, &guess, &sol)
+                    || changed_much(&here, &sol)
                     || (fast(&here, before.as_ref(), cur_v, t, &sol)
                         && !returns_to(solver, base, param, cur_v, &here, &sol));
                 if suspicious {
@@ -374,14 +377,15 @@ fn advance(
                         older,
                     ));
                 }
-                h = target - cur_v;
+                // after a shortened step, twice as far (at most to the target)
+                let left = target - cur_v;
+                h = left.signum() * (2.0 * h.abs()).min(left.abs());
             }
             Err(_) => {
-                halvings += 1;
-                if halvings > opts.max_halvings {
+                h *= 0.5;
+                if h.abs() < shortest {
                     break;
                 }
-                h *= 0.5;
             }
         }
     }
@@ -421,7 +425,14 @@ fn advance(
             if let Some(c) = contact_time {
                 note.push_str(&format!(", passing through itself at t = {c:.3} τ"));
             }
-            if returns_to(solver, base, param, cur_v, &here, &solution) {
+            if continues_to(
+                solver,
+                base,
+                param,
+                (target, &solution),
+                (cur_v, &here),
+                opts,
+            ) {
                 // It came back to the same branch: no jump after all (a slow stretch).
                 Ok(Step::On(solution, Box::new((cur_v, here)), Vec::new()))
             } else {
@@ -432,9 +443,25 @@ fn advance(
     }
 }
 
-/// The step from `here` (at `cur_v`) to `sol` (at `t`) changed the shape by more than 2 %,
-/// or more than 1.2 times faster than the step before it (or is the first step): worth
-/// checking that it did not jump over a fold.
+/// The most a natural step may change the shape, relative to 1 + its size (weighted
+/// norms of θ). A longer step is refused and taken in shorter ones: a step across a fold
+/// lands on another branch, and Newton's basin from there can hold the state the step
+/// started from, so stepping back (`returns_to`) does not tell the two apart — at 21
+/// points from A = 0 to −4 on the hysteresis loop both the step back and the prediction
+/// passed a step from the sagging state at −3.4 onto the coil at −3.6. Other branches
+/// lie farther than this except near a cusp, so the fold is met by steps that stay on the
+/// branch until the branch ends (and the rod's dynamics say where it goes).
+const MAX_STEP_CHANGE: f64 = 0.02;
+
+/// The step from `here` to `sol` changed the shape by more than `MAX_STEP_CHANGE`.
+fn changed_much(here: &Solution, sol: &Solution) -> bool {
+    let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
+    weighted_norm(here, &sol.theta, &here.theta) > MAX_STEP_CHANGE * (1.0 + size)
+}
+
+/// The step from `here` (at `cur_v`) to `sol` (at `t`) changed the shape more than 1.2
+/// times faster than the step before it (or is the first step): worth checking that it
+/// did not jump over a fold.
 fn fast(
     here: &Solution,
     before: Option<&(f64, Solution)>,
@@ -442,10 +469,6 @@ fn fast(
     t: f64,
     sol: &Solution,
 ) -> bool {
-    let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
-    if weighted_norm(here, &sol.theta, &here.theta) > 0.02 * (1.0 + size) {
-        return true;
-    }
     let Some((bv, b)) = before.filter(|(bv, b)| b.n == here.n && *bv != cur_v) else {
         return true;
     };
@@ -474,6 +497,68 @@ fn returns_to(
         Ok(back) => weighted_norm(here, &back.theta, &here.theta) <= 1e-6 * (1.0 + size),
         Err(_) => false,
     }
+}
+
+/// Whether the state `from` at `v_from` lies on the branch of `to` at `v_to`: natural
+/// steps from one to the other (plain Newton from the last shape, each step changing it by
+/// at most `MAX_STEP_CHANGE`, halved down to `opts.max_halvings` times) reach `to`. One
+/// Newton solve at `v_to` from `from` is not enough after a snap: from the coil at A = −3.52
+/// it converges to the sagging state at −3.44 that the rod left.
+fn continues_to(
+    solver: &mut Solver,
+    base: &Params,
+    param: SweepParam,
+    (v_from, from): (f64, &Solution),
+    (v_to, to): (f64, &Solution),
+    opts: &SweepOptions,
+) -> bool {
+    let chord = std::mem::replace(&mut solver.newton.chord, false);
+    let mut cur = from.clone();
+    let mut v = v_from;
+    let mut h = v_to - v_from;
+    let shortest = h.abs() * 0.5f64.powi(opts.max_halvings as i32);
+    let reached = loop {
+        if cancelled(opts) {
+            break false;
+        }
+        let t = if (v_to - v).abs() <= h.abs() {
+            v_to
+        } else {
+            v + h
+        };
+        match solver.solve_from_theta(cur.n, &param.set(base, t), cur.theta.clone()) {
+            Ok(next) if !changed_much(&cur, &next) => {
+                cur = next;
+                v = t;
+                if t == v_to {
+                    break true;
+                }
+                let left = v_to - v;
+                h = left.signum() * (2.0 * h.abs()).min(left.abs());
+            }
+            _ => {
+                h *= 0.5;
+                if h.abs() < shortest {
+                    break false;
+                }
+            }
+        }
+    };
+    solver.newton.chord = chord;
+    reached && same_state(&cur, to)
+}
+
+/// Two solutions are one state: θ within 1e-6 (weighted, relative to 1 + its size) on one
+/// grid, or κ0 and the tip within 1e-6 across grids.
+fn same_state(a: &Solution, b: &Solution) -> bool {
+    if a.n == b.n {
+        let size = weighted_norm(b, &b.theta, &vec![0.0; b.theta.len()]);
+        return weighted_norm(b, &a.theta, &b.theta) <= 1e-6 * (1.0 + size);
+    }
+    let scale = 1.0 + b.kappa0.abs();
+    (a.kappa0 - b.kappa0).abs() <= 1e-6 * scale
+        && (a.tip_y - b.tip_y).abs() <= 1e-6
+        && (a.tip_x - b.tip_x).abs() <= 1e-6
 }
 
 /// The converged `sol` is much farther from the prediction `guess` than the prediction is

@@ -212,13 +212,19 @@ impl PhaseSpec {
             .collect();
         let along = self.along;
         let resolution = self.resolution;
+        // along the gain axis the continuation runs in A: A per unit of the axis (W or
+        // W_s·W_a) takes its events back to the axis
+        let per_unit = |fixed: [f64; 2]| match along {
+            Along::G => 1.0,
+            Along::Gain => self.params(fixed[0], fixed[1], 1.0).a,
+        };
         Ok(lines
             .par_iter()
             .map_init(
                 || Solver::new(resolution),
                 |solver, (i, (fixed, path))| {
                     solver.forget_factorization();
-                    let r = run_line(solver, *fixed, path, along);
+                    let r = run_line(solver, *fixed, path, along, per_unit(*fixed));
                     tick();
                     (*i, r)
                 },
@@ -227,7 +233,15 @@ impl PhaseSpec {
     }
 }
 
-fn run_line(solver: &mut Solver, fixed: [f64; 2], path: &[Params], along: Along) -> LineResult {
+/// Continues one line; `per_unit` is the continued parameter's change per unit of the
+/// axis (events are reported on the axis).
+fn run_line(
+    solver: &mut Solver,
+    fixed: [f64; 2],
+    path: &[Params],
+    along: Along,
+    per_unit: f64,
+) -> LineResult {
     let (param, values): (SweepParam, Vec<f64>) = match along {
         Along::G => (SweepParam::G, path.iter().map(|p| p.g).collect()),
         Along::Gain => (SweepParam::A, path.iter().map(|p| p.a).collect()),
@@ -250,7 +264,7 @@ fn run_line(solver: &mut Solver, fixed: [f64; 2], path: &[Params], along: Along)
             fixed,
             points: branch.points.len(),
             failed: branch.failed_count(),
-            transitions: transitions(&branch),
+            transitions: transitions(&branch, per_unit),
             error: None,
         },
         Err(e) => LineResult {
@@ -263,8 +277,9 @@ fn run_line(solver: &mut Solver, fixed: [f64; 2], path: &[Params], along: Along)
     }
 }
 
-/// Each event with the converged points just before and at it.
-fn transitions(branch: &Branch) -> Vec<Transition> {
+/// Each event with the converged points just before and at it, its value divided by
+/// `per_unit`.
+fn transitions(branch: &Branch, per_unit: f64) -> Vec<Transition> {
     branch
         .events
         .iter()
@@ -274,7 +289,7 @@ fn transitions(branch: &Branch) -> Vec<Transition> {
             let after = &branch.points[e.index];
             Transition {
                 kind: e.kind,
-                at: e.value,
+                at: e.value / per_unit,
                 kappa0_before: before.map_or(f64::NAN, |p| p.kappa0),
                 tip_y_before: before.map_or(f64::NAN, |p| p.tip_y),
                 kappa0_after: after.kappa0,
