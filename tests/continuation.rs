@@ -108,7 +108,8 @@ const UP_FOLD: f64 = -2.37414010;
 /// the way down snaps once, in the step that holds the lower fold, and the way back stays
 /// on the coil until the step that holds the upper one; every point is the state a fine
 /// sweep (401 points, whose jumps `hysteresis_loop_jumps_at_different_gains_each_way`
-/// checks) has at the same A on the same leg, and none is unstable. (Seen failing before
+/// checks) has at the same A on the same leg, and none is unstable; the jump is placed at
+/// the fold, where the branch ended. (Seen failing before
 /// the step-change bound: at 21 points the way down went from the sagging state at −3.4
 /// to the coil at −3.6 with no jump, and the way back stepped from the coil onto the
 /// unstable middle branch.)
@@ -153,6 +154,15 @@ fn coarse_steps_do_not_step_over_the_folds() {
                     (before - fold) * (after - fold) < 0.0,
                     "{case}: jump between {before} and {after}"
                 );
+                // the event sits where the branch ended: at the fold, to within twice the
+                // shortest step tried (the step over 2^10); its state is the one landed on
+                let shortest = 4.0 / (count - 1) as f64 / 1024.0;
+                assert!(
+                    (jumps[0].value - fold).abs() <= 2.0 * shortest,
+                    "{case}: the branch ended at {}, the fold is at {fold}",
+                    jumps[0].value
+                );
+                assert_eq!(jumps[0].kappa0, b.points[at].kappa0, "{case}");
                 assert!(
                     b.events_of(EventKind::Branch).next().is_none(),
                     "{case}: {:?}",

@@ -159,8 +159,15 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         if branch.partial { " (partial)" } else { "" }
     );
     for e in &branch.events {
+        // a jump's state is the one landed on, at the next point's value
+        let (word, landed) = match branch.points.get(e.index) {
+            Some(p) if e.kind == EventKind::Jump => {
+                ("after", format!(", landing at {param} = {}", p.value))
+            }
+            _ => ("at", String::new()),
+        };
         say!(
-            "  {:<18} at {param} = {:.10}  (kappa0 {:.6}, tip_y {:.6}){}",
+            "  {:<18} {word} {param} = {:.10}{landed}  (kappa0 {:.6}, tip_y {:.6}){}",
             e.kind.name(),
             e.value,
             e.kappa0,
@@ -205,8 +212,9 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             && p.self_intersecting
         {
             say!(
-                "  the jump at {param} = {:.6} lands on a shape that passes through itself",
-                e.value
+                "  the jump after {param} = {:.6} lands on a shape that passes through itself (at {param} = {})",
+                e.value,
+                p.value
             );
         }
     }

@@ -222,7 +222,13 @@ impl EventKind {
 #[derive(Debug, Clone, Serialize)]
 pub struct Event {
     pub kind: EventKind,
+    /// Where: for a jump or a runaway, the last value on the branch before it (the fold,
+    /// to within the shortest step natural continuation tries); for a change of N, the
+    /// point's value; else where the method placed it (a located fold, or between the two
+    /// points around it).
     pub value: f64,
+    /// The state at `index`: for a jump the one the rod landed on, for a runaway the last
+    /// one on the branch.
     pub kappa0: f64,
     pub tip_y: f64,
     /// Index of the branch point at or just after the event.

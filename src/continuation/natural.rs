@@ -143,14 +143,10 @@ pub fn natural(
                 cur = sol;
                 cur_v = v;
             }
-            Ok(Step::Jumped(sol, _stability, note)) => {
+            Ok(Step::Jumped(sol, _stability, note, ended)) => {
                 let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
-                let mut e = event(
-                    EventKind::Jump,
-                    0.5 * (cur_v + v),
-                    &sol,
-                    branch.points.len(),
-                );
+                // where the branch ended; the state is the one the rod landed on at v
+                let mut e = event(EventKind::Jump, ended, &sol, branch.points.len());
                 e.note = note;
                 branch.events.push(e);
                 push(&mut branch, solver, opts, v, &sol, true, on_point);
@@ -170,7 +166,8 @@ pub fn natural(
                 }
                 branch.events.push(Event {
                     kind: ekind,
-                    value: 0.5 * (last_v + v),
+                    // where the branch ended, with the last state on it
+                    value: last_v,
                     kappa0: last.kappa0,
                     tip_y: last.tip_y,
                     index: branch.points.len(),
@@ -306,8 +303,9 @@ enum Step {
     /// Still on the branch; with the last point before the target and the θ's of the ones
     /// before that, the nearest first (for the prediction).
     On(Box<Solution>, Box<(f64, Solution)>, Vec<(f64, Vec<f64>)>),
-    /// The branch ended; the rod relaxed to this stable state (note: how it got there).
-    Jumped(Box<Solution>, Stability, String),
+    /// The branch ended after the value given; the rod relaxed to this stable state
+    /// (note: how it got there).
+    Jumped(Box<Solution>, Stability, String, f64),
     /// The branch ended after the value given with the last shape on it, and the rod did
     /// not settle.
     Lost(Relaxed, f64, Box<Solution>),
@@ -436,7 +434,7 @@ fn advance(
                 // It came back to the same branch: no jump after all (a slow stretch).
                 Ok(Step::On(solution, Box::new((cur_v, here)), Vec::new()))
             } else {
-                Ok(Step::Jumped(solution, stability, note))
+                Ok(Step::Jumped(solution, stability, note, cur_v))
             }
         }
         other => Ok(Step::Lost(other, cur_v, Box::new(here))),
