@@ -62,7 +62,10 @@ fn coil_at(a: f64, n: usize) -> Solution {
 
 #[test]
 fn where_nothing_touches_the_stated_model_is_unchanged() {
-    // sagging states (θ spans less than the contact bound): bit for bit
+    // sagging states (θ spans less than the contact bound): the same state to Newton's
+    // tolerance (steps below 1e-12 of max(1, ‖θ‖∞); the two ramps of `reach` need not take
+    // the same chord steps, since the contact run plain-Newtons wherever the shape might
+    // touch, so they agree to rounding of that size, not bit for bit)
     for p in [
         Params::kernel(8.0, 1.5, 0.22, 0.0),
         Params::kernel(30.0, -3.8, 0.3, 0.0),
@@ -80,7 +83,8 @@ fn where_nothing_touches_the_stated_model_is_unchanged() {
             .zip(&without.theta)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        assert!(d <= 1e-12, "{p:?}: θ differs by {d}");
+        let size = without.theta.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        assert!(d <= 4e-12 * size, "{p:?}: θ differs by {d}");
     }
     // a curled state that the cheap bound cannot rule out, but far from touching: the
     // over-the-top state of the moment tip (θ spans more than 2.5) has no penetrating pair

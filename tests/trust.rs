@@ -348,3 +348,75 @@ fn relaxing_from_an_unstable_focus_never_settles_there() {
         out.describe()
     );
 }
+
+/// The passive rod has one branch from rest, with no fold, and at large G its clamp
+/// curvature is −√(2G) + O(1): in the boundary layer at the clamp (width 1/√G, where
+/// 1 − s ≈ 1) the first integral of the balance θ'' ∝ G cos θ gives κ0²/2 = G (sin 0 −
+/// sin(−π/2)), and the layer's width brings a correction of relative order 1/√G. The O(1)
+/// remainder κ0 + √(2G) must be the same at every G (0.415–0.416 here). `reach` must find
+/// that branch and say so. A linear ramp in steps of up to half of G used to land on
+/// a rod looped past the vertical (κ0 = +242.5 at G = 3·10⁴, +444.8 at 10⁵) and call it
+/// connected to rest; with the step-change bound the ramp stays on the branch.
+#[test]
+fn reach_at_large_g_stays_on_the_hanging_branch() {
+    let mut remainders = Vec::new();
+    for g in [2e4, 3e4, 5e4, 1e5] {
+        let p = Params::kernel(g, 0.0, 0.0, 0.0).without_contact();
+        let (sol, report) = Solver::new(Resolution::Auto).reach(&p).unwrap();
+        let remainder = sol.kappa0 + (2.0 * g).sqrt();
+        assert!(
+            (0.3..0.5).contains(&remainder),
+            "G = {g}: κ0 {} is −√(2G) + {remainder}",
+            sol.kappa0
+        );
+        remainders.push(remainder);
+        assert!(sol.resolved(), "G = {g}");
+        assert!(report.left_branch.is_none(), "G = {g}: {report:?}");
+        // hanging: θ between the vertical and the clamp's horizontal, never past them
+        let (lo, hi) = sol
+            .theta
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &t| {
+                (l.min(t), h.max(t))
+            });
+        assert!(
+            lo > -std::f64::consts::FRAC_PI_2 - 1e-6 && hi <= 1e-12,
+            "G = {g}: θ in [{lo}, {hi}]"
+        );
+    }
+    let spread = remainders
+        .iter()
+        .fold(0.0f64, |m, r| m.max((r - remainders[0]).abs()));
+    assert!(spread < 5e-3, "κ0 + √(2G): {remainders:?}");
+}
+
+/// Beyond a fold `reach` cannot stay on the branch from rest: it says where that branch
+/// ended (the fold of the hysteresis loop, A = −3.45267358 by arclength) and that the state
+/// it returns lies on another branch. Before the fold the ramp stays on its branch.
+#[test]
+fn reach_beyond_a_fold_says_where_its_branch_ended() {
+    let base = hysteresis_base();
+    let mut solver = Solver::new(Resolution::Fixed(48));
+    let (before, report) = solver.reach(&Params { a: -3.0, ..base }).unwrap();
+    assert!(report.left_branch.is_none(), "{report:?}");
+    assert!(before.kappa0 < -2.0, "{}", before.kappa0);
+    for a in [-3.5, -3.7] {
+        let (sol, report) = Solver::new(Resolution::Fixed(48))
+            .reach(&Params { a, ..base })
+            .unwrap();
+        if report.direct {
+            // Newton from the straight rod landed directly (free of contact and
+            // self-crossing, no saddle): nothing was ramped
+            continue;
+        }
+        let (name, at) = report.left_branch.expect("the ramp crossed the fold");
+        assert_eq!(name, "A");
+        assert!(
+            (at + 3.45267358).abs() < 1e-6,
+            "A = {a}: branch ended at {at}"
+        );
+        assert!(sol.kappa0 > 0.0, "A = {a}: κ0 {}", sol.kappa0);
+        let stability = solver.stability_alone(&sol).unwrap();
+        assert_eq!(stability.unstable, 0, "A = {a}");
+    }
+}

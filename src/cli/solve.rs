@@ -47,17 +47,26 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let stability = (sol.n <= STABILITY_MAX_N)
         .then(|| solver.stability_alone(&sol))
         .flatten();
-    let followed = (!report.direct).then_some(
-        "reached from the straight rod by ramping G with the feedback off, then the gain: \
-         this is the equilibrium connected to rest along that path; others may exist \
-         (elastica equilibria lists them, elastica sweep follows a branch)",
-    );
+    let followed = (!report.direct).then(|| match report.left_branch {
+        None => "reached from the straight rod by ramping G with the feedback off, then the \
+                 gain: this is the equilibrium connected to rest along that path; others may \
+                 exist (elastica equilibria lists them, elastica sweep follows a branch)"
+            .to_string(),
+        Some((name, at)) => format!(
+            "ramped from the straight rod (G with the feedback off, then the gain), but the \
+             ramp's branch ended at {name} = {at:.10} (a fold: no step beyond it, down to 2^-30 \
+             of the ramp, kept Newton on the branch and the shape within {} %), and this is \
+             the equilibrium Newton found beyond it, on another branch, not one connected to \
+             rest; elastica sweep shows where the rod goes",
+            100.0 * crate::solver::MAX_STEP_CHANGE
+        ),
+    });
     if args.json {
         let value = serde_json::json!({
             "solution": summary,
             "continuation": report,
             "stability": stability,
-            "branch": followed.unwrap_or("Newton from the straight rod, every iteration reducing the residual, landing free of contact and self-crossing, with no saddle's determinant sign"),
+            "branch": followed.clone().unwrap_or_else(|| "Newton from the straight rod, every iteration reducing the residual, landing free of contact and self-crossing, with no saddle's determinant sign".to_string()),
         });
         say!("{value}");
     } else {

@@ -346,7 +346,7 @@ fn advance(
                 // failed step, so the step shrinks until the prediction is trusted or the
                 // branch is shown to end.
                 let suspicious = left_branch(&here, &guess, &sol)
-                    || changed_much(&here, &sol)
+                    || here.moved_far(&sol)
                     || (fast(&here, before.as_ref(), cur_v, t, &sol)
                         && !returns_to(solver, base, param, cur_v, &here, &sol));
                 if suspicious {
@@ -441,22 +441,6 @@ fn advance(
     }
 }
 
-/// The most a natural step may change the shape, relative to 1 + its size (weighted
-/// norms of θ). A longer step is refused and taken in shorter ones: a step across a fold
-/// lands on another branch, and Newton's basin from there can hold the state the step
-/// started from, so stepping back (`returns_to`) does not tell the two apart — at 21
-/// points from A = 0 to −4 on the hysteresis loop both the step back and the prediction
-/// passed a step from the sagging state at −3.4 onto the coil at −3.6. Other branches
-/// lie farther than this except near a cusp, so the fold is met by steps that stay on the
-/// branch until the branch ends (and the rod's dynamics say where it goes).
-const MAX_STEP_CHANGE: f64 = 0.02;
-
-/// The step from `here` to `sol` changed the shape by more than `MAX_STEP_CHANGE`.
-fn changed_much(here: &Solution, sol: &Solution) -> bool {
-    let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
-    weighted_norm(here, &sol.theta, &here.theta) > MAX_STEP_CHANGE * (1.0 + size)
-}
-
 /// The step from `here` (at `cur_v`) to `sol` (at `t`) changed the shape more than 1.2
 /// times faster than the step before it (or is the first step): worth checking that it
 /// did not jump over a fold.
@@ -525,7 +509,7 @@ fn continues_to(
             v + h
         };
         match solver.solve_from_theta(cur.n, &param.set(base, t), cur.theta.clone()) {
-            Ok(next) if !changed_much(&cur, &next) => {
+            Ok(next) if !cur.moved_far(&next) => {
                 cur = next;
                 v = t;
                 if t == v_to {

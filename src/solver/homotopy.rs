@@ -1,6 +1,6 @@
 //! Reaching a strongly nonlinear point from the straight rod, as the paper's Methods do:
 //! ramp G with the feedback off, then ramp the gain (and α) up to the target, halving the
-//! step whenever Newton fails.
+//! step whenever Newton fails or the shape moves farther than one step along a branch may.
 
 use super::error::SolveError;
 use super::solution::Solution;
@@ -18,11 +18,17 @@ pub struct HomotopyReport {
     /// Converged intermediate solves in the G ramp and in the gain ramp.
     pub g_steps: usize,
     pub gain_steps: usize,
-    /// Failed attempts (each followed by a halved step).
+    /// Failed attempts (each followed by a halved step): Newton did not converge, or
+    /// the shape moved farther than `super::MAX_STEP_CHANGE`.
     pub rejected: usize,
+    /// Where a ramp had to step farther than `super::MAX_STEP_CHANGE` even at its shortest step
+    /// (the parameter's name and its last value on the branch): its branch ended there
+    /// (a fold), and the state reached lies on another branch, not connected to rest.
+    pub left_branch: Option<(&'static str, f64)>,
 }
 
-const MIN_STEP: f64 = 1.0 / 4096.0;
+/// The shortest ramp step (a fraction of the ramp).
+const MIN_STEP: f64 = 1.0 / (1u64 << 30) as f64;
 const MAX_SOLVES: usize = 2000;
 
 impl Solver {
@@ -119,6 +125,17 @@ impl Solver {
     ) -> Result<Solution, SolveError> {
         let (mut t, mut dt) = (0.0f64, 0.25f64);
         let mut solves = 0;
+        // the branch ended (no step of the shortest length stays on it): the next
+        // converged step is taken wherever it lands, and recorded as leaving the branch
+        let mut leaving = false;
+        let ended = |t: f64| {
+            let p = at(t);
+            match (is_g, p.global) {
+                (true, _) => ("G", p.g),
+                (false, true) => ("alpha", p.alpha),
+                (false, false) => ("A", p.a),
+            }
+        };
         while t < 1.0 {
             let next = (t + dt).min(1.0);
             solves += 1;
@@ -128,7 +145,17 @@ impl Solver {
                 Some(self.solve(&at(next), Some(&current)))
             };
             match attempt {
+                // farther than a step along the branch goes: shorter steps, down to the
+                // shortest, where the branch is taken to have ended
+                Some(Ok(sol)) if !leaving && current.moved_far(&sol) && dt > MIN_STEP => {
+                    report.rejected += 1;
+                    dt *= 0.5;
+                }
                 Some(Ok(sol)) => {
+                    if (leaving || current.moved_far(&sol)) && report.left_branch.is_none() {
+                        report.left_branch = Some(ended(t));
+                    }
+                    leaving = false;
                     current = sol;
                     t = next;
                     dt = (dt * 1.5).min(0.5);
@@ -138,10 +165,16 @@ impl Solver {
                         report.gain_steps += 1
                     }
                 }
-                Some(Err(e)) if dt > MIN_STEP => {
-                    let _ = e;
+                Some(Err(_)) if dt > MIN_STEP => {
                     report.rejected += 1;
                     dt *= 0.5;
+                }
+                // Newton fails at every step off the end of the branch (a fold): step off
+                // it, as far as Newton converges, to whatever state it finds
+                Some(Err(_)) if !leaving && t > 0.0 => {
+                    report.rejected += 1;
+                    leaving = true;
+                    dt = 0.25;
                 }
                 Some(Err(e)) => {
                     return Err(SolveError::ContinuationFailed {

@@ -22,7 +22,7 @@ pub use newton::{
     CHORD_RATE, NewtonCounts, NewtonOptions, NewtonRun, NewtonWorkspace, SIGN_MARGIN, System,
 };
 pub use operator::Operator;
-pub use solution::{ContactReport, ShapePoint, Solution, Summary, end_values};
+pub use solution::{ContactReport, MAX_STEP_CHANGE, ShapePoint, Solution, Summary, end_values};
 pub use solve::{AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, CONTACT_N_TOL, Solver};
 pub use stability::{Stability, spectrum_of, stability_of};
 pub use tracking::{FULL_EVERY, StabilityTracker, TrackingCounts};

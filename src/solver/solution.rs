@@ -9,6 +9,15 @@ use crate::spectral::{Grid, lobatto_interpolate, mat_vec, tail_size};
 use serde::Serialize;
 use std::sync::{Arc, OnceLock};
 
+/// The most one continuation step (natural continuation, the homotopy ramps of `reach`)
+/// may change the shape, relative to 1 + its size (L² norms of θ). A step across a fold
+/// lands on another branch, and neither the prediction's error nor one Newton solve back
+/// tells that apart (at 21 points from A = 0 to −4 on the hysteresis loop both passed a
+/// step from the sagging state at −3.4 onto the coil at −3.6; a linear G ramp to 10⁵
+/// landed on a looped rod). Other branches lie farther than this except near a cusp, so
+/// steps that keep within it stay on their branch until it ends.
+pub const MAX_STEP_CHANGE: f64 = 0.02;
+
 /// One equilibrium on a Chebyshev grid of degree `n`.
 ///
 /// What continuation reads at every point (θ, κ0, the tip, the resolution test, the
@@ -237,6 +246,40 @@ impl Solution {
     /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
     pub fn weights(&self) -> &[f64] {
         self.grid.0.weights()
+    }
+
+    /// ‖θ − θ_other‖ in the Clenshaw–Curtis L² norm on this solution's grid (the other θ
+    /// interpolated onto its nodes when the grids differ).
+    pub fn distance_to(&self, other: &Solution) -> f64 {
+        let weighted = |other_at: &dyn Fn(usize) -> f64| {
+            self.theta
+                .iter()
+                .zip(self.weights())
+                .enumerate()
+                .map(|(j, (x, w))| w * (x - other_at(j)).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        if other.n == self.n {
+            weighted(&|j| other.theta[j])
+        } else {
+            let nodes = self.s();
+            weighted(&|j| lobatto_interpolate(other.s(), &other.theta, nodes[j]))
+        }
+    }
+
+    /// Whether `next` is more than `MAX_STEP_CHANGE` of 1 + ‖θ‖ away from this state:
+    /// farther than one step along a branch may go (`MAX_STEP_CHANGE`).
+    pub fn moved_far(&self, next: &Solution) -> bool {
+        let size = self
+            .theta
+            .iter()
+            .zip(self.weights())
+            .map(|(x, w)| w * x * x)
+            .sum::<f64>()
+            .sqrt();
+        let d = self.distance_to(next);
+        d.is_nan() || d > MAX_STEP_CHANGE * (1.0 + size)
     }
 
     /// Curvature θ′ at the nodes.
