@@ -11,7 +11,7 @@ fn main() -> std::process::ExitCode {
             if e.use_stderr()
                 && let Some(hint) = elastica::cli::parse_hint(&args)
             {
-                eprintln!("\ntip: {hint}");
+                elastica::cli::emit_err(format_args!("\ntip: {hint}"));
             }
             return std::process::ExitCode::from(e.exit_code().clamp(0, 255) as u8);
         }
@@ -19,7 +19,7 @@ fn main() -> std::process::ExitCode {
     match elastica::cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            elastica::cli::emit_err(format_args!("error: {e:#}"));
             std::process::ExitCode::from(elastica::cli::exit_code(&e))
         }
     }

@@ -671,3 +671,33 @@ fn solve_prints_the_stability_of_its_state() {
     assert!((leading + 0.4672).abs() < 1e-3, "{leading}");
     assert!((v["solution"]["kappa0"].as_f64().unwrap() + 3.1252).abs() < 1e-3);
 }
+
+/// Negative values after a space reach validation, which names the field; a closed
+/// stderr (`2>&1 | head -1`) is not a panic: the exit code still says what happened.
+#[test]
+fn negative_values_are_named_and_a_closed_stderr_keeps_the_exit_code() {
+    for (args, field) in [
+        (["--h", "-0.1"], "thickness h"),
+        (["--stiffness", "-1"], "stiffness"),
+        (["--N", "-3"], "--N"),
+    ] {
+        let out = Command::new(BIN).arg("solve").args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(field) && err.contains(args[1]),
+            "{args:?}: {err}"
+        );
+    }
+    // an under-resolved grid (exit 2), its error written to a pipe closed at once (the
+    // binary before this test panicked there, exit 101)
+    let mut child = Command::new(BIN)
+        .args(["solve", "--G", "50", "--N", "8"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(2), "{status:?}");
+}

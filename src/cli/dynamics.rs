@@ -136,7 +136,7 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
         End::Diverged { time, reason } => format!("diverged at t = {} τ: {reason}", num(*time)),
         End::Cancelled { time } => format!("cancelled at t = {} τ", num(*time)),
     };
-    eprintln!(
+    say_err!(
         "{why}; {} steps ({} rejected) at N = {n} in {:.2} s{}",
         tr.steps,
         tr.rejected,
@@ -149,7 +149,7 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
     );
     let unresolved = tr.samples.iter().filter(|s| !s.resolved()).count();
     if unresolved > 0 {
-        eprintln!(
+        say_err!(
             "WARNING: {unresolved} of {} samples are under-resolved at N = {n} (column resolved = false); a larger --N resolves them",
             tr.samples.len()
         );

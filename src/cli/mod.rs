@@ -10,6 +10,11 @@ macro_rules! say_raw {
     ($($t:tt)*) => { $crate::cli::emit(format_args!($($t)*), false) };
 }
 
+/// eprintln! that does not panic when stderr is closed (e.g. `2>&1 | head -1`).
+macro_rules! say_err {
+    ($($t:tt)*) => { $crate::cli::emit_err(format_args!($($t)*)) };
+}
+
 mod bench;
 mod dynamics;
 mod equilibria;
@@ -139,21 +144,21 @@ pub struct ModelArgs {
     #[arg(long, value_enum, default_value = "paper")]
     pub bc: values::BcArg,
     /// Chebyshev degree N in [8, 2048], or auto (every point passes the resolution test).
-    #[arg(long = "N", value_name = "N|auto", default_value = "auto", value_parser = values::resolution)]
+    #[arg(long = "N", value_name = "N|auto", default_value = "auto", value_parser = values::resolution, allow_hyphen_values = true)]
     pub n: Resolution,
     /// Kernel strength.
     #[arg(long, value_enum, default_value = "stated")]
     pub convention: values::ConventionArg,
     /// Rod thickness h = d/L for self-contact, in [0, 0.2]; 0 turns contact off (the
     /// model as stated, where the centreline may pass through itself).
-    #[arg(long = "h", default_value_t = crate::model::DEFAULT_THICKNESS)]
+    #[arg(long = "h", default_value_t = crate::model::DEFAULT_THICKNESS, allow_negative_numbers = true)]
     pub h: f64,
     /// Make the clamp's wall x = 0 solid: the rod may not pass behind it.
     #[arg(long)]
     pub wall: bool,
     /// Dimensionless contact penalty stiffness k̂ (k = k̂/h²) to start from; the solver
     /// raises it tenfold until the penetration is below 1 % of h.
-    #[arg(long, default_value_t = crate::model::DEFAULT_STIFFNESS)]
+    #[arg(long, default_value_t = crate::model::DEFAULT_STIFFNESS, allow_negative_numbers = true)]
     pub stiffness: f64,
 }
 
@@ -239,9 +244,16 @@ pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        eprintln!("error: cannot write to stdout: {e}");
+        emit_err(format_args!("error: cannot write to stdout: {e}"));
         std::process::exit(1);
     }
+}
+
+/// One line on stderr; a closed stderr is ignored (the exit code still tells).
+pub fn emit_err(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
 }
 
 /// Runs the parsed command line.

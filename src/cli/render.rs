@@ -119,7 +119,7 @@ fn stop_flag() -> CancelToken {
         if flag.is_cancelled() {
             std::process::exit(130);
         }
-        eprintln!("\nstopping after this frame (Ctrl-C again to quit at once)");
+        say_err!("\nstopping after this frame (Ctrl-C again to quit at once)");
         flag.cancel();
     });
     stop
