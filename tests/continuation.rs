@@ -561,10 +561,12 @@ fn phase_lines_along_the_gain_report_events_on_the_gain_axis() {
             .filter(|t| t.kind == EventKind::Jump)
             .collect();
         assert_eq!(jumps.len(), 1, "{count} points: {:?}", lines[0].transitions);
+        // where the branch ended: within twice the shortest step of the fold (an event
+        // at the middle of the step would be up to half a step off)
         let fold = DOWN_FOLD / 0.3;
-        let step = 4.0 / 0.3 / (count - 1) as f64;
+        let shortest = 4.0 / 0.3 / (count - 1) as f64 / 1024.0;
         assert!(
-            (jumps[0].at - fold).abs() <= step,
+            (jumps[0].at - fold).abs() <= 2.0 * shortest,
             "{count} points: jump at A/W = {}, the fold at {fold}",
             jumps[0].at
         );
@@ -575,4 +577,37 @@ fn phase_lines_along_the_gain_report_events_on_the_gain_axis() {
         assert!((at - jumps[0].at).abs() < 1e-9, "{row}");
         assert!(csv.starts_with("G,W,kind,AoverW,"), "{csv}");
     }
+}
+
+/// A smooth branch stays one branch however coarse the steps: G from 1 to 400 in two steps
+/// of ≈ 200 (the shape goes from a slight sag to hanging, far more than the 2 % a step may
+/// change it) is taken in shorter steps and ends on the state `reach` finds at G = 400,
+/// with no jump, fold, branch point or runaway recorded.
+#[test]
+fn coarse_steps_along_a_smooth_branch_record_no_event() {
+    let base = Params::kernel(1.0, 0.0, 0.0, 0.0).without_contact();
+    let mut solver = Solver::new(Resolution::Fixed(96));
+    let b = sweep(
+        &mut solver,
+        &base,
+        SweepParam::G,
+        &grid(1.0, 400.0, 3),
+        None,
+    );
+    assert!(
+        b.events.is_empty() && b.failed_count() == 0,
+        "{:?}",
+        b.events
+    );
+    let direct = Solver::new(Resolution::Fixed(96))
+        .reach(&Params { g: 400.0, ..base })
+        .unwrap()
+        .0;
+    let last = b.points.last().unwrap();
+    assert!(
+        (last.kappa0 - direct.kappa0).abs() < 1e-8,
+        "{} vs {}",
+        last.kappa0,
+        direct.kappa0
+    );
 }

@@ -676,10 +676,15 @@ fn solve_prints_the_stability_of_its_state() {
 /// stderr (`2>&1 | head -1`) is not a panic: the exit code still says what happened.
 #[test]
 fn negative_values_are_named_and_a_closed_stderr_keeps_the_exit_code() {
+    // the validators' own words (the argument parser's were "unexpected argument '-0'"
+    // and "a value is required")
     for (args, field) in [
-        (["--h", "-0.1"], "thickness h"),
-        (["--stiffness", "-1"], "stiffness"),
-        (["--N", "-3"], "--N"),
+        (["--h", "-0.1"], "thickness h must lie in"),
+        (["--stiffness", "-1"], "stiffness must be positive, got"),
+        (
+            ["--N", "-3"],
+            "resolution must be an integer N or \"auto\", got",
+        ),
     ] {
         let out = Command::new(BIN).arg("solve").args(args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

@@ -372,6 +372,8 @@ fn reach_at_large_g_stays_on_the_hanging_branch() {
         remainders.push(remainder);
         assert!(sol.resolved(), "G = {g}");
         assert!(report.left_branch.is_none(), "G = {g}: {report:?}");
+        // the ramp ran (Newton from the straight rod is not trusted this far out)
+        assert!(!report.direct && report.g_steps > 0, "G = {g}: {report:?}");
         // hanging: θ between the vertical and the clamp's horizontal, never past them
         let (lo, hi) = sol
             .theta
@@ -400,7 +402,8 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
     let (before, report) = solver.reach(&Params { a: -3.0, ..base }).unwrap();
     assert!(report.left_branch.is_none(), "{report:?}");
     assert!(before.kappa0 < -2.0, "{}", before.kappa0);
-    for a in [-3.5, -3.7] {
+    let mut ramped = 0;
+    for a in [-3.5, -3.6, -3.7] {
         let (sol, report) = Solver::new(Resolution::Fixed(48))
             .reach(&Params { a, ..base })
             .unwrap();
@@ -409,6 +412,7 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
             // self-crossing, no saddle): nothing was ramped
             continue;
         }
+        ramped += 1;
         let (name, at) = report.left_branch.expect("the ramp crossed the fold");
         assert_eq!(name, "A");
         assert!(
@@ -419,4 +423,8 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
         let stability = solver.stability_alone(&sol).unwrap();
         assert_eq!(stability.unstable, 0, "A = {a}");
     }
+    assert!(
+        ramped > 0,
+        "every target was landed on directly: the ramp went untested"
+    );
 }

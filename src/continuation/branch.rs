@@ -222,13 +222,13 @@ impl EventKind {
 #[derive(Debug, Clone, Serialize)]
 pub struct Event {
     pub kind: EventKind,
-    /// Where: for a jump or a runaway, the last value on the branch before it (the fold,
-    /// to within the shortest step natural continuation tries); for a change of N, the
+    /// Where: for a jump or a runaway, the last value natural continuation reached on the
+    /// branch (at a fold, within twice its shortest step of it); for a change of N, the
     /// point's value; else where the method placed it (a located fold, or between the two
     /// points around it).
     pub value: f64,
-    /// The state at `index`: for a jump the one the rod landed on, for a runaway the last
-    /// one on the branch.
+    /// For a jump, the state the rod landed on (the point at `index`); for a runaway, the
+    /// last state on the branch (the point at `index` has none); else the point's.
     pub kappa0: f64,
     pub tip_y: f64,
     /// Index of the branch point at or just after the event.

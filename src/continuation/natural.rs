@@ -22,8 +22,9 @@ pub struct SweepOptions {
     /// Keep every converged solution in `Branch::solutions` (for drawing).
     pub keep_solutions: bool,
     pub cancel: Option<CancelToken>,
-    /// Halvings of a step: the shortest step tried is the step over 2^max_halvings, and a
-    /// target that steps this short do not reach is unreachable on the current branch.
+    /// Halvings of a step where Newton fails: once the step is below the step over
+    /// 2^max_halvings the target is unreachable on the current branch (steps that converge
+    /// to doubtful states go shorter, see `FINEST_HALVINGS`).
     pub max_halvings: u32,
     /// What natural continuation does after the rod ran away from an ended branch.
     pub after_loss: AfterLoss,
@@ -291,6 +292,12 @@ fn push(
 /// `OLDER` before it, the nearest first.
 type Behind<'a> = (Option<&'a (f64, Solution)>, &'a [(f64, Vec<f64>)]);
 
+/// Halvings of a step whose states Newton reaches but which are doubtful (far from the
+/// prediction, or farther than `MAX_STEP_CHANGE`): a fast stretch of a branch needs many
+/// (G from 1 to 10⁵ in two steps of 5·10⁴ starts with steps of ΔG ≈ 0.1), so these go to
+/// 2^-30 of the step where Newton's own failures stop at `SweepOptions::max_halvings`.
+const FINEST_HALVINGS: i32 = 30;
+
 /// How many θ's before the last point the prediction keeps (a cubic through four points).
 const OLDER: usize = 2;
 
@@ -325,8 +332,11 @@ fn advance(
     let mut before: Option<(f64, Solution)> = prev.cloned();
     let mut older: Vec<(f64, Vec<f64>)> = older.to_vec();
     let mut h = target - cur_v;
-    // the shortest step tried before the branch is declared to end
+    // the shortest steps tried before the branch is declared to end: where Newton fails,
+    // and where it converges to a doubtful state (which a fast stretch of the branch
+    // also gives, so those steps go far shorter)
     let shortest = h.abs() * 0.5f64.powi(opts.max_halvings as i32);
+    let finest = h.abs() * 0.5f64.powi(FINEST_HALVINGS);
     loop {
         if cancelled(opts) {
             return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
@@ -339,26 +349,20 @@ fn advance(
         let p = param.set(base, t);
         let behind = (before.as_ref(), older.as_slice());
         let guess = predict(solver, base, param, (cur_v, &here), behind, t);
-        let attempt = solver
-            .solve_from_theta(here.n, &p, guess.clone())
-            .and_then(|sol| {
-                // A solution far from the prediction may sit on another branch: treat it as a
-                // failed step, so the step shrinks until the prediction is trusted or the
-                // branch is shown to end.
+        // Err(true): converged, but doubtful; Err(false): Newton failed
+        let attempt = match solver.solve_from_theta(here.n, &p, guess.clone()) {
+            Ok(sol) => {
+                // A solution far from the prediction, or farther than a step along a
+                // branch goes, may sit on another branch: the step shrinks until the
+                // prediction is trusted or the branch is shown to end.
                 let suspicious = left_branch(&here, &guess, &sol)
                     || here.moved_far(&sol)
                     || (fast(&here, before.as_ref(), cur_v, t, &sol)
                         && !returns_to(solver, base, param, cur_v, &here, &sol));
-                if suspicious {
-                    Err(SolveError::NotConverged {
-                        n: sol.n,
-                        iterations: sol.iterations,
-                        residual: sol.residual,
-                    })
-                } else {
-                    Ok(sol)
-                }
-            });
+                if suspicious { Err(true) } else { Ok(sol) }
+            }
+            Err(_) => Err(false),
+        };
         match attempt {
             Ok(sol) => {
                 if let Some((v, s)) = before.take() {
@@ -379,9 +383,11 @@ fn advance(
                 let left = target - cur_v;
                 h = left.signum() * (2.0 * h.abs()).min(left.abs());
             }
-            Err(_) => {
+            Err(doubtful) => {
                 h *= 0.5;
-                if h.abs() < shortest {
+                let floor = if doubtful { finest } else { shortest };
+                // (h = 0: a step of zero length, target = cur_v, that failed)
+                if h == 0.0 || h.abs() < floor {
                     break;
                 }
             }
@@ -423,14 +429,18 @@ fn advance(
             if let Some(c) = contact_time {
                 note.push_str(&format!(", passing through itself at t = {c:.3} τ"));
             }
-            if continues_to(
+            let continued = continues_to(
                 solver,
                 base,
                 param,
                 (target, &solution),
                 (cur_v, &here),
                 opts,
-            ) {
+            );
+            if cancelled(opts) {
+                return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
+            }
+            if continued {
                 // It came back to the same branch: no jump after all (a slow stretch).
                 Ok(Step::On(solution, Box::new((cur_v, here)), Vec::new()))
             } else {
@@ -499,6 +509,7 @@ fn continues_to(
     let mut v = v_from;
     let mut h = v_to - v_from;
     let shortest = h.abs() * 0.5f64.powi(opts.max_halvings as i32);
+    let finest = h.abs() * 0.5f64.powi(FINEST_HALVINGS);
     let reached = loop {
         if cancelled(opts) {
             break false;
@@ -518,9 +529,10 @@ fn continues_to(
                 let left = v_to - v;
                 h = left.signum() * (2.0 * h.abs()).min(left.abs());
             }
-            _ => {
+            result => {
                 h *= 0.5;
-                if h.abs() < shortest {
+                let floor = if result.is_ok() { finest } else { shortest };
+                if h == 0.0 || h.abs() < floor {
                     break false;
                 }
             }
@@ -530,17 +542,12 @@ fn continues_to(
     reached && same_state(&cur, to)
 }
 
-/// Two solutions are one state: θ within 1e-6 (weighted, relative to 1 + its size) on one
-/// grid, or κ0 and the tip within 1e-6 across grids.
+/// Two solutions are one state: θ within 1e-4 of 1 + its size (far below the 2 % that
+/// separates branches a step apart, and above what a nearly singular Jacobian at a fold
+/// leaves between two converged solves), across grids by interpolation.
 fn same_state(a: &Solution, b: &Solution) -> bool {
-    if a.n == b.n {
-        let size = weighted_norm(b, &b.theta, &vec![0.0; b.theta.len()]);
-        return weighted_norm(b, &a.theta, &b.theta) <= 1e-6 * (1.0 + size);
-    }
-    let scale = 1.0 + b.kappa0.abs();
-    (a.kappa0 - b.kappa0).abs() <= 1e-6 * scale
-        && (a.tip_y - b.tip_y).abs() <= 1e-6
-        && (a.tip_x - b.tip_x).abs() <= 1e-6
+    let size = weighted_norm(b, &b.theta, &vec![0.0; b.theta.len()]);
+    b.distance_to(a) <= 1e-4 * (1.0 + size)
 }
 
 /// The converged `sol` is much farther from the prediction `guess` than the prediction is

@@ -53,7 +53,8 @@ pub struct PhaseSpec {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Transition {
     pub kind: EventKind,
-    /// Value of the continued axis between the two points.
+    /// Where on the continued axis: the event's value (for a jump or a runaway the last
+    /// value on the branch), along the gain in units of the axis (A/W or A/(W_s·W_a)).
     pub at: f64,
     pub kappa0_before: f64,
     pub tip_y_before: f64,
@@ -289,7 +290,12 @@ fn transitions(branch: &Branch, per_unit: f64) -> Vec<Transition> {
             let after = &branch.points[e.index];
             Transition {
                 kind: e.kind,
-                at: e.value / per_unit,
+                // (a gain line at W = 0 has A = 0 throughout: nothing to convert)
+                at: if per_unit == 0.0 {
+                    e.value
+                } else {
+                    e.value / per_unit
+                },
                 kappa0_before: before.map_or(f64::NAN, |p| p.kappa0),
                 tip_y_before: before.map_or(f64::NAN, |p| p.tip_y),
                 kappa0_after: after.kappa0,

@@ -21,9 +21,10 @@ pub struct HomotopyReport {
     /// Failed attempts (each followed by a halved step): Newton did not converge, or
     /// the shape moved farther than `super::MAX_STEP_CHANGE`.
     pub rejected: usize,
-    /// Where a ramp had to step farther than `super::MAX_STEP_CHANGE` even at its shortest step
-    /// (the parameter's name and its last value on the branch): its branch ended there
-    /// (a fold), and the state reached lies on another branch, not connected to rest.
+    /// Where a ramp had to step farther than `super::MAX_STEP_CHANGE` even at its shortest
+    /// step, or after Newton failed at every step down to it (the parameter's name and its
+    /// last value on the branch): its branch ended there (a fold, as far as the ramp can
+    /// tell), and the state reached is a far one, not one the ramp followed from rest.
     pub left_branch: Option<(&'static str, f64)>,
 }
 
@@ -152,7 +153,9 @@ impl Solver {
                     dt *= 0.5;
                 }
                 Some(Ok(sol)) => {
-                    if (leaving || current.moved_far(&sol)) && report.left_branch.is_none() {
+                    // (a converged step near the last state, after Newton failed at every
+                    // shorter one, stays on the branch: only a far one leaves it)
+                    if current.moved_far(&sol) && report.left_branch.is_none() {
                         report.left_branch = Some(ended(t));
                     }
                     leaving = false;

@@ -14,8 +14,10 @@ use std::sync::{Arc, OnceLock};
 /// lands on another branch, and neither the prediction's error nor one Newton solve back
 /// tells that apart (at 21 points from A = 0 to −4 on the hysteresis loop both passed a
 /// step from the sagging state at −3.4 onto the coil at −3.6; a linear G ramp to 10⁵
-/// landed on a looped rod). Other branches lie farther than this except near a cusp, so
-/// steps that keep within it stay on their branch until it ends.
+/// landed on a looped rod). A state on another branch is usually farther than this; the
+/// exception is the partner branch close to a fold (the two are O(√δ) apart at a distance
+/// δ from it), where a step can land on the unstable partner — the determinant's sign
+/// flips there and the sweep records a branch point.
 pub const MAX_STEP_CHANGE: f64 = 0.02;
 
 /// One equilibrium on a Chebyshev grid of degree `n`.
