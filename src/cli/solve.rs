@@ -66,7 +66,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             "solution": summary,
             "continuation": report,
             "stability": stability,
-            "branch": followed.clone().unwrap_or_else(|| "Newton from the straight rod, every iteration reducing the residual, landing free of contact and self-crossing, with no saddle's determinant sign".to_string()),
+            "branch": followed.as_deref().unwrap_or("Newton from the straight rod, every iteration reducing the residual, landing free of contact and self-crossing, with no saddle's determinant sign"),
         });
         say!("{value}");
     } else {

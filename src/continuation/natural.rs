@@ -298,6 +298,53 @@ type Behind<'a> = (Option<&'a (f64, Solution)>, &'a [(f64, Vec<f64>)]);
 /// 2^-30 of the step where Newton's own failures stop at `SweepOptions::max_halvings`.
 const FINEST_HALVINGS: i32 = 30;
 
+/// The step from a value towards a target in natural continuation and in the check that
+/// a branch continued: the whole distance first, halved when refused, doubled (up to the
+/// target) after a shortened step is taken. A refused step ends the attempt below the
+/// step over 2^max_halvings where Newton failed, below the step over 2^FINEST_HALVINGS
+/// where it converged to a doubtful state, and at once for a step of zero length.
+struct StepSize {
+    target: f64,
+    h: f64,
+    shortest: f64,
+    finest: f64,
+}
+
+impl StepSize {
+    fn new(from: f64, target: f64, opts: &SweepOptions) -> Self {
+        let h = target - from;
+        Self {
+            target,
+            h,
+            shortest: h.abs() * 0.5f64.powi(opts.max_halvings as i32),
+            finest: h.abs() * 0.5f64.powi(FINEST_HALVINGS),
+        }
+    }
+
+    /// The value to try from `v`.
+    fn next(&self, v: f64) -> f64 {
+        if (self.target - v).abs() <= self.h.abs() {
+            self.target
+        } else {
+            v + self.h
+        }
+    }
+
+    /// A step reached `v` (short of the target): the next is twice as long, at most to it.
+    fn taken(&mut self, v: f64) {
+        let left = self.target - v;
+        self.h = left.signum() * (2.0 * self.h.abs()).min(left.abs());
+    }
+
+    /// The step was refused (`doubtful`: Newton converged to a state not taken); true when
+    /// the step has become too short to go on.
+    fn refused(&mut self, doubtful: bool) -> bool {
+        self.h *= 0.5;
+        let floor = if doubtful { self.finest } else { self.shortest };
+        self.h == 0.0 || self.h.abs() < floor
+    }
+}
+
 /// How many θ's before the last point the prediction keeps (a cubic through four points).
 const OLDER: usize = 2;
 
@@ -331,21 +378,12 @@ fn advance(
     let mut here = cur.clone();
     let mut before: Option<(f64, Solution)> = prev.cloned();
     let mut older: Vec<(f64, Vec<f64>)> = older.to_vec();
-    let mut h = target - cur_v;
-    // the shortest steps tried before the branch is declared to end: where Newton fails,
-    // and where it converges to a doubtful state (which a fast stretch of the branch
-    // also gives, so those steps go far shorter)
-    let shortest = h.abs() * 0.5f64.powi(opts.max_halvings as i32);
-    let finest = h.abs() * 0.5f64.powi(FINEST_HALVINGS);
+    let mut step = StepSize::new(cur_v, target, opts);
     loop {
         if cancelled(opts) {
             return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
         }
-        let t = if (target - cur_v).abs() <= h.abs() {
-            target
-        } else {
-            cur_v + h
-        };
+        let t = step.next(cur_v);
         let p = param.set(base, t);
         let behind = (before.as_ref(), older.as_slice());
         let guess = predict(solver, base, param, (cur_v, &here), behind, t);
@@ -379,15 +417,10 @@ fn advance(
                         older,
                     ));
                 }
-                // after a shortened step, twice as far (at most to the target)
-                let left = target - cur_v;
-                h = left.signum() * (2.0 * h.abs()).min(left.abs());
+                step.taken(cur_v);
             }
             Err(doubtful) => {
-                h *= 0.5;
-                let floor = if doubtful { finest } else { shortest };
-                // (h = 0: a step of zero length, target = cur_v, that failed)
-                if h == 0.0 || h.abs() < floor {
+                if step.refused(doubtful) {
                     break;
                 }
             }
@@ -479,7 +512,7 @@ fn returns_to(
     here: &Solution,
     sol: &Solution,
 ) -> bool {
-    let size = weighted_norm(here, &here.theta, &vec![0.0; here.theta.len()]);
+    let size = here.theta_norm();
     // which root the step back reaches is the question: plain Newton's basin, not the
     // (larger) one of chord steps on a Jacobian kept from `here`
     let chord = std::mem::replace(&mut solver.newton.chord, false);
@@ -493,7 +526,7 @@ fn returns_to(
 
 /// Whether the state `from` at `v_from` lies on the branch of `to` at `v_to`: natural
 /// steps from one to the other (plain Newton from the last shape, each step changing it by
-/// at most `MAX_STEP_CHANGE`, halved down to `opts.max_halvings` times) reach `to`. One
+/// at most `MAX_STEP_CHANGE`, under `StepSize`) reach `to`. One
 /// Newton solve at `v_to` from `from` is not enough after a snap: from the coil at A = −3.52
 /// it converges to the sagging state at −3.44 that the rod left.
 fn continues_to(
@@ -507,18 +540,12 @@ fn continues_to(
     let chord = std::mem::replace(&mut solver.newton.chord, false);
     let mut cur = from.clone();
     let mut v = v_from;
-    let mut h = v_to - v_from;
-    let shortest = h.abs() * 0.5f64.powi(opts.max_halvings as i32);
-    let finest = h.abs() * 0.5f64.powi(FINEST_HALVINGS);
+    let mut step = StepSize::new(v_from, v_to, opts);
     let reached = loop {
         if cancelled(opts) {
             break false;
         }
-        let t = if (v_to - v).abs() <= h.abs() {
-            v_to
-        } else {
-            v + h
-        };
+        let t = step.next(v);
         match solver.solve_from_theta(cur.n, &param.set(base, t), cur.theta.clone()) {
             Ok(next) if !cur.moved_far(&next) => {
                 cur = next;
@@ -526,13 +553,10 @@ fn continues_to(
                 if t == v_to {
                     break true;
                 }
-                let left = v_to - v;
-                h = left.signum() * (2.0 * h.abs()).min(left.abs());
+                step.taken(v);
             }
             result => {
-                h *= 0.5;
-                let floor = if result.is_ok() { finest } else { shortest };
-                if h == 0.0 || h.abs() < floor {
+                if step.refused(result.is_ok()) {
                     break false;
                 }
             }
@@ -546,8 +570,7 @@ fn continues_to(
 /// separates branches a step apart, and above what a nearly singular Jacobian at a fold
 /// leaves between two converged solves), across grids by interpolation.
 fn same_state(a: &Solution, b: &Solution) -> bool {
-    let size = weighted_norm(b, &b.theta, &vec![0.0; b.theta.len()]);
-    b.distance_to(a) <= 1e-4 * (1.0 + size)
+    b.distance_to(a) <= 1e-4 * (1.0 + b.theta_norm())
 }
 
 /// The converged `sol` is much farther from the prediction `guess` than the prediction is
@@ -555,7 +578,7 @@ fn same_state(a: &Solution, b: &Solution) -> bool {
 fn left_branch(here: &Solution, guess: &[f64], sol: &Solution) -> bool {
     let expected = weighted_norm(here, guess, &here.theta);
     let miss = weighted_norm(here, &sol.theta, guess);
-    let size = weighted_norm(here, &sol.theta, &vec![0.0; sol.theta.len()]);
+    let size = sol.theta_norm();
     miss > 0.5 * expected + 1e-3 * (1.0 + size)
 }
 

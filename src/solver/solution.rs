@@ -273,15 +273,18 @@ impl Solution {
     /// Whether `next` is more than `MAX_STEP_CHANGE` of 1 + ‖θ‖ away from this state:
     /// farther than one step along a branch may go (`MAX_STEP_CHANGE`).
     pub fn moved_far(&self, next: &Solution) -> bool {
-        let size = self
-            .theta
+        let d = self.distance_to(next);
+        d.is_nan() || d > MAX_STEP_CHANGE * (1.0 + self.theta_norm())
+    }
+
+    /// ‖θ‖ in the Clenshaw–Curtis L² norm.
+    pub fn theta_norm(&self) -> f64 {
+        self.theta
             .iter()
             .zip(self.weights())
             .map(|(x, w)| w * x * x)
             .sum::<f64>()
-            .sqrt();
-        let d = self.distance_to(next);
-        d.is_nan() || d > MAX_STEP_CHANGE * (1.0 + size)
+            .sqrt()
     }
 
     /// Curvature θ′ at the nodes.
