@@ -101,3 +101,11 @@ mod tests {
         }
     }
 }
+
+/// One line on stderr; a closed stderr is ignored (the exit code still tells), where
+/// `eprintln!` would panic.
+pub fn emit_err(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+}

@@ -678,3 +678,82 @@ fn the_variational_contact_state_is_the_constrained_energy_minimum() {
         c.force()
     );
 }
+
+/// The resting coil at G = 20, W_s = 0.3, A = −3.6 (the outside check's case of
+/// session 15), reached from the straight rod on a fixed grid.
+fn resting_coil_on(n: usize) -> Solution {
+    let p = Params::kernel(20.0, -3.6, 0.3, 0.0);
+    let mut solver = Solver::new(Resolution::Fixed(n));
+    let sol = solver.reach(&p).unwrap().0;
+    assert!(sol.touching(), "the state at N = {n} rests on itself");
+    sol
+}
+
+#[test]
+fn a_touching_state_labelled_resolved_is_within_the_tolerance_of_the_converged_one() {
+    // Reference: the same state on a fine grid, against which N = 48 … 256 agree to
+    // 3e-5 (the penalty's own floor); κ0 converges algebraically, from above.
+    let reference = resting_coil_on(256);
+    let tol = elastica::solver::CONTACT_N_TOL;
+    let error = |s: &Solution| {
+        (s.kappa0 - reference.kappa0)
+            .abs()
+            .max((s.tip_y - reference.tip_y).abs())
+            .max((s.tip_x - reference.tip_x).abs())
+    };
+    // N = 24 agrees with N = 32 to 8.9e-5 but is 1.6e-4 off: comparing with one finer
+    // rung passed it; it must not be labelled resolved
+    let coarse = resting_coil_on(24);
+    assert!(
+        (1.3e-4..2.0e-4).contains(&error(&coarse)),
+        "N = 24 is off by {:.2e}",
+        error(&coarse)
+    );
+    assert!(
+        !coarse.resolved(),
+        "N = 24, off by {:.2e}, labelled resolved (n_check {:?})",
+        error(&coarse),
+        coarse.n_check
+    );
+    for n in [32, 48, 64, 96] {
+        let s = resting_coil_on(n);
+        let d = s.n_check.expect("a fixed grid is compared with finer ones");
+        assert!(
+            s.resolved(),
+            "N = {n}: change {d:.2e}, error {:.2e}",
+            error(&s)
+        );
+        assert!(
+            error(&s) <= tol,
+            "N = {n} resolved but off by {:.2e}",
+            error(&s)
+        );
+    }
+    // automatic resolution settles on a grid whose state is within the tolerance
+    let auto = Solver::new(Resolution::Auto)
+        .reach(&Params::kernel(20.0, -3.6, 0.3, 0.0))
+        .unwrap()
+        .0;
+    assert!(auto.touching() && auto.resolved());
+    assert!(
+        error(&auto) <= tol,
+        "auto N = {} off by {:.2e}",
+        auto.n,
+        error(&auto)
+    );
+}
+
+#[test]
+fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresolved() {
+    // Newton from the straight rod at this point lands in contact on a state that is
+    // different on every grid (κ0 from −1.10 to −1.25 between N = 32 and 1536): its
+    // change never shrinks, so the climb stops low and the state is labelled
+    // unresolved (it used to solve up to N = 2048, 86 s)
+    let p = Params::kernel(20.0, -3.6, 0.3, 0.0);
+    let sol = Solver::new(Resolution::Auto).solve(&p, None).unwrap();
+    assert!(sol.touching());
+    let d = sol.n_check.expect("compared with finer grids");
+    assert!(!sol.resolved(), "labelled resolved with change {d:.2e}");
+    assert!(d > 1e-2, "change {d:.2e}");
+    assert!(sol.n <= 128, "climbed to N = {}", sol.n);
+}

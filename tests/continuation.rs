@@ -103,6 +103,58 @@ fn hysteresis_loop_jumps_at_different_gains_each_way() {
 const DOWN_FOLD: f64 = -3.45267358;
 const UP_FOLD: f64 = -2.37414010;
 
+/// A sweep that starts where the ramp from rest has lost its branch (below the lower
+/// fold, contact off) says so, with where the branch ended; one that starts on the
+/// branch does not. Both methods.
+#[test]
+fn a_sweep_started_beyond_a_fold_says_its_start_is_not_connected_to_rest() {
+    let mut solver = Solver::new(Resolution::Auto);
+    let run = |solver: &mut Solver, from: f64, method: &str| {
+        if method == "natural" {
+            sweep(
+                solver,
+                &HYSTERESIS,
+                SweepParam::A,
+                &grid(from, -3.0, 6),
+                None,
+            )
+        } else {
+            let bounds = ArclengthBounds {
+                from,
+                to: -3.0,
+                steps: 10,
+                max_points: 200,
+            };
+            arclength(
+                solver,
+                &HYSTERESIS,
+                SweepParam::A,
+                bounds,
+                None,
+                &SweepOptions::default(),
+                &mut |_, _| {},
+            )
+            .unwrap()
+        }
+    };
+    for method in ["natural", "arclength"] {
+        let beyond = run(&mut solver, -3.5, method);
+        let end = beyond
+            .start_off_rest
+            .unwrap_or_else(|| panic!("{method}: the start beyond the fold is not flagged"));
+        assert_eq!(end.param, "A");
+        assert!(
+            (end.value - DOWN_FOLD).abs() < 1e-6,
+            "{method}: the branch ended at {}, the fold is at {DOWN_FOLD}",
+            end.value
+        );
+        // the coil it starts from (κ0 = 1.069), not the sagging rod
+        assert!((beyond.points[0].kappa0 - 1.069006).abs() < 1e-5);
+        let on = run(&mut solver, -3.4, method);
+        assert_eq!(on.start_off_rest, None, "{method}: flagged on the branch");
+    }
+}
+
 /// Coarse natural steps must not step over a fold onto another branch: with 11 to 51
 /// points from A = 0 to −4 (steps of 0.4 to 0.08, across which κ0 changes by up to 5),
 /// the way down snaps once, in the step that holds the lower fold, and the way back stays
@@ -458,6 +510,24 @@ fn bad_sweeps_are_named_errors() {
     };
     assert!(run(&mut solver, SweepParam::G, &[1.0]).contains("steps"));
     assert!(run(&mut solver, SweepParam::Alpha, &[0.0, 1.0]).contains("global"));
+    let global = Params::global(1.0, 0.0);
+    for param in [SweepParam::A, SweepParam::Ws, SweepParam::Wa] {
+        let e = natural(
+            &mut solver,
+            &global,
+            param,
+            &[0.0, 0.5],
+            None,
+            &SweepOptions::default(),
+            &mut |_, _| {},
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains(&format!("{param} does not enter the global")),
+            "{e}"
+        );
+    }
     let e = run(&mut solver, SweepParam::Ws, &[0.5, 1.5]);
     assert!(e.contains("Ws") && e.contains("1.5"), "{e}");
     let e = run(&mut solver, SweepParam::G, &[0.0, f64::NAN]);

@@ -348,6 +348,17 @@ fn command_line_errors_name_the_problem_and_exit_non_zero() {
     let (code, e) = fails(&["solve", "--G", "2", "--alpha", "1"]);
     assert_eq!(code, 2);
     assert!(e.contains("alpha = 1") && e.contains("global"), "{e}");
+    // the gain and the widths do not enter the global regime: an error, not ignored
+    for (flag, value, named) in [("--A", "-2", "A = -2"), ("--Ws", "0.3", "Ws = 0.3")] {
+        let (code, e) = fails(&["solve", "--regime", "global", "--G", "2", flag, value]);
+        assert_eq!(code, 2, "{e}");
+        assert!(e.contains(named) && e.contains("global"), "{e}");
+    }
+    let (code, e) = fails(&[
+        "sweep", "--regime", "global", "--param", "A", "--from", "0", "--to", "1", "--steps", "3",
+    ]);
+    assert_eq!(code, 2, "{e}");
+    assert!(e.contains("A does not enter the global regime"), "{e}");
     let (code, e) = fails(&["solve", "--bc", "free"]);
     assert_ne!(code, 0);
     assert!(e.contains("paper") && e.contains("moment"), "{e}");

@@ -182,6 +182,7 @@ impl ModelArgs {
         };
         if regime == Some(Regime::Global) {
             p.global = true;
+            p.check_global_inputs()?;
         } else if let Some(r) = regime {
             p.check_regime(r)?;
         }
@@ -249,12 +250,7 @@ pub fn emit(args: std::fmt::Arguments<'_>, newline: bool) {
     }
 }
 
-/// One line on stderr; a closed stderr is ignored (the exit code still tells).
-pub fn emit_err(args: std::fmt::Arguments<'_>) {
-    use std::io::Write;
-    let mut err = std::io::stderr().lock();
-    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
-}
+pub use crate::output::emit_err;
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {

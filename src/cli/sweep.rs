@@ -135,6 +135,12 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             base.bc
         );
         let mut notes = vec![format!("kernel convention: {}", base.convention)];
+        if let Some(end) = branch.start_off_rest {
+            notes.push(format!(
+                "the start lies beyond the end of the branch connected to rest ({} = {:.6}): another branch",
+                end.param, end.value
+            ));
+        }
         let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
         if crossing > 0 {
             notes.push(format!(
@@ -158,6 +164,13 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         branch.failed_count(),
         if branch.partial { " (partial)" } else { "" }
     );
+    if let Some(end) = branch.start_off_rest {
+        say!(
+            "  the first point is not on the branch connected to rest: the ramp from the straight rod lost its branch at {} = {:.10} (a fold), and the sweep starts from the state Newton found beyond it",
+            end.param,
+            end.value
+        );
+    }
     for e in &branch.events {
         // a jump's state is the one landed on, at the next point's value
         let (word, landed) = match branch.points.get(e.index) {

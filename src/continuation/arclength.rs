@@ -2,7 +2,7 @@
 //! adaptive arclength step. Goes around folds, locates them (t_λ = 0) by false position
 //! along the arc, and flags branch points by a sign change of the bordered determinant.
 
-use super::branch::{Branch, BranchPoint, Event, EventKind};
+use super::branch::{Branch, BranchPoint, Event, EventKind, RampEnd};
 use super::cancel::CancelToken;
 use super::linearize::linearize;
 use super::natural::{SweepOptions, check_sweep};
@@ -54,7 +54,11 @@ pub fn arclength(
     let first = param.set(base, bounds.from);
     let sol = match start {
         Some(s) => s,
-        None => solver.reach(&first).map_err(SweepError::Start)?.0,
+        None => {
+            let (sol, report) = solver.reach(&first).map_err(SweepError::Start)?;
+            branch.start_off_rest = RampEnd::of(&report);
+            sol
+        }
     };
     let dir = if bounds.to >= bounds.from { 1.0 } else { -1.0 };
     let n = sol.n;

@@ -239,6 +239,24 @@ pub struct Event {
 }
 
 /// A computed branch.
+/// Where the ramp from rest (`Solver::reach`) lost its branch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RampEnd {
+    /// The parameter ramped when the branch ended ("G", "A" or "alpha").
+    pub param: &'static str,
+    /// Its last value on the branch.
+    pub value: f64,
+}
+
+impl RampEnd {
+    /// From a ramp's report: where its branch ended, if it did.
+    pub fn of(report: &crate::solver::HomotopyReport) -> Option<Self> {
+        report
+            .left_branch
+            .map(|(param, value)| RampEnd { param, value })
+    }
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct Branch {
     pub param: SweepParam,
@@ -247,6 +265,10 @@ pub struct Branch {
     pub events: Vec<Event>,
     /// Stopped early (cancelled or out of steps): what is here is valid but incomplete.
     pub partial: bool,
+    /// The first point was reached from rest by a ramp whose branch ended (a fold) at
+    /// this parameter value: the state followed is not the one connected to rest.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_off_rest: Option<RampEnd>,
     #[serde(skip)]
     pub solutions: Vec<Option<Solution>>,
 }
@@ -259,6 +281,7 @@ impl Branch {
             points: Vec::new(),
             events: Vec::new(),
             partial: false,
+            start_off_rest: None,
             solutions: Vec::new(),
         }
     }

@@ -12,7 +12,7 @@ mod phase;
 mod relax;
 
 pub use arclength::{ArclengthBounds, arclength};
-pub use branch::{Branch, BranchPoint, Event, EventKind, PointKind, points_csv};
+pub use branch::{Branch, BranchPoint, Event, EventKind, PointKind, RampEnd, points_csv};
 pub use cancel::CancelToken;
 pub use deflation::{Equilibrium, EquilibriumSummary, equilibria};
 pub use linearize::{Linearization, linearize};
@@ -36,6 +36,10 @@ pub enum SweepError {
     Steps(usize),
     #[error("parameter alpha can only be swept in the global regime (--regime global)")]
     AlphaNeedsGlobal,
+    #[error(
+        "parameter {0} does not enter the global regime (its uniform moment is set by alpha alone); sweep G or alpha there"
+    )]
+    NotInGlobal(SweepParam),
     #[error("no equilibrium at the start of the sweep: {0}")]
     Start(SolveError),
 }

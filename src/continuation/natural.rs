@@ -5,7 +5,7 @@
 //! Under automatic resolution every accepted point passes the resolution test, N moving
 //! up or down.
 
-use super::branch::{Branch, BranchPoint, Event, EventKind, PointKind};
+use super::branch::{Branch, BranchPoint, Event, EventKind, PointKind, RampEnd};
 use super::cancel::CancelToken;
 use super::linearize::linearize;
 use super::param::SweepParam;
@@ -64,6 +64,9 @@ pub fn check_sweep(base: &Params, param: SweepParam, values: &[f64]) -> Result<(
     if param == SweepParam::Alpha && base.regime() != Regime::Global {
         return Err(SweepError::AlphaNeedsGlobal);
     }
+    if base.regime() == Regime::Global && !matches!(param, SweepParam::G | SweepParam::Alpha) {
+        return Err(SweepError::NotInGlobal(param));
+    }
     for &v in values {
         let p = param.set(base, v);
         match p.validate() {
@@ -92,7 +95,11 @@ pub fn natural(
     let mut cur = match start {
         Some(s) if auto => solver.refine(s),
         Some(s) => solver.check_contact(s),
-        None => solver.reach(&first).map_err(SweepError::Start)?.0,
+        None => {
+            let (sol, report) = solver.reach(&first).map_err(SweepError::Start)?;
+            branch.start_off_rest = RampEnd::of(&report);
+            sol
+        }
     };
     let mut cur_v = values[0];
     let mut prev: Option<(f64, Solution)> = None;

@@ -238,6 +238,10 @@ pub enum ParamError {
         "alpha = {0} is the prescribed tip curvature of the global regime only; choose that regime (--regime global) or leave alpha at 0"
     )]
     AlphaWithoutGlobal(f64),
+    #[error(
+        "{field} = {value} does not enter the global regime (its uniform moment is set by alpha alone); leave {field} at 0 or choose another regime"
+    )]
+    IgnoredByGlobal { field: &'static str, value: f64 },
     #[error("unknown regime {0:?}; valid: local, mixed, nonlocal, global")]
     UnknownRegime(String),
     #[error("unknown kernel convention {0:?}; valid: stated, paper")]
@@ -364,6 +368,21 @@ impl Params {
                 (true, true) => Regime::Nonlocal,
                 _ => Regime::Mixed,
             }
+        }
+    }
+
+    /// In the global regime, the gain and the widths must be left at 0: they do not
+    /// enter its equation, and a value given would be silently ignored.
+    pub fn check_global_inputs(&self) -> Result<(), ParamError> {
+        if !self.global {
+            return Ok(());
+        }
+        match [("A", self.a), ("Ws", self.ws), ("Wa", self.wa)]
+            .into_iter()
+            .find(|&(_, v)| v != 0.0)
+        {
+            Some((field, value)) => Err(ParamError::IgnoredByGlobal { field, value }),
+            None => Ok(()),
         }
     }
 

@@ -208,6 +208,16 @@ impl Scenario {
                 return Err(bad(key, format!("must lie in [0, 1], got {v}")));
             }
         }
+        if let Err(crate::model::ParamError::IgnoredByGlobal { field, value }) =
+            base.check_global_inputs()
+        {
+            return Err(bad(
+                field,
+                format!(
+                    "{value} does not enter the global regime (set by alpha alone); leave it at 0"
+                ),
+            ));
+        }
         if let Some(r) = regime
             && r != Regime::Global
         {
@@ -253,6 +263,12 @@ impl Scenario {
                     "from"
                 },
                 format!("a width must lie in [0, 1], got {v}"),
+            ));
+        }
+        if base.global && !matches!(param, SweepParam::G | SweepParam::Alpha) {
+            return Err(bad(
+                "param",
+                format!("{param} does not enter the global regime; sweep G or alpha there"),
             ));
         }
         if param == SweepParam::Alpha && !base.global {

@@ -50,7 +50,7 @@ pub struct Solution {
     /// Where the rod touches itself or the wall (None: nowhere, or contact off).
     pub contact: Option<ContactReport>,
     /// For a touching state: the largest change of κ0, ỹ(1), x̃(1) against the same
-    /// state on the next finer grid (None until compared). Contact forces make θ only
+    /// state on the next two finer grids of the ladder (None until compared). Contact forces make θ only
     /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
     /// the resolution test instead.
     pub n_check: Option<f64>,

@@ -13,9 +13,14 @@ use std::sync::Arc;
 
 /// Trailing-coefficient tolerance of automatic resolution.
 pub const AUTO_TAIL_TOL: f64 = 1e-12;
-/// A touching state is resolved when κ0, ỹ(1) and x̃(1) change by at most this on the
-/// next finer grid of the ladder.
+/// A touching state is resolved when κ0, ỹ(1) and x̃(1) change by at most this on each
+/// of the next `CONTACT_RUNGS` finer grids of the ladder.
 pub const CONTACT_N_TOL: f64 = 1e-4;
+/// How many finer rungs of the ladder a touching state is compared with.
+pub const CONTACT_RUNGS: usize = 2;
+/// Rungs in a row on which a touching state's change may fail to shrink before the
+/// climb up the ladder stops.
+const CONTACT_STALLS: usize = 2;
 /// Stiffness raises by √10 allowed per solve (k̂ up to 10⁴ times the start).
 const STIFFNESS_RAISES: usize = 8;
 /// The soft start of the stiffness ladder when Newton fails at full stiffness.
@@ -223,50 +228,85 @@ impl Solver {
         Ok(sol)
     }
 
-    /// A touching state compared with the same state on the next finer grid (its
-    /// `n_check`); in automatic resolution, moved up the ladder until the change is
-    /// within `CONTACT_N_TOL`. Anything else is returned as it is.
+    /// A touching state compared with the same state on the next `CONTACT_RUNGS` finer
+    /// rungs of the ladder (its `n_check`, the largest change); in automatic resolution,
+    /// the coarsest rung from the one below it upwards whose state passes. The change to a
+    /// single finer rung underestimates the error of an algebraically converging state
+    /// (N = 24 at G = 20, W_s = 0.3, A = −3.6 changed by 8.9e-5 to N = 32 but was 1.6e-4
+    /// off). Anything else is returned as it is.
     pub fn check_contact(&mut self, sol: Solution) -> Solution {
         if !sol.touching() || sol.n_check.is_some() {
             return sol;
         }
         let auto = self.resolution == Resolution::Auto;
-        let mut current = sol;
-        if auto && let Some(&coarser) = AUTO_LADDER.iter().rev().find(|&&m| m < current.n) {
-            // the rung below, if it agrees with this one, serves (so N comes down again)
-            if self.kernel_error(coarser, &current.params) <= AUTO_KERNEL_TOL
-                && let Ok(mut small) = self.solve_on(coarser, &current.params, Some(&current))
-                && small.touching()
-            {
-                let change = observable_change(&small, &current);
-                if change <= CONTACT_N_TOL {
-                    small.n_check = Some(change);
-                    return small;
+        let params = sol.params;
+        let coarser = AUTO_LADDER.iter().rev().copied().find(|&m| m < sol.n);
+        let coarser = coarser.filter(|&m| auto && self.kernel_error(m, &params) <= AUTO_KERNEL_TOL);
+        let sizes: Vec<usize> = coarser
+            .into_iter()
+            .chain([sol.n])
+            .chain(AUTO_LADDER.iter().copied().filter(|&m| m > sol.n))
+            .collect();
+        let at = usize::from(coarser.is_some());
+        let mut states: Vec<Option<Solution>> = (0..sizes.len()).map(|_| None).collect();
+        states[at] = Some(sol);
+        if at == 1 {
+            // the rung below, if its state passes, serves (so N comes down again)
+            states[0] = self
+                .solve_on(sizes[0], &params, states[1].as_ref())
+                .ok()
+                .filter(Solution::touching);
+        }
+        let first = if states[0].is_some() { 0 } else { at };
+        let (mut last_change, mut stalls) = (None, 0);
+        for i in first..sizes.len() {
+            let last = sizes.len().min(i + 1 + CONTACT_RUNGS);
+            // compared with every finer rung it has (none at the top of the ladder)
+            let mut complete = i + 1 < last;
+            let mut change = 0.0_f64;
+            for j in i + 1..last {
+                if states[j].is_none() {
+                    match self.solve_on(sizes[j], &params, states[j - 1].as_ref()) {
+                        Ok(next) => states[j] = Some(next),
+                        Err(_) => {
+                            complete = false;
+                            break;
+                        }
+                    }
                 }
+                let (Some(judged), Some(next)) = (&states[i], &states[j]) else {
+                    unreachable!("rungs {i} and {j} are solved above")
+                };
+                if auto && !next.touching() {
+                    // a finer grid found no contact: judge it as any other state
+                    let next = states[j].take().expect("solved above");
+                    return self.refine(next);
+                }
+                change = change.max(observable_change(judged, next));
             }
+            let mut judged = states[i].take().expect("judged rungs are solved");
+            if !complete {
+                // not compared (a finer solve failed, or there is no finer rung)
+                return judged;
+            }
+            // a change that stops shrinking up the ladder is no convergence in N (a
+            // state found from far away that differs on every grid): it stays unresolved
+            // instead of climbing to the largest grid
+            if i >= at {
+                stalls = if last_change.is_some_and(|c| change >= c) {
+                    stalls + 1
+                } else {
+                    0
+                };
+                last_change = Some(change);
+            }
+            if !auto || change <= CONTACT_N_TOL || stalls >= CONTACT_STALLS {
+                judged.n_check = Some(change);
+                return judged;
+            }
+            states[i] = Some(judged);
         }
-        loop {
-            let Some(&finer) = AUTO_LADDER.iter().find(|&&m| m > current.n) else {
-                return current;
-            };
-            let Ok(mut next) = self.solve_on(finer, &current.params, Some(&current)) else {
-                return current;
-            };
-            let change = observable_change(&next, &current);
-            if !auto {
-                current.n_check = Some(change);
-                return current;
-            }
-            if !next.touching() {
-                // the finer grid found no contact: judge it as any other state
-                return self.refine(next);
-            }
-            if change <= CONTACT_N_TOL {
-                next.n_check = Some(change);
-                return next;
-            }
-            current = next;
-        }
+        unreachable!("the top rung has no finer one and returns unchecked")
     }
 
     /// Wraps nodal values that another method (e.g. a bordered corrector) already

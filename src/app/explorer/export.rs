@@ -135,8 +135,8 @@ impl Explorer {
                 .and_then(|img| crate::render::encode_png(&img))
                 .and_then(|bytes| write_atomic(&path, &bytes));
             match result {
-                Ok(()) => eprintln!("wrote {}", path.display()),
-                Err(e) => eprintln!("Save PNG failed: {e:#}"),
+                Ok(()) => crate::output::emit_err(format_args!("wrote {}", path.display())),
+                Err(e) => crate::output::emit_err(format_args!("Save PNG failed: {e:#}")),
             }
         });
         self.note = Some(format!(

@@ -337,7 +337,7 @@ pub fn run_window(
                 s
             };
             for n in &notes {
-                eprintln!("saved settings: {n}");
+                crate::output::emit_err(format_args!("saved settings: {n}"));
             }
             let ctx = cc.egui_ctx.clone();
             let mut explorer = Explorer::new(settings, move || ctx.request_repaint()).with_autopilot(autopilot);

@@ -68,7 +68,7 @@ impl Explorer {
             Some(path) if !self.screenshot_requested => {
                 self.screenshot_requested = true;
                 if self.mode == Mode::SelfWeight {
-                    eprintln!("status bar: {}", self.params_text());
+                    crate::output::emit_err(format_args!("status bar: {}", self.params_text()));
                 }
                 let done = a.outcome.clone();
                 let ctx = ui.ctx().clone();
@@ -80,7 +80,10 @@ impl Explorer {
                         .and_then(|buf| crate::render::encode_png(&buf))
                         .and_then(|b| write_atomic(&path, &b));
                     if written.is_ok() {
-                        eprintln!("screenshot written to {}", path.display());
+                        crate::output::emit_err(format_args!(
+                            "screenshot written to {}",
+                            path.display()
+                        ));
                     }
                     if let Ok(mut o) = done.lock() {
                         *o = Some(written.map_err(|e| format!("{e:#}")));
