@@ -71,6 +71,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// One line on stderr; a closed stderr is ignored (the exit code still tells), where
+/// `eprintln!` would panic.
+pub fn emit_err(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -100,12 +108,4 @@ mod tests {
             assert_eq!(num(x).parse::<f64>().unwrap(), x);
         }
     }
-}
-
-/// One line on stderr; a closed stderr is ignored (the exit code still tells), where
-/// `eprintln!` would panic.
-pub fn emit_err(args: std::fmt::Arguments<'_>) {
-    use std::io::Write;
-    let mut err = std::io::stderr().lock();
-    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
 }

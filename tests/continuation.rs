@@ -681,3 +681,37 @@ fn coarse_steps_along_a_smooth_branch_record_no_event() {
         direct.kappa0
     );
 }
+
+/// A sweep in G from 1 to 10⁵ in three points (steps of 5·10⁴) at automatic N: the
+/// first step cannot be taken on the N = 24 grid of G = 1, so the branch seems to end and
+/// the rod's dynamics take over; the hanging shape they reach outgrows N = 24 on the way.
+/// It used to be labelled a runaway after G = 1 ("diverges: the shape curls beyond what
+/// N = 24 resolves"); the relaxation now moves up the ladder as the shape needs, settles
+/// on the hanging state, and the step back finds it on the same branch: no event, and
+/// every point the state `reach` finds there (itself checked against −√(2G) + 0.415).
+#[test]
+fn a_coarse_sweep_to_large_g_follows_the_hanging_branch_without_a_false_runaway() {
+    let base = Params::kernel(1.0, 0.0, 0.0, 0.0).without_contact();
+    let values = [1.0, 50_000.5, 100_000.0];
+    let mut solver = Solver::new(Resolution::Auto);
+    let b = sweep(&mut solver, &base, SweepParam::G, &values, None);
+    assert!(
+        b.events.iter().all(|e| e.kind == EventKind::Resolution),
+        "{:?}",
+        b.events
+    );
+    for (p, &g) in b.points.iter().zip(&values) {
+        assert!(p.converged && p.resolved && !p.jump, "G = {g}: {p:?}");
+        let (reached, _) = Solver::new(Resolution::Auto)
+            .reach(&Params { g, ..base })
+            .unwrap();
+        assert!(
+            (p.kappa0 - reached.kappa0).abs() < 1e-8 * (1.0 + reached.kappa0.abs()),
+            "G = {g}: κ0 {} against {}",
+            p.kappa0,
+            reached.kappa0
+        );
+    }
+    let last = b.points.last().unwrap();
+    assert!((last.kappa0 + (2.0f64 * 1e5).sqrt() - 0.415).abs() < 5e-3);
+}

@@ -5,10 +5,9 @@
 //! is stable.
 
 use super::cancel::CancelToken;
-use super::weighted_norm;
 use crate::dynamics::{StepFailure, Stepper, touches};
-use crate::model::Params;
-use crate::solver::{Solution, Solver, Stability, System, inf_norm, stability_of};
+use crate::model::{Params, Resolution};
+use crate::solver::{AUTO_LADDER, Solution, Solver, Stability, System, inf_norm, stability_of};
 use serde::Serialize;
 
 /// Speed (relative to 1 + ‖θ‖∞) below which a settled state is looked for.
@@ -154,7 +153,10 @@ impl Relaxed {
 }
 
 /// Relaxes `start` (plus `push`, if given: a small displacement along the direction the
-/// branch was moving) under the parameters `p`.
+/// branch was moving) under the parameters `p`. In automatic resolution a shape that
+/// outgrows its grid (trailing coefficients above `OUTGROWN`) moves on to the next rung of
+/// the ladder and the motion goes on there (from the same time); on a fixed grid, or past
+/// `RELAX_MAX_N`, that ends the relaxation as diverged, with the reason.
 pub fn relax(
     solver: &mut Solver,
     p: &Params,
@@ -163,73 +165,147 @@ pub fn relax(
     cancel: Option<&CancelToken>,
     opts: &RelaxOptions,
 ) -> Relaxed {
-    let n = start.n;
+    let mut theta = start.theta.clone();
+    if let Some(d) = push {
+        theta.iter_mut().zip(d).for_each(|(t, d)| *t += d);
+    }
+    let mut progress = Progress::default();
+    loop {
+        let n = theta.len() - 1;
+        let (shape, tail) = match relax_on(solver, p, theta, &mut progress, cancel, opts) {
+            Leg::Ended(r) => return r,
+            Leg::Outgrown(shape, tail) => (shape, tail),
+        };
+        let finer = AUTO_LADDER
+            .iter()
+            .copied()
+            .find(|&m| m > n)
+            .filter(|&m| m <= RELAX_MAX_N);
+        match finer.filter(|_| solver.resolution == Resolution::Auto) {
+            Some(m) => {
+                let (from, to) = (solver.grid(n), solver.grid(m));
+                theta = to
+                    .nodes()
+                    .iter()
+                    .map(|&s| from.interpolate(&shape, s))
+                    .collect();
+            }
+            None => {
+                return Relaxed::Diverged {
+                    time: progress.t,
+                    contact_time: progress.contact_time,
+                    reason: format!(
+                        "the shape curls beyond what N = {n} resolves (trailing coefficients {tail:.1e})"
+                    ),
+                };
+            }
+        }
+    }
+}
+
+/// The largest grid a relaxation moves up to: a rod winding up would otherwise climb to
+/// N = 2048, where each implicit step factors a 2049 × 2049 Jacobian.
+const RELAX_MAX_N: usize = 512;
+
+/// Relative size of the trailing coefficients at which a moving shape has outgrown its
+/// grid.
+const OUTGROWN: f64 = 1e-4;
+
+/// What a relaxation carries from one grid to the next.
+#[derive(Default)]
+struct Progress {
+    t: f64,
+    /// Steps accepted and rejected on the grids before this one.
+    accepted: usize,
+    rejected: usize,
+    contact_time: Option<f64>,
+    maxima: Maxima,
+    saddles: usize,
+}
+
+/// How the motion on one grid ended.
+enum Leg {
+    Ended(Relaxed),
+    /// The shape (on this grid) outgrew it, with its trailing coefficients' size.
+    Outgrown(Vec<f64>, f64),
+}
+
+/// The motion from `theta0` on its own grid, from `progress.t` on.
+fn relax_on(
+    solver: &mut Solver,
+    p: &Params,
+    theta0: Vec<f64>,
+    progress: &mut Progress,
+    cancel: Option<&CancelToken>,
+    opts: &RelaxOptions,
+) -> Leg {
+    let n = theta0.len() - 1;
     let op = solver.operator(n, p);
     let system = System::new(&op, p);
     let grid = op.grid.clone();
-    let mut theta0 = start.theta.clone();
-    if let Some(d) = push {
-        theta0.iter_mut().zip(d).for_each(|(t, d)| *t += d);
-    }
-    let mut stepper = Stepper::new(&system, theta0, 0.0, opts.tol);
-    let mut contact_time = None;
-    let mut maxima = Maxima::default();
-    let mut saddles = 0;
+    let mut stepper = Stepper::new(&system, theta0, progress.t, opts.tol);
     let mut check_below = SETTLE_CHECK;
+    let weighted = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .zip(grid.weights())
+            .map(|((x, y), w)| w * (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt()
+    };
     // Rejected steps count too, so that no sequence of rejections can loop forever.
-    while stepper.accepted < opts.max_steps
-        && stepper.accepted + stepper.rejected < 4 * opts.max_steps
-        && stepper.t < opts.t_max
-    {
+    loop {
+        progress.t = stepper.t;
+        let accepted = progress.accepted + stepper.accepted;
+        let tried = accepted + progress.rejected + stepper.rejected;
+        if accepted >= opts.max_steps || tried >= 4 * opts.max_steps || stepper.t >= opts.t_max {
+            return Leg::Ended(Relaxed::Stalled { time: stepper.t });
+        }
         if cancel.is_some_and(CancelToken::is_cancelled) {
-            return Relaxed::Cancelled;
+            return Leg::Ended(Relaxed::Cancelled);
         }
         let before = stepper.theta.clone();
         let dt = match stepper.advance(f64::INFINITY) {
             Ok(dt) => dt,
             Err(StepFailure::Collapsed) => {
-                return Relaxed::Diverged {
+                return Leg::Ended(Relaxed::Diverged {
                     time: stepper.t,
-                    contact_time,
+                    contact_time: progress.contact_time,
                     reason:
                         "the time step collapsed (the shape changes faster than it can be followed)"
                             .into(),
-                };
+                });
             }
         };
         let t = stepper.t;
         let theta = &stepper.theta;
         let size = 1.0 + inf_norm(theta);
-        let speed = weighted_norm(start, theta, &before) / dt;
+        let speed = weighted(theta, &before) / dt;
         let theta_max = inf_norm(theta);
         if theta_max.is_nan() || theta_max > opts.theta_bound {
-            return Relaxed::Diverged {
+            return Leg::Ended(Relaxed::Diverged {
                 time: t,
-                contact_time,
+                contact_time: progress.contact_time,
                 reason: format!("the rod winds up without bound (|θ| reached {theta_max:.1})"),
-            };
+            });
         }
         let tail = crate::spectral::tail_size(&grid.coefficients(theta));
-        if tail > 1e-4 {
-            return Relaxed::Diverged {
-                time: t,
-                contact_time,
-                reason: format!(
-                    "the shape curls beyond what N = {n} resolves (trailing coefficients {tail:.1e})"
-                ),
-            };
+        if tail > OUTGROWN {
+            progress.accepted += stepper.accepted;
+            progress.rejected += stepper.rejected;
+            return Leg::Outgrown(stepper.theta, tail);
         }
-        if contact_time.is_none() && touches(&grid, theta) {
-            contact_time = Some(t);
+        if progress.contact_time.is_none() && touches(&grid, theta) {
+            progress.contact_time = Some(t);
         }
         let k0 = grid.derivative(theta)[0];
-        if let Some((period, amplitude)) = maxima.push(t, k0) {
-            return Relaxed::Oscillating {
+        if let Some((period, amplitude)) = progress.maxima.push(t, k0) {
+            return Leg::Ended(Relaxed::Oscillating {
                 period,
                 amplitude,
                 time: t,
-                contact_time,
-            };
+                contact_time: progress.contact_time,
+            });
         }
         // Near an equilibrium: polish it and ask whether it attracts. After a check that
         // decides nothing, the next waits until the rod has slowed 3× more (each check is
@@ -237,21 +313,21 @@ pub fn relax(
         if speed < check_below * size {
             check_below = 0.3 * speed / size;
             if let Ok(eq) = solver.solve_from_theta(n, p, theta.clone()) {
-                let dist = weighted_norm(start, &eq.theta, theta);
+                let dist = weighted(&eq.theta, theta);
                 match stability_of(&system.jacobian(&eq.theta)) {
                     Some(stability) if stability.unstable == 0 && dist < 0.05 * size => {
-                        return Relaxed::Settled {
+                        return Leg::Ended(Relaxed::Settled {
                             solution: Box::new(eq),
                             stability,
                             time: t,
-                            contact_time,
-                        };
+                            contact_time: progress.contact_time,
+                        });
                     }
                     Some(s) if s.unstable > 0 && dist < 1e-6 * size => {
                         // On a saddle (or focus): leave it along the direction of motion.
-                        saddles += 1;
-                        if saddles > 5 {
-                            return Relaxed::Stalled { time: t };
+                        progress.saddles += 1;
+                        if progress.saddles > 5 {
+                            return Leg::Ended(Relaxed::Stalled { time: t });
                         }
                         let f = &stepper.rate;
                         let v = inf_norm(f).max(1e-300);
@@ -265,7 +341,6 @@ pub fn relax(
             }
         }
     }
-    Relaxed::Stalled { time: stepper.t }
 }
 
 /// Local maxima of κ0(t); reports (period, amplitude) once four successive periods and
