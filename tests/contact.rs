@@ -709,11 +709,13 @@ fn a_touching_state_labelled_resolved_is_within_the_tolerance_of_the_converged_o
         "N = 24 is off by {:.2e}",
         error(&coarse)
     );
+    // its change against N = 48 (1.5e-4) is what fails it, not a missing comparison
+    let d = coarse.n_check.expect("compared with finer grids");
     assert!(
-        !coarse.resolved(),
-        "N = 24, off by {:.2e}, labelled resolved (n_check {:?})",
+        (1.3e-4..1.7e-4).contains(&d) && !coarse.resolved(),
+        "N = 24, off by {:.2e}, change {d:.2e}, resolved {}",
         error(&coarse),
-        coarse.n_check
+        coarse.resolved()
     );
     for n in [32, 48, 64, 96] {
         let s = resting_coil_on(n);
@@ -735,6 +737,8 @@ fn a_touching_state_labelled_resolved_is_within_the_tolerance_of_the_converged_o
         .unwrap()
         .0;
     assert!(auto.touching() && auto.resolved());
+    // the coarsest rung that passes (N = 32, 7.8e-5), not a finer one
+    assert_eq!(auto.n, 32, "n_check {:?}", auto.n_check);
     assert!(
         error(&auto) <= tol,
         "auto N = {} off by {:.2e}",
@@ -750,10 +754,18 @@ fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresol
     // change never shrinks, so the climb stops low and the state is labelled
     // unresolved (it used to solve up to N = 2048, 86 s)
     let p = Params::kernel(20.0, -3.6, 0.3, 0.0);
-    let sol = Solver::new(Resolution::Auto).solve(&p, None).unwrap();
+    let mut solver = Solver::new(Resolution::Auto);
+    let sol = solver.solve(&p, None).unwrap();
     assert!(sol.touching());
     let d = sol.n_check.expect("compared with finer grids");
     assert!(!sol.resolved(), "labelled resolved with change {d:.2e}");
     assert!(d > 1e-2, "change {d:.2e}");
-    assert!(sol.n <= 128, "climbed to N = {}", sol.n);
+    // the state given back is the one the climb started from, so checking it again (as
+    // the next point of a sweep would) does not move N up either
+    assert!(sol.n <= 48, "climbed to N = {}", sol.n);
+    let mut again = sol.clone();
+    again.n_check = None;
+    let again = solver.check_contact(again);
+    assert_eq!(again.n, sol.n, "a second check moved N");
+    assert!(!again.resolved());
 }

@@ -715,3 +715,48 @@ fn a_coarse_sweep_to_large_g_follows_the_hanging_branch_without_a_false_runaway(
     let last = b.points.last().unwrap();
     assert!((last.kappa0 + (2.0f64 * 1e5).sqrt() - 0.415).abs() < 5e-3);
 }
+
+/// The relaxation of that sweep on its own: from the hanging rod at G = 1 (N = 24) under
+/// G = 50000.5. At automatic N it moves up the ladder and settles on the hanging state
+/// (κ0 = −√(2G) + 0.415); on the fixed grid N = 24 the shape outgrows the grid, which
+/// ends it as diverged with the grid named, at the same time as the automatic run
+/// leaves N = 24.
+#[test]
+fn a_relaxation_moves_up_the_ladder_at_automatic_n_and_names_the_grid_when_fixed() {
+    let base = Params::kernel(1.0, 0.0, 0.0, 0.0).without_contact();
+    let target = Params {
+        g: 50_000.5,
+        ..base
+    };
+    let start = Solver::new(Resolution::Fixed(24))
+        .solve(&base, None)
+        .unwrap();
+    let opts = RelaxOptions::default();
+    let mut auto = Solver::new(Resolution::Auto);
+    match relax(&mut auto, &target, &start, None, None, &opts) {
+        Relaxed::Settled { solution, time, .. } => {
+            assert!(solution.n > 24 && solution.n <= 512, "N = {}", solution.n);
+            let remainder = solution.kappa0 + (2.0 * target.g).sqrt();
+            assert!((remainder - 0.415).abs() < 5e-3, "κ0 {}", solution.kappa0);
+            assert!(time > 0.0, "settled at t = {time}");
+        }
+        other => panic!("automatic N: {}", other.describe()),
+    }
+    let mut fixed = Solver::new(Resolution::Fixed(24));
+    match relax(&mut fixed, &target, &start, None, None, &opts) {
+        Relaxed::Diverged { reason, time, .. } => {
+            assert!(reason.contains("N = 24 resolves"), "{reason}");
+            assert!(time > 0.0, "the outgrowing step is counted: t = {time}");
+        }
+        other => panic!("N = 24: {}", other.describe()),
+    }
+    // a step budget too small to settle ends it as stalled, not as anything else
+    let short = RelaxOptions {
+        max_steps: 3,
+        ..opts
+    };
+    assert!(matches!(
+        relax(&mut auto, &target, &start, None, None, &short),
+        Relaxed::Stalled { .. }
+    ));
+}

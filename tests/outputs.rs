@@ -349,7 +349,11 @@ fn command_line_errors_name_the_problem_and_exit_non_zero() {
     assert_eq!(code, 2);
     assert!(e.contains("alpha = 1") && e.contains("global"), "{e}");
     // the gain and the widths do not enter the global regime: an error, not ignored
-    for (flag, value, named) in [("--A", "-2", "A = -2"), ("--Ws", "0.3", "Ws = 0.3")] {
+    for (flag, value, named) in [
+        ("--A", "-2", "A = -2"),
+        ("--Ws", "0.3", "Ws = 0.3"),
+        ("--Wa", "0.2", "Wa = 0.2"),
+    ] {
         let (code, e) = fails(&["solve", "--regime", "global", "--G", "2", flag, value]);
         assert_eq!(code, 2, "{e}");
         assert!(e.contains(named) && e.contains("global"), "{e}");
@@ -359,6 +363,25 @@ fn command_line_errors_name_the_problem_and_exit_non_zero() {
     ]);
     assert_eq!(code, 2, "{e}");
     assert!(e.contains("A does not enter the global regime"), "{e}");
+    // a ramp of the gain in the global regime, and a NaN gain there (named as NaN first)
+    let (code, e) = fails(&[
+        "dynamics", "--regime", "global", "--G", "2", "--ramp", "A:1",
+    ]);
+    assert_ne!(code, 0, "{e}");
+    assert!(e.contains("--ramp A") && e.contains("global"), "{e}");
+    let (code, e) = fails(&["solve", "--regime", "global", "--A", "nan"]);
+    assert_eq!(code, 2, "{e}");
+    assert!(!e.contains("does not enter"), "{e}");
+    // a global solve with the gain and widths left at 0 still runs
+    let out = Command::new(BIN)
+        .args(["solve", "--regime", "global", "--G", "2", "--alpha", "0.5"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (code, e) = fails(&["solve", "--bc", "free"]);
     assert_ne!(code, 0);
     assert!(e.contains("paper") && e.contains("moment"), "{e}");
@@ -716,4 +739,38 @@ fn negative_values_are_named_and_a_closed_stderr_keeps_the_exit_code() {
     drop(child.stderr.take());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(2), "{status:?}");
+}
+
+/// A sweep whose start lies beyond the fold of the branch connected to rest says so in
+/// its summary and JSON (`start_off_rest`); one that starts on the branch has neither.
+#[test]
+fn a_sweep_started_beyond_a_fold_says_so_in_its_summary_and_json() {
+    let run = |from: &str, json: bool| {
+        let mut args = vec![
+            "sweep", "--G", "20", "--Ws", "0.3", "--h", "0", "--param", "A", "--from", from,
+            "--to", "-3.0", "--steps", "3",
+        ];
+        if json {
+            args.push("--json");
+        }
+        let out = Command::new(BIN).args(&args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let text = run("-3.5", false);
+    assert!(
+        text.contains("not on the branch connected to rest") && text.contains("A = -3.45267357"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&run("-3.5", true)).unwrap();
+    assert_eq!(v["start_off_rest"]["param"], "A");
+    let at = v["start_off_rest"]["value"].as_f64().unwrap();
+    assert!((at + 3.45267358).abs() < 1e-6, "{at}");
+    assert!(!run("-3.4", false).contains("connected to rest"));
+    let v: serde_json::Value = serde_json::from_str(&run("-3.4", true)).unwrap();
+    assert!(v.get("start_off_rest").is_none(), "{v}");
 }

@@ -185,15 +185,18 @@ impl Settings {
     }
 
     pub fn params(&self) -> Params {
+        // the global regime's moment is set by alpha alone: the gain and the widths are
+        // not part of its parameters (the sliders keep their values for the way back)
+        let global = self.regime == Regime::Global;
         Params {
             g: self.g,
-            a: self.a,
-            ws: if self.regime == Regime::Local {
+            a: if global { 0.0 } else { self.a },
+            ws: if matches!(self.regime, Regime::Local | Regime::Global) {
                 0.0
             } else {
                 self.ws
             },
-            wa: if matches!(self.regime, Regime::Local | Regime::Mixed) {
+            wa: if matches!(self.regime, Regime::Local | Regime::Mixed | Regime::Global) {
                 0.0
             } else {
                 self.wa

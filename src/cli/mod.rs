@@ -182,7 +182,6 @@ impl ModelArgs {
         };
         if regime == Some(Regime::Global) {
             p.global = true;
-            p.check_global_inputs()?;
         } else if let Some(r) = regime {
             p.check_regime(r)?;
         }
@@ -190,6 +189,7 @@ impl ModelArgs {
             return Err(ParamError::AlphaWithoutGlobal(self.alpha));
         }
         p.validate()?;
+        p.check_global_inputs()?;
         Ok((p, self.n))
     }
 }

@@ -99,7 +99,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         say!("residual    {:.3e}", summary.residual);
         let test = match (sol.touching(), sol.n_check) {
             (true, Some(d)) => format!(
-                "touching: κ0, tip change by at most {d:.1e} on the next two finer grids (tolerance {:.0e})",
+                "touching: κ0, tip change by at most {d:.1e} on the next {} finer grids (tolerance {:.0e})",
+                crate::solver::CONTACT_RUNGS,
                 crate::solver::CONTACT_N_TOL
             ),
             (true, None) => "touching: not compared with a finer grid".to_string(),

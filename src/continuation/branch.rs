@@ -238,7 +238,6 @@ pub struct Event {
     pub note: String,
 }
 
-/// A computed branch.
 /// Where the ramp from rest (`Solver::reach`) lost its branch.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RampEnd {
@@ -257,6 +256,7 @@ impl RampEnd {
     }
 }
 
+/// A computed branch.
 #[derive(Debug, Clone, Serialize)]
 pub struct Branch {
     pub param: SweepParam,

@@ -291,6 +291,7 @@ fn relax_on(
         }
         let tail = crate::spectral::tail_size(&grid.coefficients(theta));
         if tail > OUTGROWN {
+            progress.t = t;
             progress.accepted += stepper.accepted;
             progress.rejected += stepper.rejected;
             return Leg::Outgrown(stepper.theta, tail);

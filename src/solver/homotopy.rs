@@ -49,7 +49,12 @@ impl Solver {
         // modes (a saddle: the same point once landed on the unstable middle branch,
         // κ0 = −2.35, after a change of the cosine's rounding), or a shape that passes
         // through itself.
-        if let Ok(sol) = self.solve(target, None)
+        // (the landing in contact is refused, so it is not compared with finer grids:
+        // a state Newton found from far away can differ on every grid)
+        self.skip_contact_check = true;
+        let direct = self.solve(target, None);
+        self.skip_contact_check = false;
+        if let Ok(sol) = direct
             && sol
                 .residual_history
                 .windows(2)

@@ -60,6 +60,9 @@ pub struct Solver {
     /// Stability classifications in the order they are asked for (a branch's points
     /// follow the eigenvalues near the axis instead of decomposing each Jacobian).
     pub tracker: super::tracking::StabilityTracker,
+    /// Set while `reach` tries Newton's direct landing, which is refused in contact
+    /// anyway: the touching state is not compared with finer grids.
+    pub(super) skip_contact_check: bool,
 }
 
 impl Solver {
@@ -235,7 +238,7 @@ impl Solver {
     /// (N = 24 at G = 20, W_s = 0.3, A = −3.6 changed by 8.9e-5 to N = 32 but was 1.6e-4
     /// off). Anything else is returned as it is.
     pub fn check_contact(&mut self, sol: Solution) -> Solution {
-        if !sol.touching() || sol.n_check.is_some() {
+        if !sol.touching() || sol.n_check.is_some() || self.skip_contact_check {
             return sol;
         }
         let auto = self.resolution == Resolution::Auto;
@@ -258,11 +261,13 @@ impl Solver {
                 .filter(Solution::touching);
         }
         let first = if states[0].is_some() { 0 } else { at };
-        let (mut last_change, mut stalls) = (None, 0);
+        let (mut last_change, mut stalls, mut given_change) = (None, 0, f64::NAN);
         for i in first..sizes.len() {
-            let last = sizes.len().min(i + 1 + CONTACT_RUNGS);
-            // compared with every finer rung it has (none at the top of the ladder)
-            let mut complete = i + 1 < last;
+            let last = i + 1 + CONTACT_RUNGS;
+            // compared with the full number of finer rungs (the top of the ladder has
+            // fewer: its states stay unchecked)
+            let mut complete = last <= sizes.len();
+            let last = last.min(sizes.len());
             let mut change = 0.0_f64;
             for j in i + 1..last {
                 if states[j].is_none() {
@@ -284,11 +289,13 @@ impl Solver {
                 }
                 change = change.max(observable_change(judged, next));
             }
-            let mut judged = states[i].take().expect("judged rungs are solved");
             if !complete {
-                // not compared (a finer solve failed, or there is no finer rung)
-                return judged;
+                // not compared (a finer solve failed, or too few finer rungs): the state
+                // given, unchecked
+                let given = if i < at { at } else { i };
+                return states[given].take().expect("judged rungs are solved");
             }
+            let mut judged = states[i].take().expect("judged rungs are solved");
             // a change that stops shrinking up the ladder is no convergence in N (a
             // state found from far away that differs on every grid): it stays unresolved
             // instead of climbing to the largest grid
@@ -300,11 +307,21 @@ impl Solver {
                 };
                 last_change = Some(change);
             }
-            if !auto || change <= CONTACT_N_TOL || stalls >= CONTACT_STALLS {
+            if !auto || change <= CONTACT_N_TOL {
                 judged.n_check = Some(change);
                 return judged;
             }
+            if i == at {
+                given_change = change;
+            }
             states[i] = Some(judged);
+            if stalls >= CONTACT_STALLS {
+                // the state given, with its own change (so that the next call, e.g. at
+                // the next point of a sweep, does not start two rungs higher)
+                let mut given = states[at].take().expect("the state given is kept");
+                given.n_check = Some(given_change);
+                return given;
+            }
         }
         unreachable!("the top rung has no finer one and returns unchecked")
     }
