@@ -24,6 +24,26 @@ fn sweep(
     natural(solver, base, param, values, start, &opts, &mut |_, _| {}).unwrap()
 }
 
+/// Pseudo-arclength continuation of `param` from `from` to `to` in `steps` nominal steps
+/// (at most `max_points`), from rest, with the default options.
+fn arc(
+    solver: &mut Solver,
+    base: &Params,
+    param: SweepParam,
+    (from, to): (f64, f64),
+    steps: usize,
+    max_points: usize,
+) -> Branch {
+    let bounds = ArclengthBounds {
+        from,
+        to,
+        steps,
+        max_points,
+    };
+    let opts = SweepOptions::default();
+    arclength(solver, base, param, bounds, None, &opts, &mut |_, _| {}).unwrap()
+}
+
 const HYSTERESIS: Params = Params {
     g: 20.0,
     a: 0.0,
@@ -119,22 +139,7 @@ fn a_sweep_started_beyond_a_fold_says_its_start_is_not_connected_to_rest() {
                 None,
             )
         } else {
-            let bounds = ArclengthBounds {
-                from,
-                to: -3.0,
-                steps: 10,
-                max_points: 200,
-            };
-            arclength(
-                solver,
-                &HYSTERESIS,
-                SweepParam::A,
-                bounds,
-                None,
-                &SweepOptions::default(),
-                &mut |_, _| {},
-            )
-            .unwrap()
+            arc(solver, &HYSTERESIS, SweepParam::A, (from, -3.0), 10, 200)
         }
     };
     for method in ["natural", "arclength"] {
@@ -233,22 +238,7 @@ fn coarse_steps_do_not_step_over_the_folds() {
 fn arclength_goes_around_the_s_curve_and_locates_its_folds() {
     let mut solver = Solver::new(Resolution::Fixed(64));
     let run = |solver: &mut Solver, steps| {
-        let bounds = ArclengthBounds {
-            from: 0.0,
-            to: -4.0,
-            steps,
-            max_points: 5000,
-        };
-        arclength(
-            solver,
-            &HYSTERESIS,
-            SweepParam::A,
-            bounds,
-            None,
-            &SweepOptions::default(),
-            &mut |_, _| {},
-        )
-        .unwrap()
+        arc(solver, &HYSTERESIS, SweepParam::A, (0.0, -4.0), steps, 5000)
     };
     let coarse = run(&mut solver, 61);
     let fine = run(&mut solver, 161);
@@ -310,22 +300,7 @@ fn arclength_goes_around_the_s_curve_and_locates_its_folds() {
 fn arclength_points_lie_on_the_natural_branch() {
     let mut solver = Solver::new(Resolution::Fixed(64));
     let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
-    let bounds = ArclengthBounds {
-        from: 0.0,
-        to: 1.6,
-        steps: 41,
-        max_points: 1000,
-    };
-    let b = arclength(
-        &mut solver,
-        &base,
-        SweepParam::A,
-        bounds,
-        None,
-        &SweepOptions::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let b = arc(&mut solver, &base, SweepParam::A, (0.0, 1.6), 41, 1000);
     assert!(b.events.is_empty(), "{:?}", b.events);
     assert_eq!(b.points.last().unwrap().value, 1.6);
     for p in &b.points {

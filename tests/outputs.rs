@@ -373,15 +373,7 @@ fn command_line_errors_name_the_problem_and_exit_non_zero() {
     assert_eq!(code, 2, "{e}");
     assert!(!e.contains("does not enter"), "{e}");
     // a global solve with the gain and widths left at 0 still runs
-    let out = Command::new(BIN)
-        .args(["solve", "--regime", "global", "--G", "2", "--alpha", "0.5"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::elastica_ok(["solve", "--regime", "global", "--G", "2", "--alpha", "0.5"]);
     let (code, e) = fails(&["solve", "--bc", "free"]);
     assert_ne!(code, 0);
     assert!(e.contains("paper") && e.contains("moment"), "{e}");
@@ -753,13 +745,7 @@ fn a_sweep_started_beyond_a_fold_says_so_in_its_summary_and_json() {
         if json {
             args.push("--json");
         }
-        let out = Command::new(BIN).args(&args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
+        String::from_utf8(common::elastica_ok(&args).stdout).unwrap()
     };
     let text = run("-3.5", false);
     assert!(

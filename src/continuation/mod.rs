@@ -52,9 +52,14 @@ pub fn stability_at(solver: &mut Solver, sol: &Solution) -> Option<Stability> {
 
 /// ‖a − b‖ in the Clenshaw–Curtis-weighted L² norm on the grid of `like`.
 pub(crate) fn weighted_norm(like: &Solution, a: &[f64], b: &[f64]) -> f64 {
+    weighted_distance(like.weights(), a, b)
+}
+
+/// ‖a − b‖ in the L² norm of the quadrature `weights`.
+pub(crate) fn weighted_distance(weights: &[f64], a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
-        .zip(like.weights())
+        .zip(weights)
         .map(|((x, y), w)| w * (x - y) * (x - y))
         .sum::<f64>()
         .sqrt()

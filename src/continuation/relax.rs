@@ -5,6 +5,7 @@
 //! is stable.
 
 use super::cancel::CancelToken;
+use super::weighted_distance;
 use crate::dynamics::{StepFailure, Stepper, touches};
 use crate::model::{Params, Resolution};
 use crate::solver::{AUTO_LADDER, Solution, Solver, Stability, System, inf_norm, stability_of};
@@ -245,14 +246,7 @@ fn relax_on(
     let grid = op.grid.clone();
     let mut stepper = Stepper::new(&system, theta0, progress.t, opts.tol);
     let mut check_below = SETTLE_CHECK;
-    let weighted = |a: &[f64], b: &[f64]| {
-        a.iter()
-            .zip(b)
-            .zip(grid.weights())
-            .map(|((x, y), w)| w * (x - y) * (x - y))
-            .sum::<f64>()
-            .sqrt()
-    };
+    let weighted = |a: &[f64], b: &[f64]| weighted_distance(grid.weights(), a, b);
     // Rejected steps count too, so that no sequence of rejections can loop forever.
     loop {
         progress.t = stepper.t;
