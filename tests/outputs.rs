@@ -756,6 +756,11 @@ fn a_sweep_started_beyond_a_fold_says_so_in_its_summary_and_json() {
     assert_eq!(v["start_off_rest"]["param"], "A");
     let at = v["start_off_rest"]["value"].as_f64().unwrap();
     assert!((at + 3.45267358).abs() < 1e-6, "{at}");
+    // the CSV (printed after the summary) carries it as a comment line
+    assert!(
+        text.contains("# start not connected to rest: the ramp's branch ended at A = -3.45267"),
+        "{text}"
+    );
     assert!(!run("-3.4", false).contains("connected to rest"));
     let v: serde_json::Value = serde_json::from_str(&run("-3.4", true)).unwrap();
     assert!(v.get("start_off_rest").is_none(), "{v}");

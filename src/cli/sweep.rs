@@ -107,8 +107,15 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             &mut |_, _| {},
         )?
     };
+    let start_note = branch.start_off_rest.map_or_else(String::new, |end| {
+        format!(
+            "# start not connected to rest: the ramp's branch ended at {} = {}\n",
+            end.param,
+            crate::output::num(end.value)
+        )
+    });
     let csv = format!(
-        "# kernel convention: {}\n{}",
+        "# kernel convention: {}\n{start_note}{}",
         base.convention,
         branch.to_csv()
     );
