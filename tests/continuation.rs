@@ -357,6 +357,52 @@ fn positive_gains_give_smooth_branches() {
     );
 }
 
+/// G = 40, A = −1, W_s = 0.05, moment-free tip: a stable state bent over the top
+/// (κ0 = 7.4473620800, ỹ(1) = −0.6932892644 by an outside Chebyshev collocation in numpy
+/// with damped Newton from 530 starts, resolved at N = 128 and 192 to 1e-10) was missing
+/// from the list; it is the same branch as the over-the-top state at G = 30, followed
+/// here by natural continuation in G from there.
+#[test]
+fn deflation_finds_the_stable_state_bent_over_the_top() {
+    let at = |g: f64| {
+        Params::kernel(g, -1.0, 0.05, 0.0)
+            .with_bc(TipBc::Moment)
+            .without_contact()
+    };
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let found = equilibria(&mut solver, &at(40.0)).unwrap();
+    let over = found
+        .iter()
+        .find(|e| (e.solution.kappa0 - 7.4473620800).abs() < 1e-7)
+        .unwrap_or_else(|| {
+            let k: Vec<f64> = found.iter().map(|e| e.solution.kappa0).collect();
+            panic!("not found among κ0 = {k:?}")
+        });
+    assert!((over.solution.tip_y + 0.6932892644).abs() < 1e-7);
+    assert_eq!(over.stability.unwrap().unstable, 0);
+    assert!(over.solution.crossing().is_none());
+    // the same branch as the over-the-top state that deflation finds at G = 30
+    let at30 = equilibria(&mut solver, &at(30.0))
+        .unwrap()
+        .into_iter()
+        .find(|e| e.solution.kappa0 > 5.0 && e.stability.unwrap().unstable == 0)
+        .expect("the over-the-top state at G = 30")
+        .solution;
+    let values: Vec<f64> = (0..=40).map(|i| 30.0 + 0.25 * i as f64).collect();
+    let b = sweep(&mut solver, &at(30.0), SweepParam::G, &values, Some(at30));
+    assert!(
+        b.events.iter().all(|e| e.kind == EventKind::Resolution),
+        "{:?}",
+        b.events
+    );
+    let end = b.points.last().unwrap();
+    assert!(
+        (end.kappa0 - over.solution.kappa0).abs() < 1e-8,
+        "{}",
+        end.kappa0
+    );
+}
+
 #[test]
 fn deflation_finds_the_three_equilibria() {
     let mut solver = Solver::new(Resolution::Fixed(32));

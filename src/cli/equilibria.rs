@@ -37,13 +37,20 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
         return Ok(());
     }
     say!(
-        "{} equilibria at G = {}, A = {}, Ws = {}, Wa = {} ({} tip)",
+        "{} {} found at G = {}, A = {}, Ws = {}, Wa = {} ({} tip) by deflated Newton from {} \
+         starting shapes: a search, not a proof that no other exists",
         found.len(),
+        if found.len() == 1 {
+            "equilibrium"
+        } else {
+            "equilibria"
+        },
         num(p.g),
         num(p.a),
         num(p.ws),
         num(p.wa),
-        p.bc
+        p.bc,
+        crate::continuation::STARTING_SHAPES + 1
     );
     say!(
         "{:>14} {:>14} {:>14} {:>10} {:>9}  stability",

@@ -87,7 +87,11 @@ pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, S
         .collect())
 }
 
-/// Straight, sagging and curled shapes of several sizes, and the first few free modes.
+/// How many starting shapes deflation tries (besides the state `reach` finds).
+pub const STARTING_SHAPES: usize = 37;
+
+/// Straight, sagging and curled shapes of several sizes, the first few free modes, and
+/// shapes turned over near the clamp (`STARTING_SHAPES` in all).
 fn starting_shapes(s: &[f64]) -> Vec<Vec<f64>> {
     let mut shapes = vec![vec![0.0; s.len()]];
     for c in [-20.0, -8.0, -3.0, 3.0, 8.0, 20.0] {
@@ -106,6 +110,22 @@ fn starting_shapes(s: &[f64]) -> Vec<Vec<f64>> {
     for a in [-5.0, 5.0] {
         shapes.push(s.iter().map(|&t| a * t).collect());
     }
+    // turned over near the clamp by a quarter to a full turn and then hanging on, the
+    // shapes a strong feedback bends over the top (at G = 40, A = −1, W_s = 0.05 with
+    // the moment-free tip a stable one, κ0 = 7.447, was missed without them)
+    for turn in [0.5, 0.75, 1.0, 1.5] {
+        for sign in [-1.0, 1.0] {
+            let a = sign * turn * std::f64::consts::TAU;
+            for power in [2, 4] {
+                shapes.push(
+                    s.iter()
+                        .map(|&t| a * (1.0 - (1.0 - t).powi(power)))
+                        .collect(),
+                );
+            }
+        }
+    }
+    debug_assert_eq!(shapes.len(), STARTING_SHAPES);
     shapes
 }
 

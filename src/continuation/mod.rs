@@ -14,7 +14,7 @@ mod relax;
 pub use arclength::{ArclengthBounds, arclength};
 pub use branch::{Branch, BranchPoint, Event, EventKind, PointKind, RampEnd, points_csv};
 pub use cancel::CancelToken;
-pub use deflation::{Equilibrium, EquilibriumSummary, equilibria};
+pub use deflation::{Equilibrium, EquilibriumSummary, STARTING_SHAPES, equilibria};
 pub use linearize::{Linearization, linearize};
 pub use natural::{AfterLoss, SweepOptions, check_sweep, natural};
 pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam, grid};
