@@ -667,6 +667,30 @@ fn phase_lines_along_the_gain_report_events_on_the_gain_axis() {
         let at: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
         assert!((at - jumps[0].at).abs() < 1e-9, "{row}");
         assert!(csv.starts_with("G,W,kind,AoverW,"), "{csv}");
+        // the state before the jump is the sagging one at the jump's own value (the
+        // grid point before lies up to a step away, κ0 off by up to about 1)
+        let a = jumps[0].at * 0.3;
+        let mut solver = Solver::new(Resolution::Fixed(48));
+        let fine = sweep(
+            &mut solver,
+            &HYSTERESIS,
+            SweepParam::A,
+            &grid(0.0, a, 201),
+            None,
+        );
+        let last = fine.points.last().unwrap();
+        assert!(
+            fine.events.is_empty() && last.value == a,
+            "{:?}",
+            fine.events
+        );
+        assert!(
+            (jumps[0].kappa0_before - last.kappa0).abs() < 1e-6
+                && (jumps[0].tip_y_before - last.tip_y).abs() < 1e-6,
+            "{count} points: before the jump κ0 {} against {} at A = {a}",
+            jumps[0].kappa0_before,
+            last.kappa0
+        );
     }
 }
 

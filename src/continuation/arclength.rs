@@ -129,6 +129,7 @@ pub fn arclength(
                         tip_y: fold.sol.tip_y,
                         index: branch.points.len(),
                         note: String::new(),
+                        left: None,
                     });
                     record(&mut branch, solver, opts, &fold, true, on_point);
                 }
@@ -142,6 +143,7 @@ pub fn arclength(
                         "the tangent's {param}-component changed sign between {param} = {:.10} and {:.10}; false position did not converge",
                         node.lambda, next.lambda
                     ),
+                    left: None,
                 }),
             }
         } else if node.det_sign * next.det_sign < 0.0 {
@@ -152,6 +154,7 @@ pub fn arclength(
                 tip_y: next.sol.tip_y,
                 index: branch.points.len(),
                 note: String::new(),
+                left: None,
             });
         }
         // Automatic resolution: every accepted point passes the test; a change of N moves
@@ -168,6 +171,7 @@ pub fn arclength(
                             tip_y: moved.0.sol.tip_y,
                             index: branch.points.len(),
                             note: format!("N {from} → {}", moved.0.sol.n),
+                            left: None,
                         });
                     }
                     moved.0

@@ -236,6 +236,10 @@ pub struct Event {
     /// Details (the new N, the time to run away or settle, contact, period …).
     #[serde(skip_serializing_if = "String::is_empty")]
     pub note: String,
+    /// For a jump or a runaway: κ0 and ỹ(1) of the last state on the branch left, at
+    /// `value`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left: Option<[f64; 2]>,
 }
 
 /// Where the ramp from rest (`Solver::reach`) lost its branch.
@@ -312,6 +316,7 @@ impl Branch {
                 } else {
                     String::new()
                 },
+                left: None,
             });
         }
         self.points.push(pt);

@@ -151,11 +151,12 @@ pub fn natural(
                 cur = sol;
                 cur_v = v;
             }
-            Ok(Step::Jumped(sol, _stability, note, ended)) => {
+            Ok(Step::Jumped(sol, _stability, note, ended, left)) => {
                 let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
                 // where the branch ended; the state is the one the rod landed on at v
                 let mut e = event(EventKind::Jump, ended, &sol, branch.points.len());
                 e.note = note;
+                e.left = Some(left);
                 branch.events.push(e);
                 push(&mut branch, solver, opts, v, &sol, true, on_point);
                 prev = None;
@@ -183,6 +184,7 @@ pub fn natural(
                         "branch ended after {param} = {last_v:.10}; from there the rod {}",
                         relaxed.describe()
                     ),
+                    left: Some([last.kappa0, last.tip_y]),
                 });
                 let pt = BranchPoint::lost(kind, v, 0, f64::NAN, last.n);
                 on_point(&pt, None);
@@ -273,6 +275,7 @@ fn event(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Event {
         tip_y: sol.tip_y,
         index,
         note: String::new(),
+        left: None,
     }
 }
 
@@ -366,7 +369,7 @@ enum Step {
     On(Box<Solution>, Box<(f64, Solution)>, Vec<(f64, Vec<f64>)>),
     /// The branch ended after the value given; the rod relaxed to this stable state
     /// (note: how it got there).
-    Jumped(Box<Solution>, Stability, String, f64),
+    Jumped(Box<Solution>, Stability, String, f64, [f64; 2]),
     /// The branch ended after the value given with the last shape on it, and the rod did
     /// not settle.
     Lost(Relaxed, f64, Box<Solution>),
@@ -484,7 +487,8 @@ fn advance(
                 // It came back to the same branch: no jump after all (a slow stretch).
                 Ok(Step::On(solution, Box::new((cur_v, here)), Vec::new()))
             } else {
-                Ok(Step::Jumped(solution, stability, note, cur_v))
+                let left = [here.kappa0, here.tip_y];
+                Ok(Step::Jumped(solution, stability, note, cur_v, left))
             }
         }
         other => Ok(Step::Lost(other, cur_v, Box::new(here))),

@@ -56,8 +56,11 @@ pub struct Transition {
     /// Where on the continued axis: the event's value (for a jump or a runaway the last
     /// value on the branch), along the gain in units of the axis (A/W or A/(W_s·W_a)).
     pub at: f64,
+    /// The state at `at` on the branch being left, for a jump or a runaway (before, the
+    /// grid point before, at another value); for other events the event's state.
     pub kappa0_before: f64,
     pub tip_y_before: f64,
+    /// The state at the next grid point (where a jump lands).
     pub kappa0_after: f64,
     pub tip_y_after: f64,
 }
@@ -278,16 +281,18 @@ fn run_line(
     }
 }
 
-/// Each event with the converged points just before and at it, its value divided by
-/// `per_unit`.
+/// Each event with the state where it happens and the grid point at it, its value
+/// divided by `per_unit`.
 fn transitions(branch: &Branch, per_unit: f64) -> Vec<Transition> {
     branch
         .events
         .iter()
         .filter(|e| e.index > 0 && e.kind != EventKind::Resolution)
         .map(|e| {
-            let before = branch.points[..e.index].iter().rev().find(|p| p.converged);
             let after = &branch.points[e.index];
+            // the state at the event where it is recorded (a jump or a runaway), else the
+            // point's own (a fold, a contact onset: `Event::kappa0`)
+            let before = e;
             Transition {
                 kind: e.kind,
                 // (a gain line at W = 0 has A = 0 throughout: nothing to convert)
@@ -296,8 +301,8 @@ fn transitions(branch: &Branch, per_unit: f64) -> Vec<Transition> {
                 } else {
                     e.value / per_unit
                 },
-                kappa0_before: before.map_or(f64::NAN, |p| p.kappa0),
-                tip_y_before: before.map_or(f64::NAN, |p| p.tip_y),
+                kappa0_before: e.left.map_or(before.kappa0, |l| l[0]),
+                tip_y_before: e.left.map_or(before.tip_y, |l| l[1]),
                 kappa0_after: after.kappa0,
                 tip_y_after: after.tip_y,
             }
