@@ -156,7 +156,13 @@ impl Target {
     pub fn eval(&self, s: f64) -> Result<f64, MorphError> {
         let v = match self {
             Target::Expression { expr, text } => {
-                expr.eval(&[s]).map_err(|e| MorphError::Target {
+                // a constant (no s in it) takes no variables
+                let vars: &[f64] = if expr.var_names().is_empty() {
+                    &[]
+                } else {
+                    &[s]
+                };
+                expr.eval(vars).map_err(|e| MorphError::Target {
                     position: None,
                     message: e.msg().to_string(),
                     text: text.clone(),
@@ -322,6 +328,17 @@ mod tests {
         for s in [0.0, 0.3, 1.0] {
             let exact = 3.0 * (s + 1.0f64).powi(3) - (2.0 * s - 3.0f64).powi(2);
             assert!((t.eval(s).unwrap() - exact).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn a_constant_target_is_a_constant() {
+        // (exmex refused a constant with "expression contains 0 vars …")
+        for (text, value) in [("2", 2.0), ("-3.5", -3.5), ("1/4", 0.25)] {
+            let t = Target::expression(text).unwrap();
+            for s in [0.0, 0.5, 1.0] {
+                assert_eq!(t.eval(s).unwrap(), value, "{text} at {s}");
+            }
         }
     }
 
