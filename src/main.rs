@@ -3,6 +3,7 @@
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    quiet_runtime_dir();
     let cli = match elastica::cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -21,6 +22,33 @@ fn main() -> std::process::ExitCode {
         Err(e) => {
             elastica::cli::emit_err(format_args!("error: {e:#}"));
             std::process::ExitCode::from(elastica::cli::exit_code(&e))
+        }
+    }
+}
+
+/// Without XDG_RUNTIME_DIR (servers, CI, containers) the Vulkan loader behind the headless
+/// renderer prints "error: XDG_RUNTIME_DIR is invalid or not set in the environment."
+/// although nothing fails. A private folder of this user's, made here when missing,
+/// keeps successful runs free of that line (a desktop session sets its own).
+fn quiet_runtime_dir() {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+        if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+            return;
+        }
+        let Ok(me) = std::fs::metadata("/proc/self") else {
+            return;
+        };
+        let dir = std::env::temp_dir().join(format!("elastica-runtime-{}", me.uid()));
+        let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        // only a folder of this user's that nobody else can enter
+        let private = std::fs::symlink_metadata(&dir).is_ok_and(|m| {
+            m.is_dir() && m.uid() == me.uid() && m.permissions().mode() & 0o077 == 0
+        });
+        if private {
+            // SAFETY: called first thing in `main`, before any other thread exists
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
         }
     }
 }

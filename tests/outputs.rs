@@ -765,3 +765,25 @@ fn a_sweep_started_beyond_a_fold_says_so_in_its_summary_and_json() {
     let v: serde_json::Value = serde_json::from_str(&run("-3.4", true)).unwrap();
     assert!(v.get("start_off_rest").is_none(), "{v}");
 }
+
+/// Without XDG_RUNTIME_DIR (a server, CI) a headless render succeeds without the Vulkan
+/// loader's "error: XDG_RUNTIME_DIR is invalid or not set" line on stderr.
+#[test]
+fn a_headless_render_without_a_runtime_dir_prints_no_error_line() {
+    let dir = temp("no-runtime-dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("branch.png");
+    let out = Command::new(BIN)
+        .env_remove("XDG_RUNTIME_DIR")
+        .args([
+            "sweep", "--param", "A", "--from", "0", "--to", "1", "--steps", "3", "--png",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(png.exists());
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
