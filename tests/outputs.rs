@@ -787,3 +787,61 @@ fn a_headless_render_without_a_runtime_dir_prints_no_error_line() {
     assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--max-points` bounds an arclength sweep on a branch that snakes through ever more
+/// folds (at automatic N its coils need ever larger grids: 400 points took 36 s); the
+/// branch stops there, marked partial, its first fold found. Without --arclength the
+/// flag is an error naming it.
+#[test]
+fn max_points_bounds_an_arclength_sweep_on_a_snaking_branch() {
+    let out = common::elastica_ok([
+        "sweep",
+        "--param",
+        "A",
+        "--from",
+        "0",
+        "--to",
+        "-3.5",
+        "--G",
+        "20",
+        "--Ws",
+        "0.3",
+        "--Wa",
+        "0.2",
+        "--h",
+        "0",
+        "--arclength",
+        "--steps",
+        "21",
+        "--max-points",
+        "60",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(": 60 points, 0 not converged (partial)"),
+        "{text}"
+    );
+    // the first fold, against an outside collocation solver's −3.3343758136
+    assert!(
+        text.contains("fold               at A = -3.33437581"),
+        "{text}"
+    );
+    let rows = text
+        .lines()
+        .filter(|l| l.starts_with("-") || l.starts_with("0,"))
+        .count();
+    assert_eq!(rows, 60, "{text}");
+    let (code, e) = fails(&[
+        "sweep",
+        "--param",
+        "A",
+        "--from",
+        "0",
+        "--to",
+        "-1",
+        "--max-points",
+        "5",
+    ]);
+    assert_eq!(code, 2);
+    assert!(e.contains("--max-points 5"), "{e}");
+}

@@ -29,6 +29,10 @@ pub struct SweepArgs {
     /// Pseudo-arclength continuation (goes around folds) instead of natural.
     #[arg(long)]
     pub arclength: bool,
+    /// Most points of an arclength sweep (default 50 × --steps); a branch that snakes
+    /// through ever more folds stops there, marked partial.
+    #[arg(long)]
+    pub max_points: Option<usize>,
     /// Skip the eigenvalue stability classification (faster).
     #[arg(long)]
     pub no_stability: bool,
@@ -78,13 +82,33 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         after_loss,
         ..SweepOptions::default()
     };
+    let max_points = args.max_points.unwrap_or(50 * args.steps);
+    if args.max_points.is_some() && (max_points < 2 || !args.arclength) {
+        bail!("--max-points {max_points}: it bounds an --arclength sweep, and must be at least 2");
+    }
     let start = param.set(&base, args.from);
+    // a spinner on a terminal (hidden otherwise): a long sweep shows where it is
+    let bar = indicatif::ProgressBar::new_spinner().with_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
+            .expect("valid template"),
+    );
+    let mut count = 0usize;
+    let mut on_point = |p: &crate::continuation::BranchPoint,
+                        _: Option<&crate::solver::Solution>| {
+        count += 1;
+        bar.set_message(format!(
+            "{count} points · {param} = {} · N = {}",
+            num(p.value),
+            p.n
+        ));
+        bar.tick();
+    };
     let branch = if args.arclength {
         let bounds = ArclengthBounds {
             from: args.from,
             to: args.to,
             steps: args.steps,
-            max_points: 50 * args.steps,
+            max_points,
         };
         arclength(
             &mut solver,
@@ -93,7 +117,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             bounds,
             None,
             &opts,
-            &mut |_, _| {},
+            &mut on_point,
         )?
     } else {
         let values = crate::continuation::grid(args.from, args.to, args.steps);
@@ -104,9 +128,10 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             &values,
             None,
             &opts,
-            &mut |_, _| {},
+            &mut on_point,
         )?
     };
+    bar.finish_and_clear();
     let start_note = branch.start_off_rest.map_or_else(String::new, |end| {
         format!(
             "# start not connected to rest: the ramp's branch ended at {} = {}\n",
