@@ -551,6 +551,9 @@ fn bad_sweeps_are_named_errors() {
     }
     let e = run(&mut solver, SweepParam::Ws, &[0.5, 1.5]);
     assert!(e.contains("Ws") && e.contains("1.5"), "{e}");
+    // an out-of-range end is named, not the first grid value past the limit
+    let e = run(&mut solver, SweepParam::Ws, &grid(0.0, 2.0, 51));
+    assert!(e.contains("got 2"), "{e}");
     let e = run(&mut solver, SweepParam::G, &[0.0, f64::NAN]);
     assert!(e.contains('G') && e.contains("NaN"), "{e}");
     let big = PhaseSpec {

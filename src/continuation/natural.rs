@@ -67,7 +67,10 @@ pub fn check_sweep(base: &Params, param: SweepParam, values: &[f64]) -> Result<(
     if base.regime() == Regime::Global && !matches!(param, SweepParam::G | SweepParam::Alpha) {
         return Err(SweepError::NotInGlobal(param));
     }
-    for &v in values {
+    // the ends first, so that an out-of-range end is named rather than the first grid
+    // value past the limit (`--to 2` in W_s: "got 2", not "got 1.02")
+    let ends = [values[0], values[values.len() - 1]];
+    for &v in ends.iter().chain(values) {
         let p = param.set(base, v);
         match p.validate() {
             Ok(()) | Err(ParamError::SingularLocalGain) => {}
