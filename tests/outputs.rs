@@ -794,28 +794,11 @@ fn a_headless_render_without_a_runtime_dir_prints_no_error_line() {
 /// flag is an error naming it.
 #[test]
 fn max_points_bounds_an_arclength_sweep_on_a_snaking_branch() {
-    let out = common::elastica_ok([
-        "sweep",
-        "--param",
-        "A",
-        "--from",
-        "0",
-        "--to",
-        "-3.5",
-        "--G",
-        "20",
-        "--Ws",
-        "0.3",
-        "--Wa",
-        "0.2",
-        "--h",
-        "0",
-        "--arclength",
-        "--steps",
-        "21",
-        "--max-points",
-        "60",
-    ]);
+    let out = common::elastica_ok(
+        "sweep --param A --from 0 --to -3.5 --G 20 --Ws 0.3 --Wa 0.2 --h 0 --arclength \
+         --steps 21 --max-points 60"
+            .split_whitespace(),
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains(": 60 points, 0 not converged (partial)"),
@@ -831,17 +814,10 @@ fn max_points_bounds_an_arclength_sweep_on_a_snaking_branch() {
         .filter(|l| l.starts_with("-") || l.starts_with("0,"))
         .count();
     assert_eq!(rows, 60, "{text}");
-    let (code, e) = fails(&[
-        "sweep",
-        "--param",
-        "A",
-        "--from",
-        "0",
-        "--to",
-        "-1",
-        "--max-points",
-        "5",
-    ]);
+    let args: Vec<&str> = "sweep --param A --from 0 --to -1 --max-points 5"
+        .split_whitespace()
+        .collect();
+    let (code, e) = fails(&args);
     assert_eq!(code, 2);
     assert!(e.contains("--max-points 5"), "{e}");
 }
