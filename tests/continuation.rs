@@ -808,3 +808,60 @@ fn a_relaxation_moves_up_the_ladder_at_automatic_n_and_names_the_grid_when_fixed
         Relaxed::Stalled { .. }
     ));
 }
+
+/// An oscillatory instability is an event: along W_s from 0.5 to 0.02 at G = 20,
+/// A = −1.5 (contact off) the sagging state loses stability between W_s = 0.10 and 0.08
+/// through a complex pair (an outside solver: −2.06 ± 1.94i, then 5.55 ± 1.36i) with no
+/// fold or branch point. The sweep records it there, with the counts; the full spectra
+/// at both ends of that step (a direct decomposition, not the tracker) show the pair.
+#[test]
+fn a_complex_pair_crossing_the_axis_is_recorded_as_a_stability_change() {
+    let base = Params::kernel(20.0, -1.5, 0.5, 0.0).without_contact();
+    let mut solver = Solver::new(Resolution::Auto);
+    let b = sweep(
+        &mut solver,
+        &base,
+        SweepParam::Ws,
+        &grid(0.5, 0.02, 25),
+        None,
+    );
+    let change = b
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::StabilityChange)
+        .unwrap_or_else(|| panic!("{:?}", b.events));
+    assert!((change.value - 0.09).abs() < 1e-12, "{change:?}");
+    assert!(change.note.contains("0 → 2") && change.note.contains("complex pair"));
+    // every change of the count between neighbours is an event (or a fold/branch point)
+    let changes = b
+        .points
+        .windows(2)
+        .filter(|w| w[0].stability.map(|s| s.unstable) != w[1].stability.map(|s| s.unstable))
+        .count();
+    let recorded = b
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::StabilityChange | EventKind::Branch))
+        .count();
+    assert_eq!(changes, recorded, "{:?}", b.events);
+    let mut spectrum = |ws: f64| {
+        let i = b
+            .points
+            .iter()
+            .position(|p| (p.value - ws).abs() < 1e-12)
+            .unwrap();
+        let sol = b.solutions[i].clone().unwrap();
+        let p = Params { ws, ..base };
+        let op = solver.operator(sol.n, &p);
+        let system = elastica::solver::System::new(&op, &p);
+        elastica::solver::spectrum_of(&system.jacobian(&sol.theta)).unwrap()
+    };
+    let lead = |z: &[(f64, f64)]| *z.iter().max_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+    let (before, after) = (lead(&spectrum(0.1)), lead(&spectrum(0.08)));
+    assert!(
+        before.0 < 0.0 && before.1.abs() > 0.1,
+        "at 0.10: {before:?}"
+    );
+    assert!(after.0 > 0.0 && after.1.abs() > 0.1, "at 0.08: {after:?}");
+    assert!((after.0 - 5.55).abs() < 0.01 && (after.1.abs() - 1.36).abs() < 0.01);
+}

@@ -456,10 +456,12 @@ impl State {
                 }
                 // The way back differs only where the way there left its branch.
                 Ok(b)
-                    if !b
-                        .events
-                        .iter()
-                        .any(|e| !matches!(e.kind, EventKind::Resolution | EventKind::Branch)) =>
+                    if !b.events.iter().any(|e| {
+                        !matches!(
+                            e.kind,
+                            EventKind::Resolution | EventKind::Branch | EventKind::StabilityChange
+                        )
+                    }) =>
                 {
                     break;
                 }

@@ -181,10 +181,14 @@ pub enum EventKind {
     ContactOnset,
     /// The rod stopped touching.
     ContactRelease,
+    /// The number of growing modes changed along the branch where no fold or branch
+    /// point is: a complex pair crossed the imaginary axis (an oscillatory instability
+    /// sets in or dies out).
+    StabilityChange,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 10] = [
+    pub const ALL: [EventKind; 11] = [
         EventKind::Jump,
         EventKind::Fold,
         EventKind::Branch,
@@ -195,6 +199,7 @@ impl EventKind {
         EventKind::Unsettled,
         EventKind::ContactOnset,
         EventKind::ContactRelease,
+        EventKind::StabilityChange,
     ];
 
     pub fn name(self) -> &'static str {
@@ -209,6 +214,7 @@ impl EventKind {
             EventKind::Unsettled => "unsettled",
             EventKind::ContactOnset => "contact onset",
             EventKind::ContactRelease => "contact release",
+            EventKind::StabilityChange => "stability change",
         }
     }
 
