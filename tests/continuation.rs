@@ -735,7 +735,8 @@ fn coarse_steps_along_a_smooth_branch_record_no_event() {
 /// the rod's dynamics take over; the hanging shape they reach outgrows N = 24 on the way.
 /// It used to be labelled a runaway after G = 1 ("diverges: the shape curls beyond what
 /// N = 24 resolves"); the relaxation now moves up the ladder as the shape needs, settles
-/// on the hanging state, and the step back finds it on the same branch: no event, and
+/// on the hanging state, and the step back finds it on the same branch: no jump or
+/// runaway (only changes of N), and
 /// every point the state `reach` finds there (itself checked against −√(2G) + 0.415).
 #[test]
 fn a_coarse_sweep_to_large_g_follows_the_hanging_branch_without_a_false_runaway() {

@@ -383,6 +383,18 @@ fn shipped_scenarios_parse_and_malformed_ones_name_key_and_line() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("bad.toml: line"), "{e}");
+    // the global regime: the gain it ignores, and a sweep of it, are errors naming them
+    let global = text.replace("regime = \"mixed\"", "regime = \"global\"");
+    assert_ne!(global, text, "the scenario names its regime");
+    let e = Scenario::parse("g.toml", &global).unwrap_err().to_string();
+    assert!(
+        e.contains("Ws") && e.contains("does not enter the global regime"),
+        "{e}"
+    );
+    let e = Scenario::parse("g.toml", &global.replace("Ws = 0.22", "Ws = 0.0"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("param") && e.contains("A does not enter"), "{e}");
 }
 
 /// Pixels of the branch colour (tab10 blue) in the plots' half of a frame.

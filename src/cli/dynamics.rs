@@ -107,17 +107,8 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
                     "--ramp {name}: a kernel width cannot be ramped (it changes the operator); ramp G, A or alpha"
                 );
             }
-            use crate::continuation::SweepParam;
-            let global = p.regime() == crate::model::Regime::Global;
-            if global && param == SweepParam::A {
-                bail!(
-                    "--ramp A: the gain does not enter the global regime (its uniform moment is set by alpha alone); ramp G or alpha"
-                );
-            }
-            if !global && param == SweepParam::Alpha {
-                bail!(
-                    "--ramp alpha: alpha can only be ramped in the global regime (--regime global)"
-                );
+            if let Err(e) = param.check_regime(&p) {
+                bail!("--ramp {name}: {e}");
             }
             Some((param, rate))
         }

@@ -136,7 +136,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         format!(
             "# start not connected to rest: the ramp's branch ended at {} = {}\n",
             end.param,
-            crate::output::num(end.value)
+            num(end.value)
         )
     });
     let csv = format!(

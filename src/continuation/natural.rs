@@ -11,7 +11,7 @@ use super::linearize::linearize;
 use super::param::SweepParam;
 use super::relax::{RelaxOptions, Relaxed, relax};
 use super::{SweepError, stability_at, weighted_norm};
-use crate::model::{ParamError, Params, Regime, Resolution};
+use crate::model::{ParamError, Params, Resolution};
 use crate::solver::{Lu, Solution, SolveError, Solver, Stability};
 
 /// Options shared by the continuation methods.
@@ -61,12 +61,7 @@ pub fn check_sweep(base: &Params, param: SweepParam, values: &[f64]) -> Result<(
     if values.len() < 2 || values.len() > 1_000_000 {
         return Err(SweepError::Steps(values.len()));
     }
-    if param == SweepParam::Alpha && base.regime() != Regime::Global {
-        return Err(SweepError::AlphaNeedsGlobal);
-    }
-    if base.regime() == Regime::Global && !matches!(param, SweepParam::G | SweepParam::Alpha) {
-        return Err(SweepError::NotInGlobal(param));
-    }
+    param.check_regime(base)?;
     // the ends first, so that an out-of-range end is named rather than the first grid
     // value past the limit (`--to 2` in W_s: "got 2", not "got 1.02")
     let ends = [values[0], values[values.len() - 1]];

@@ -58,6 +58,19 @@ impl SweepParam {
         q
     }
 
+    /// Whether the parameter enters the regime of `base`: alpha only the global regime,
+    /// and the gain and the widths every regime but that one.
+    pub fn check_regime(self, base: &Params) -> Result<(), super::SweepError> {
+        let global = base.regime() == crate::model::Regime::Global;
+        match self {
+            SweepParam::Alpha if !global => Err(super::SweepError::AlphaNeedsGlobal),
+            SweepParam::A | SweepParam::Ws | SweepParam::Wa if global => {
+                Err(super::SweepError::NotInGlobal(self))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// True when changing the parameter changes the kernels (operator rebuilds).
     pub fn moves_kernels(self) -> bool {
         matches!(self, SweepParam::Ws | SweepParam::Wa)

@@ -290,9 +290,6 @@ fn transitions(branch: &Branch, per_unit: f64) -> Vec<Transition> {
         .filter(|e| e.index > 0 && e.kind != EventKind::Resolution)
         .map(|e| {
             let after = &branch.points[e.index];
-            // the state at the event where it is recorded (a jump or a runaway), else the
-            // point's own (a fold, a contact onset: `Event::kappa0`)
-            let before = e;
             Transition {
                 kind: e.kind,
                 // (a gain line at W = 0 has A = 0 throughout: nothing to convert)
@@ -301,8 +298,10 @@ fn transitions(branch: &Branch, per_unit: f64) -> Vec<Transition> {
                 } else {
                     e.value / per_unit
                 },
-                kappa0_before: e.left.map_or(before.kappa0, |l| l[0]),
-                tip_y_before: e.left.map_or(before.tip_y, |l| l[1]),
+                // the state left (a jump or a runaway), else the event's own (a fold,
+                // a contact onset)
+                kappa0_before: e.left.map_or(e.kappa0, |l| l[0]),
+                tip_y_before: e.left.map_or(e.tip_y, |l| l[1]),
                 kappa0_after: after.kappa0,
                 tip_y_after: after.tip_y,
             }

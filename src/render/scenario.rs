@@ -208,15 +208,10 @@ impl Scenario {
                 return Err(bad(key, format!("must lie in [0, 1], got {v}")));
             }
         }
-        if let Err(crate::model::ParamError::IgnoredByGlobal { field, value }) =
+        if let Err(e @ crate::model::ParamError::IgnoredByGlobal { field, .. }) =
             base.check_global_inputs()
         {
-            return Err(bad(
-                field,
-                format!(
-                    "{value} does not enter the global regime (set by alpha alone); leave it at 0"
-                ),
-            ));
+            return Err(bad(field, e.to_string()));
         }
         if let Some(r) = regime
             && r != Regime::Global
@@ -265,11 +260,9 @@ impl Scenario {
                 format!("a width must lie in [0, 1], got {v}"),
             ));
         }
-        if base.global && !matches!(param, SweepParam::G | SweepParam::Alpha) {
-            return Err(bad(
-                "param",
-                format!("{param} does not enter the global regime; sweep G or alpha there"),
-            ));
+        if let Err(e @ crate::continuation::SweepError::NotInGlobal(_)) = param.check_regime(&base)
+        {
+            return Err(bad("param", e.to_string()));
         }
         if param == SweepParam::Alpha && !base.global {
             return Err(bad(
