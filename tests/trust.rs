@@ -428,3 +428,32 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
         "every target was landed on directly: the ramp went untested"
     );
 }
+
+/// A ramp from rest that ends at a fold fails honestly and cheaply. At G = 20, A = −1.5,
+/// W_s = W_a = 0.01 (moment-free tip, no contact) the branch from rest ends at a fold
+/// just before A = −1.5 (0.9996 of the gain ramp; deflation finds only an unstable state
+/// with 20 growing modes there). Newton failing at every short step near the fold used to
+/// try grids up to four times finer each time, up to N = 2048 at 9 s a try, and the
+/// failing solve took two minutes; the wild direct landing was also carried up to
+/// N = 2048 before it was refused. Now the search stays on the grids the branch needs.
+#[test]
+fn a_ramp_ending_at_a_fold_fails_on_the_grids_its_branch_needs() {
+    let p = Params::kernel(20.0, -1.5, 0.01, 0.01)
+        .without_contact()
+        .with_bc(TipBc::Moment);
+    let mut solver = Solver::new(Resolution::Auto);
+    let err = solver.reach(&p).unwrap_err();
+    match &err {
+        elastica::SolveError::ContinuationFailed { stage, reached, .. } => {
+            assert_eq!(*stage, "gain", "{err}");
+            assert!(*reached > 0.999 && *reached < 1.0, "{err}");
+        }
+        other => panic!("{other}"),
+    }
+    // W = 0.01 needs N = 160 for its kernels; the ramp's states are resolved there
+    assert!(
+        solver.largest_grid() <= 320,
+        "Newton ran on N = {}",
+        solver.largest_grid()
+    );
+}

@@ -29,9 +29,17 @@ const STABILITY_MAX_N: usize = 512;
 pub fn run(args: &SolveArgs) -> Result<()> {
     let (params, resolution) = args.model.params()?;
     let mut solver = Solver::new(resolution);
-    let (sol, report) = solver.reach(&params).with_context(|| {
-        format!(
-            "no equilibrium found at G = {}, A = {}, Ws = {}, Wa = {}",
+    let (sol, report) = solver.reach(&params).map_err(|e| {
+        // the ramp from rest failing does not mean no equilibrium exists there
+        let hint = match e {
+            crate::solver::SolveError::ContinuationFailed { .. } => {
+                " (`elastica equilibria` with the same arguments searches from other \
+                 starting shapes, for states not connected to rest)"
+            }
+            _ => "",
+        };
+        anyhow::anyhow!(
+            "no equilibrium reached at G = {}, A = {}, Ws = {}, Wa = {}: {e}{hint}",
             num(params.g),
             num(params.a),
             num(params.ws),

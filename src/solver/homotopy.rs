@@ -5,7 +5,7 @@
 use super::error::SolveError;
 use super::solution::Solution;
 use super::solve::Solver;
-use crate::model::{Params, Regime};
+use crate::model::{Params, Regime, Resolution};
 use serde::Serialize;
 
 /// How a target was reached.
@@ -31,6 +31,9 @@ pub struct HomotopyReport {
 /// The shortest ramp step (a fraction of the ramp).
 const MIN_STEP: f64 = 1.0 / (1u64 << 30) as f64;
 const MAX_SOLVES: usize = 2000;
+/// Ramp steps shorter than this (a fraction of the ramp) do not try finer grids when
+/// Newton fails on the current one; nor do steps from a resolved state.
+const CLIMB_STEP: f64 = 1.0 / 64.0;
 
 impl Solver {
     /// Solves at `target`, from θ = 0 if Newton gets there, otherwise by continuation.
@@ -49,20 +52,30 @@ impl Solver {
         // modes (a saddle: the same point once landed on the unstable middle branch,
         // κ0 = −2.35, after a change of the cosine's rounding), or a shape that passes
         // through itself.
-        // (the landing in contact is refused, so it is not compared with finer grids:
-        // a state Newton found from far away can differ on every grid)
-        self.skip_contact_check = true;
-        let direct = self.solve(target, None);
-        self.skip_contact_check = false;
-        if let Ok(sol) = direct
-            && sol
-                .residual_history
+        // The residual's history and the cheap refusals are judged on the first
+        // converged run, before automatic resolution refines it: that run is the one
+        // from θ = 0 (a refined run starts next to its answer), and a landing that is
+        // refused anyway is not carried up the ladder (at G = 20, A = −1.5, W = 0.01 a
+        // wild landing climbed to N = 2048 for 17 s before its refusal). A landing in
+        // contact is not compared with finer grids either, for the same reason.
+        let monotone = |sol: &Solution| {
+            sol.residual_history
                 .windows(2)
                 .all(|w| w[1] < w[0].max(1e-8).max(10.0 * sol.residual))
-            && self.admits_direct_landing(&sol)
+        };
+        if let Ok(first) = self.solve_unrefined(target, None)
+            && monotone(&first)
+            && !first.touching()
+            && first.crossing().is_none()
         {
-            report.direct = true;
-            return Ok((sol, report));
+            let sol = match self.resolution {
+                Resolution::Auto => self.refine(first),
+                Resolution::Fixed(_) => first,
+            };
+            if monotone(&sol) && self.admits_direct_landing(&sol) {
+                report.direct = true;
+                return Ok((sol, report));
+            }
         }
         // Stage 1: the passive rod (feedback off; the local regime is the passive rod at G_eff).
         let mut passive = Params {
@@ -147,6 +160,13 @@ impl Solver {
             solves += 1;
             let attempt = if solves > MAX_SOLVES {
                 None
+            } else if dt < CLIMB_STEP || current.resolved() {
+                // a short step, or one from a state its grid holds: Newton failing there
+                // means the branch does not reach the next value (a fold), and finer
+                // grids would only fail more slowly (near G = 20, A = −1.05, W = 0.01,
+                // each try climbed to N = 2048 and cost 9 s, for a two-minute failing
+                // solve)
+                Some(self.solve_nearby(&at(next), &current))
             } else {
                 Some(self.solve(&at(next), Some(&current)))
             };

@@ -60,9 +60,9 @@ pub struct Solver {
     /// Stability classifications in the order they are asked for (a branch's points
     /// follow the eigenvalues near the axis instead of decomposing each Jacobian).
     pub tracker: super::tracking::StabilityTracker,
-    /// Set while `reach` tries Newton's direct landing, which is refused in contact
-    /// anyway: the touching state is not compared with finer grids.
-    pub(super) skip_contact_check: bool,
+    /// The largest grid Newton has run on (what a search cost, in the one number that
+    /// sets it: a run at N costs O(N³)).
+    largest_grid: usize,
 }
 
 impl Solver {
@@ -152,6 +152,7 @@ impl Solver {
         if !(MIN_N..=MAX_N).contains(&n) || theta0.len() != n + 1 {
             return Err(crate::model::ParamError::NOutOfRange(n).into());
         }
+        self.largest_grid = self.largest_grid.max(n);
         let op = self.operator(n, params);
         let mut p = *params;
         let mut sol = match self.newton_at(&op, &p, theta0.clone()) {
@@ -238,7 +239,7 @@ impl Solver {
     /// (N = 24 at G = 20, W_s = 0.3, A = −3.6 changed by 8.9e-5 to N = 32 but was 1.6e-4
     /// off). Anything else is returned as it is.
     pub fn check_contact(&mut self, sol: Solution) -> Solution {
-        if !sol.touching() || sol.n_check.is_some() || self.skip_contact_check {
+        if !sol.touching() || sol.n_check.is_some() {
             return sol;
         }
         let auto = self.resolution == Resolution::Auto;
@@ -373,6 +374,11 @@ impl Solver {
     /// What Newton did so far on this solver's current grid size (runs, runs on a kept
     /// factorisation alone, factorisations, linear solves, solves of the sign bound's
     /// norm estimates).
+    /// The largest grid degree Newton has run on since this solver was made.
+    pub fn largest_grid(&self) -> usize {
+        self.largest_grid
+    }
+
     pub fn newton_counts(&self) -> super::newton::NewtonCounts {
         self.workspace
             .as_ref()
@@ -416,6 +422,26 @@ impl Solver {
         MAX_N
     }
 
+    /// `solve` from `guess` without trying finer grids when Newton fails on the guess's
+    /// own: for a short step from a state that grid holds, where a failure means the
+    /// branch does not reach the new point (a fold), not that the grid is too coarse.
+    /// A converged state still moves up or down the ladder as `solve` would move it.
+    pub fn solve_nearby(
+        &mut self,
+        params: &Params,
+        guess: &Solution,
+    ) -> Result<Solution, SolveError> {
+        params.validate()?;
+        match self.resolution.validated()? {
+            Resolution::Fixed(_) => self.solve(params, Some(guess)),
+            Resolution::Auto => {
+                let n = self.first_kernel_degree(params, guess.n);
+                let sol = self.solve_on(n, params, Some(guess))?;
+                Ok(self.refine(sol))
+            }
+        }
+    }
+
     /// Automatic resolution: Newton on the guess's grid (or the smallest grid that
     /// resolves the kernels), then up or down the ladder until resolved.
     fn solve_auto(
@@ -423,6 +449,22 @@ impl Solver {
         params: &Params,
         guess: Option<&Solution>,
     ) -> Result<Solution, SolveError> {
+        let first = self.solve_unrefined(params, guess)?;
+        Ok(self.refine(first))
+    }
+
+    /// The first converged Newton run of `solve`, before automatic resolution moves it
+    /// along the ladder or a touching state is compared with finer grids: on the fixed
+    /// grid, or on the guess's (trying up to four times finer where Newton fails).
+    pub fn solve_unrefined(
+        &mut self,
+        params: &Params,
+        guess: Option<&Solution>,
+    ) -> Result<Solution, SolveError> {
+        params.validate()?;
+        if let Resolution::Fixed(n) = self.resolution.validated()? {
+            return self.solve_on(n, params, guess);
+        }
         let from = guess.map_or(AUTO_LADDER[0], |g| g.n);
         let mut n = self.first_kernel_degree(params, from);
         // Newton may fail on a coarse grid that cannot hold the shape: try finer ones.
@@ -437,7 +479,7 @@ impl Solver {
                 },
             }
         };
-        Ok(self.refine(first))
+        Ok(first)
     }
 
     /// Moves a converged solution to the degree automatic resolution asks for: up the
