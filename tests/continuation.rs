@@ -866,3 +866,43 @@ fn a_complex_pair_crossing_the_axis_is_recorded_as_a_stability_change() {
     assert!(after.0 > 0.0 && after.1.abs() > 0.1, "at 0.08: {after:?}");
     assert!((after.0 - 5.55).abs() < 0.01 && (after.1.abs() - 1.36).abs() < 0.01);
 }
+
+/// The same crossing found by pseudo-arclength, which steps where it likes: the event
+/// lies between the two points the count changed across, inside the bracket the natural
+/// sweep and an outside solver give (0.08–0.10), and every change of the count between
+/// neighbours is an event, a fold or a branch point.
+#[test]
+fn an_arclength_sweep_records_the_complex_pair_crossing_too() {
+    let base = Params::kernel(20.0, -1.5, 0.5, 0.0).without_contact();
+    let mut solver = Solver::new(Resolution::Auto);
+    let b = arc(&mut solver, &base, SweepParam::Ws, (0.5, 0.06), 40, 400);
+    let change = b
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::StabilityChange)
+        .unwrap_or_else(|| panic!("{:?}", b.events));
+    assert!(change.value > 0.08 && change.value < 0.10, "{change:?}");
+    assert!(change.note.contains("0 → 2"), "{change:?}");
+    let (before, after) = (&b.points[change.index - 1], &b.points[change.index]);
+    assert!(before.value > change.value && after.value < change.value);
+    if before.n == after.n {
+        assert!(change.note.contains("complex pair"), "{change:?}");
+    }
+    let changes = b
+        .points
+        .windows(2)
+        .filter(|w| w[0].stability.map(|s| s.unstable) != w[1].stability.map(|s| s.unstable))
+        .count();
+    let fold_points = b.points.iter().filter(|p| p.fold).count();
+    let recorded = b
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::StabilityChange | EventKind::Branch))
+        .count();
+    // a located fold is a point of its own, with the count changing on one side of it
+    assert!(
+        changes >= recorded && changes <= recorded + 2 * fold_points,
+        "{changes} changes, {recorded} recorded, {fold_points} folds: {:?}",
+        b.events
+    );
+}

@@ -119,6 +119,9 @@ pub fn arclength(
             }
             return Ok(branch);
         }
+        // a fold or a branch point between the two nodes accounts for a change in the
+        // count of growing modes; without one, the change is recorded after `next`
+        let mut explained = true;
         if node.t_lambda * next.t_lambda < 0.0 {
             match locate_fold(solver, base, param, &node, ds) {
                 Some(fold) => {
@@ -156,6 +159,8 @@ pub fn arclength(
                 note: String::new(),
                 left: None,
             });
+        } else {
+            explained = false;
         }
         // Automatic resolution: every accepted point passes the test; a change of N moves
         // the node (shape and tangent) to the new grid. The determinant's sign is not
@@ -185,6 +190,13 @@ pub fn arclength(
             next
         };
         record(&mut branch, solver, opts, &next, false, on_point);
+        if !explained {
+            // On one grid, with the tangent's λ-component and the bordered determinant
+            // both keeping their signs, det J kept its sign too (det J = det B · t_λ / ⟨b, t⟩
+            // with ⟨b, t⟩ > 0): no real mode crossed. A moved node has no sign (0).
+            let same_sign = node.sol.n == next.sol.n && node.det_sign * next.det_sign > 0.0;
+            branch.stability_change(node.lambda, next.lambda, same_sign);
+        }
         node = next;
         ds = if iterations <= 3 {
             (ds * 1.5).min(ds_max)

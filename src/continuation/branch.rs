@@ -296,6 +296,44 @@ impl Branch {
         }
     }
 
+    /// Records a change in the number of growing modes between the last two points of a
+    /// stretch with no fold and no branch point. Where the determinant kept its sign on one
+    /// grid (`same_sign`) a complex pair crossed the imaginary axis (a real eigenvalue through
+    /// zero flips it); across a change of grid the signs do not compare, and the note says
+    /// only what changed.
+    pub(super) fn stability_change(&mut self, before: f64, at: f64, same_sign: bool) {
+        let [.., a, b] = self.points.as_slice() else {
+            return;
+        };
+        let (Some(sa), Some(sb)) = (a.stability, b.stability) else {
+            return;
+        };
+        if sa.unstable == sb.unstable || !a.converged || !b.converged {
+            return;
+        }
+        let (kappa0, tip_y) = (b.kappa0, b.tip_y);
+        let index = self.points.len() - 1;
+        self.events.push(Event {
+            kind: EventKind::StabilityChange,
+            value: 0.5 * (before + at),
+            kappa0,
+            tip_y,
+            index,
+            note: if same_sign {
+                format!(
+                    "growing modes {} → {} with no fold or branch point: a complex pair crossed the axis",
+                    sa.unstable, sb.unstable
+                )
+            } else {
+                format!(
+                    "growing modes {} → {} (across a change of grid: a real mode is not ruled out)",
+                    sa.unstable, sb.unstable
+                )
+            },
+            left: None,
+        });
+    }
+
     pub fn failed_count(&self) -> usize {
         self.points.iter().filter(|p| !p.converged).count()
     }

@@ -146,7 +146,7 @@ pub fn natural(
                 if !det_flip {
                     // the determinant kept its sign (on one grid): no real mode crossed
                     let same_sign = cur.n == sol.n && cur.det_sign * sol.det_sign > 0.0;
-                    stability_change(&mut branch, cur_v, v, same_sign);
+                    branch.stability_change(cur_v, v, same_sign);
                 }
                 older = sub_older;
                 older.retain(|(_, t)| t.len() == sol.n + 1);
@@ -280,43 +280,6 @@ fn event(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Event {
         note: String::new(),
         left: None,
     }
-}
-
-/// Records a change in the number of growing modes between the last two points of a
-/// stretch with no fold and no branch point. Where the determinant kept its sign on one
-/// grid (`same_sign`) a complex pair crossed the imaginary axis; across a change of grid
-/// the signs do not compare, and the note says only what changed.
-fn stability_change(branch: &mut Branch, before: f64, at: f64, same_sign: bool) {
-    let [.., a, b] = branch.points.as_slice() else {
-        return;
-    };
-    let (Some(sa), Some(sb)) = (a.stability, b.stability) else {
-        return;
-    };
-    if sa.unstable == sb.unstable || !a.converged || !b.converged {
-        return;
-    }
-    let (kappa0, tip_y) = (b.kappa0, b.tip_y);
-    let index = branch.points.len() - 1;
-    branch.events.push(Event {
-        kind: EventKind::StabilityChange,
-        value: 0.5 * (before + at),
-        kappa0,
-        tip_y,
-        index,
-        note: if same_sign {
-            format!(
-                "growing modes {} → {} with no fold or branch point: a complex pair crossed the axis",
-                sa.unstable, sb.unstable
-            )
-        } else {
-            format!(
-                "growing modes {} → {} (across a change of grid: a real mode is not ruled out)",
-                sa.unstable, sb.unstable
-            )
-        },
-        left: None,
-    });
 }
 
 fn push(
