@@ -103,41 +103,65 @@ fn lu_solve_impl<const FMA: bool>(
 ) {
     let n = b.len();
     let x = scratch;
-    let c = |j: usize| lu.col_as_slice(j);
+    let cols = Columns::of(lu);
     if transpose {
         // Aᵀ = Uᵀ Lᵀ P: Uᵀ y = b (forward, dot products of U's columns), Lᵀ z = y
-        // (backward, with L's), x = Pᵀ z
+        // (backward, with L's), x = Pᵀ z. Blocks of four rows, each less what the rows
+        // before it contribute, then its own triangle written out.
         let mut j = 0;
-        while j < n {
-            let w = (n - j).min(4);
-            // the block's rows j..j+w less what the rows above contribute
+        while j + 4 <= n {
             let mut d = [0.0f64; 4];
-            dots::<FMA>(lu, j, w, 0, j, b, &mut d);
+            dots::<FMA>(&cols, j, 4, 0, j, b, &mut d);
+            let [c0, c1, c2, c3] = cols.four(j);
+            let y0 = over(b[j] - d[0], c0[j]);
+            let y1 = over(madd::<FMA>(-c1[j], y0, b[j + 1] - d[1]), c1[j + 1]);
+            let v = madd::<FMA>(-c2[j], y0, b[j + 2] - d[2]);
+            let y2 = over(madd::<FMA>(-c2[j + 1], y1, v), c2[j + 2]);
+            let v = madd::<FMA>(-c3[j], y0, b[j + 3] - d[3]);
+            let v = madd::<FMA>(-c3[j + 2], y2, madd::<FMA>(-c3[j + 1], y1, v));
+            let y3 = over(v, c3[j + 3]);
+            b[j..j + 4].copy_from_slice(&[y0, y1, y2, y3]);
+            j += 4;
+        }
+        if j < n {
+            let w = n - j;
+            let mut d = [0.0f64; 4];
+            dots::<FMA>(&cols, j, w, 0, j, b, &mut d);
             for k in 0..w {
-                let col = c(j + k);
+                let col = cols.col(j + k);
                 let mut v = b[j + k] - d[k];
                 for l in 0..k {
                     v = madd::<FMA>(-col[j + l], b[j + l], v);
                 }
                 b[j + k] = over(v, col[j + k]);
             }
-            j += w;
         }
         let mut end = n;
-        while end > 0 {
-            let w = end.min(4);
-            let j = end - w;
+        while end >= 4 {
+            let j = end - 4;
             let mut d = [0.0f64; 4];
-            dots::<FMA>(lu, j, w, end, n, b, &mut d);
-            for k in (0..w).rev() {
-                let col = c(j + k);
-                let mut v = b[j + k] - d[k];
-                for l in k + 1..w {
-                    v = madd::<FMA>(-col[j + l], b[j + l], v);
-                }
-                b[j + k] = v;
-            }
+            dots::<FMA>(&cols, j, 4, end, n, b, &mut d);
+            let [c0, c1, c2, _] = cols.four(j);
+            let z3 = b[j + 3] - d[3];
+            let z2 = madd::<FMA>(-c2[j + 3], z3, b[j + 2] - d[2]);
+            let v = madd::<FMA>(-c1[j + 2], z2, b[j + 1] - d[1]);
+            let z1 = madd::<FMA>(-c1[j + 3], z3, v);
+            let v = madd::<FMA>(-c0[j + 1], z1, b[j] - d[0]);
+            let z0 = madd::<FMA>(-c0[j + 3], z3, madd::<FMA>(-c0[j + 2], z2, v));
+            b[j..j + 4].copy_from_slice(&[z0, z1, z2, z3]);
             end = j;
+        }
+        if end > 0 {
+            let mut d = [0.0f64; 4];
+            dots::<FMA>(&cols, 0, end, end, n, b, &mut d);
+            for k in (0..end).rev() {
+                let col = cols.col(k);
+                let mut v = b[k] - d[k];
+                for l in k + 1..end {
+                    v = madd::<FMA>(-col[l], b[l], v);
+                }
+                b[k] = v;
+            }
         }
         for (i, &p) in perm.iter().enumerate() {
             x[p] = b[i];
@@ -148,35 +172,108 @@ fn lu_solve_impl<const FMA: bool>(
             *xi = b[p];
         }
         let mut j = 0;
-        while j < n {
-            let w = (n - j).min(4);
-            for k in 0..w {
-                let col = c(j + k);
-                let xk = x[j + k];
-                for l in k + 1..w {
-                    x[j + l] = madd::<FMA>(-col[j + l], xk, x[j + l]);
-                }
+        while j + 4 <= n {
+            // the block's unit lower triangle written out (the loop below, unrolled: the
+            // same operations in the same order), then the rows under it
+            let [c0, c1, c2, c3] = cols.four(j);
+            let x0 = x[j];
+            let x1 = madd::<FMA>(-c0[j + 1], x0, x[j + 1]);
+            let x2 = madd::<FMA>(-c1[j + 2], x1, madd::<FMA>(-c0[j + 2], x0, x[j + 2]));
+            let x3 = madd::<FMA>(
+                -c2[j + 3],
+                x2,
+                madd::<FMA>(-c1[j + 3], x1, madd::<FMA>(-c0[j + 3], x0, x[j + 3])),
+            );
+            x[j + 1] = x1;
+            x[j + 2] = x2;
+            x[j + 3] = x3;
+            let below = [&c0[j + 4..], &c1[j + 4..], &c2[j + 4..], &c3[j + 4..]];
+            add_four_columns::<FMA>(&mut x[j + 4..], below, [-x0, -x1, -x2, -x3]);
+            j += 4;
+        }
+        // the last rows (fewer than four), with nothing below them
+        for k in j..n {
+            let col = cols.col(k);
+            let xk = x[k];
+            for l in k + 1..n {
+                x[l] = madd::<FMA>(-col[l], xk, x[l]);
             }
-            update::<FMA>(lu, j, w, j + w, n, x);
-            j += w;
         }
         let mut end = n;
-        while end > 0 {
-            let w = end.min(4);
-            let j = end - w;
-            for k in (0..w).rev() {
-                let col = c(j + k);
-                x[j + k] = over(x[j + k], col[j + k]);
-                let xk = x[j + k];
-                for l in 0..k {
-                    x[j + l] = madd::<FMA>(-col[j + l], xk, x[j + l]);
-                }
-            }
-            update::<FMA>(lu, j, w, 0, j, x);
+        while end >= 4 {
+            let j = end - 4;
+            let [c0, c1, c2, c3] = cols.four(j);
+            let x3 = over(x[j + 3], c3[j + 3]);
+            let y2 = madd::<FMA>(-c3[j + 2], x3, x[j + 2]);
+            let y1 = madd::<FMA>(-c3[j + 1], x3, x[j + 1]);
+            let y0 = madd::<FMA>(-c3[j], x3, x[j]);
+            let x2 = over(y2, c2[j + 2]);
+            let y1 = madd::<FMA>(-c2[j + 1], x2, y1);
+            let y0 = madd::<FMA>(-c2[j], x2, y0);
+            let x1 = over(y1, c1[j + 1]);
+            let y0 = madd::<FMA>(-c1[j], x1, y0);
+            let x0 = over(y0, c0[j]);
+            x[j] = x0;
+            x[j + 1] = x1;
+            x[j + 2] = x2;
+            x[j + 3] = x3;
+            let above = [&c0[..j], &c1[..j], &c2[..j], &c3[..j]];
+            add_four_columns::<FMA>(&mut x[..j], above, [-x0, -x1, -x2, -x3]);
             end = j;
+        }
+        // the first rows (fewer than four), with nothing above them
+        for k in (0..end).rev() {
+            let col = cols.col(k);
+            x[k] = over(x[k], col[k]);
+            let xk = x[k];
+            for l in 0..k {
+                x[l] = madd::<FMA>(-col[l], xk, x[l]);
+            }
         }
     }
     b.copy_from_slice(x);
+}
+
+/// A square matrix's columns as plain slices of its storage: what the solves index in
+/// their inner loops, without faer's checked accessors on every column.
+struct Columns<'a> {
+    data: &'a [f64],
+    stride: usize,
+    n: usize,
+}
+
+impl<'a> Columns<'a> {
+    #[inline(always)]
+    fn of(m: &'a Mat<f64>) -> Self {
+        let n = m.nrows();
+        let stride = m.col_stride().unsigned_abs();
+        let len = if n == 0 || m.ncols() == 0 {
+            0
+        } else {
+            (m.ncols() - 1) * stride + n
+        };
+        assert!(m.col_stride() >= n as isize || m.ncols() <= 1);
+        // SAFETY: an owned faer matrix is column-major with a positive column stride of at
+        // least its row count; its storage from the first entry spans (ncols − 1) strides
+        // plus one column, all initialised, and borrowed for 'a.
+        let data = unsafe { std::slice::from_raw_parts(m.as_ptr(), len) };
+        Self { data, stride, n }
+    }
+
+    #[inline(always)]
+    fn col(&self, j: usize) -> &'a [f64] {
+        &self.data[j * self.stride..j * self.stride + self.n]
+    }
+
+    #[inline(always)]
+    fn four(&self, j: usize) -> [&'a [f64]; 4] {
+        [
+            self.col(j),
+            self.col(j + 1),
+            self.col(j + 2),
+            self.col(j + 3),
+        ]
+    }
 }
 
 /// v / d as v times the reciprocal of d, which does not wait for v; a division where
@@ -187,31 +284,10 @@ pub(super) fn over(v: f64, d: f64) -> f64 {
     if r.is_finite() { v * r } else { v / d }
 }
 
-/// x[rows] −= M[rows, j..j+4] · x[j..j+4], four columns in one pass. A narrower block
-/// only ever comes last (the bottom rows going forward, the top rows going back), where
-/// no rows are left to update.
-#[inline(always)]
-fn update<const FMA: bool>(
-    m: &Mat<f64>,
-    j: usize,
-    w: usize,
-    from: usize,
-    to: usize,
-    x: &mut [f64],
-) {
-    if from >= to {
-        return;
-    }
-    debug_assert_eq!(w, 4, "a narrow block with rows left to update");
-    let xs = [-x[j], -x[j + 1], -x[j + 2], -x[j + 3]];
-    let col = |k: usize| &m.col_as_slice(j + k)[from..to];
-    add_four_columns::<FMA>(&mut x[from..to], [col(0), col(1), col(2), col(3)], xs);
-}
-
 /// d[k] = M[rows, j + k] · v[rows] for the w ≤ 4 columns from j, in one pass.
 #[inline(always)]
 fn dots<const FMA: bool>(
-    m: &Mat<f64>,
+    m: &Columns<'_>,
     j: usize,
     w: usize,
     from: usize,
@@ -224,7 +300,7 @@ fn dots<const FMA: bool>(
     }
     let v = &v[from..to];
     if w == 4 {
-        let col = |k: usize| &m.col_as_slice(j + k)[from..to];
+        let col = |k: usize| &m.col(j + k)[from..to];
         // four lanes of partial sums per column
         let mut acc = [[0.0f64; 4]; 4];
         let (c0, c1, c2, c3) = (col(0), col(1), col(2), col(3));
@@ -253,7 +329,7 @@ fn dots<const FMA: bool>(
         }
     } else {
         for (k, dk) in d.iter_mut().enumerate().take(w) {
-            *dk = dot_impl::<FMA>(&m.col_as_slice(j + k)[from..to], v);
+            *dk = dot_impl::<FMA>(&m.col(j + k)[from..to], v);
         }
     }
 }
@@ -403,11 +479,12 @@ pub fn dot(x: &[f64], y: &[f64]) -> f64 {
 #[inline(always)]
 fn mat_t_vec_impl<const FMA: bool>(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
     let rows = m.nrows();
+    let cols = Columns::of(m);
     let mut j = 0;
     while j < y.len() {
         let w = (y.len() - j).min(4);
         let mut d = [0.0f64; 4];
-        dots::<FMA>(m, j, w, 0, rows, x, &mut d);
+        dots::<FMA>(&cols, j, w, 0, rows, x, &mut d);
         y[j..j + w].copy_from_slice(&d[..w]);
         j += w;
     }
