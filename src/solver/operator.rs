@@ -144,17 +144,10 @@ impl Operator {
         }
         let d2 = self.grid.d2();
         let fill = |l: &mut Mat<f64>| {
-            for j in 0..l.ncols() {
-                let (col, base, f) = (
-                    l.col_as_slice_mut(j),
-                    d2.col_as_slice(j),
-                    self.feedback.col_as_slice(j),
-                );
-                if a == 0.0 {
-                    col.copy_from_slice(base);
-                } else {
-                    crate::spectral::kernels::add_scaled(col, base, a, f);
-                }
+            if a == 0.0 {
+                l.copy_from(d2);
+            } else {
+                crate::spectral::kernels::add_scaled_columns(l, d2, a, &self.feedback);
             }
         };
         // a sweep in A asks for a new gain at every point: refill the last matrix in

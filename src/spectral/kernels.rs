@@ -360,6 +360,11 @@ mod wide {
     }
 
     #[target_feature(enable = "avx2,fma")]
+    pub(super) fn add_scaled_columns(out: &mut Mat<f64>, base: &Mat<f64>, a: f64, v: &Mat<f64>) {
+        super::add_scaled_columns_impl::<true>(out, base, a, v)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn dot(x: &[f64], y: &[f64]) -> f64 {
         super::dot_impl::<true>(x, y)
     }
@@ -471,6 +476,44 @@ pub fn add_scaled(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
     wide_or_portable!(wide::add_scaled, add_scaled_impl::<false>, out, base, a, v)
 }
 
+/// out = base + a·v for three matrices of one shape, column by column in one call (one
+/// dispatch for the whole matrix: per column it cost as much as the arithmetic).
+pub fn add_scaled_columns(out: &mut Mat<f64>, base: &Mat<f64>, a: f64, v: &Mat<f64>) {
+    let shape = |m: &Mat<f64>| (m.nrows(), m.ncols());
+    assert!(
+        shape(base) == shape(out) && shape(v) == shape(out),
+        "add_scaled_columns: out {:?}, base {:?}, v {:?}",
+        shape(out),
+        shape(base),
+        shape(v)
+    );
+    wide_or_portable!(
+        wide::add_scaled_columns,
+        add_scaled_columns_impl::<false>,
+        out,
+        base,
+        a,
+        v
+    )
+}
+
+#[inline(always)]
+fn add_scaled_columns_impl<const FMA: bool>(
+    out: &mut Mat<f64>,
+    base: &Mat<f64>,
+    a: f64,
+    v: &Mat<f64>,
+) {
+    for j in 0..out.ncols() {
+        add_scaled_impl::<FMA>(
+            out.col_as_slice_mut(j),
+            base.col_as_slice(j),
+            a,
+            v.col_as_slice(j),
+        );
+    }
+}
+
 /// x · y over the shorter of the two (eight partial sums).
 pub fn dot(x: &[f64], y: &[f64]) -> f64 {
     wide_or_portable!(wide::dot, dot_impl::<false>, x, y)
@@ -555,6 +598,20 @@ mod tests {
                 let tol = 2.0 * f64::EPSILON * (col[i].abs() + (0.7 * plain[i]).abs());
                 assert!((out[i] - e).abs() <= tol, "{r}×{c} add_scaled row {i}");
                 assert_eq!(portable[i], e, "{r}×{c} portable add_scaled row {i}");
+            }
+            // the same over whole matrices (out = M + a·M²-like second matrix)
+            let v = Mat::from_fn(r, c, |i, j| ((i * 3 + j) as f64 * 0.13).cos());
+            let mut whole = Mat::from_fn(r, c, |_, _| f64::NAN);
+            add_scaled_columns(&mut whole, &m, 1.3, &v);
+            for j in 0..c {
+                for i in 0..r {
+                    let e = m[(i, j)] + 1.3 * v[(i, j)];
+                    let tol = 2.0 * f64::EPSILON * (m[(i, j)].abs() + (1.3 * v[(i, j)]).abs());
+                    assert!(
+                        (whole[(i, j)] - e).abs() <= tol,
+                        "{r}×{c} add_scaled_columns"
+                    );
+                }
             }
             // Mᵀ x, both copies, against the plain sums over each column
             let xt: Vec<f64> = (0..r).map(|i| (i as f64 * 0.61).sin() - 0.2).collect();
