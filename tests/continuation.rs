@@ -885,9 +885,10 @@ fn an_arclength_sweep_records_the_complex_pair_crossing_too() {
     assert!(change.note.contains("0 → 2"), "{change:?}");
     let (before, after) = (&b.points[change.index - 1], &b.points[change.index]);
     assert!(before.value > change.value && after.value < change.value);
-    if before.n == after.n {
-        assert!(change.note.contains("complex pair"), "{change:?}");
-    }
+    // both on one grid here, so the bordered determinant's sign and t_λ's say that
+    // det J kept its sign
+    assert_eq!((before.n, after.n), (48, 48));
+    assert!(change.note.contains("complex pair"), "{change:?}");
     let changes = b
         .points
         .windows(2)

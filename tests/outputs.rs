@@ -821,3 +821,62 @@ fn max_points_bounds_an_arclength_sweep_on_a_snaking_branch() {
     assert_eq!(code, 2);
     assert!(e.contains("--max-points 5"), "{e}");
 }
+
+/// The same snaking branch without a point bound: its folds close in on A ≈ −2.6954
+/// from both sides (an outside collocation solver's first folds: −3.3343758136,
+/// −2.5701613683, −2.7958493753), so the sweep stops with a "folds accumulate" event
+/// whose bracket, the last two folds, holds every later fold (seen with
+/// `--through-accumulating-folds`: 74 folds in 300 points, the last ones within
+/// −2.69520 … −2.69559).
+#[test]
+fn an_arclength_sweep_stops_where_its_folds_accumulate() {
+    let args = "sweep --param A --from 0 --to -3.5 --G 20 --Ws 0.3 --Wa 0.2 --h 0 --arclength \
+                --steps 21 --json";
+    let out = common::elastica_ok(args.split_whitespace());
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let events = json["events"].as_array().unwrap();
+    let folds: Vec<f64> = events
+        .iter()
+        .filter(|e| e["kind"] == "fold")
+        .map(|e| e["value"].as_f64().unwrap())
+        .collect();
+    for (got, want) in folds
+        .iter()
+        .zip([-3.3343758136, -2.5701613683, -2.7958493753])
+    {
+        assert!((got - want).abs() < 1e-8, "fold {got} against {want}");
+    }
+    let last = events.last().unwrap();
+    assert_eq!(last["kind"], "folds-accumulate", "{last}");
+    assert_eq!(json["partial"], true);
+    let (a, b) = (folds[folds.len() - 2], folds[folds.len() - 1]);
+    let (lo, hi) = (a.min(b), a.max(b));
+    assert!(lo < -2.69559 && -2.69520 < hi, "bracket {lo} … {hi}");
+    assert!((last["value"].as_f64().unwrap() - 0.5 * (a + b)).abs() < 1e-12);
+    assert!(
+        folds.len() >= 11 && folds.len() < 30,
+        "{} folds",
+        folds.len()
+    );
+    // without the rule the sweep goes on through the later folds, to its point bound
+    let on = common::elastica_ok(
+        format!("{args} --through-accumulating-folds --max-points 120").split_whitespace(),
+    );
+    let json: serde_json::Value = serde_json::from_slice(&on.stdout).unwrap();
+    let events = json["events"].as_array().unwrap();
+    assert!(events.iter().all(|e| e["kind"] != "folds-accumulate"));
+    let more = events.iter().filter(|e| e["kind"] == "fold").count();
+    assert!(more > folds.len(), "{more} folds against {}", folds.len());
+    let (code, e) = fails(&[
+        "sweep",
+        "--param",
+        "A",
+        "--from",
+        "0",
+        "--to",
+        "-1",
+        "--through-accumulating-folds",
+    ]);
+    assert_eq!(code, 2);
+    assert!(e.contains("--through-accumulating-folds"), "{e}");
+}

@@ -403,8 +403,13 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
     assert!(report.left_branch.is_none(), "{report:?}");
     assert!(before.kappa0 < -2.0, "{}", before.kappa0);
     let mut ramped = 0;
-    for a in [-3.5, -3.6, -3.7] {
-        let (sol, report) = Solver::new(Resolution::Fixed(48))
+    // at automatic N too, where the ramp's failed steps near the fold stay on the
+    // branch's grid and only the first step off its end tries finer ones
+    let cases = [-3.5, -3.6, -3.7]
+        .into_iter()
+        .flat_map(|a| [(a, Resolution::Fixed(48)), (a, Resolution::Auto)]);
+    for (a, resolution) in cases {
+        let (sol, report) = Solver::new(resolution)
             .reach(&Params { a, ..base })
             .unwrap();
         if report.direct {
@@ -435,7 +440,8 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
 /// with 20 growing modes there). Newton failing at every short step near the fold used to
 /// try grids up to four times finer each time, up to N = 2048 at 9 s a try, and the
 /// failing solve took two minutes; the wild direct landing was also carried up to
-/// N = 2048 before it was refused. Now the search stays on the grids the branch needs.
+/// N = 2048 before it was refused. Now the search stays on the grids the branch needs,
+/// but for the first step off the end of a branch.
 #[test]
 fn a_ramp_ending_at_a_fold_fails_on_the_grids_its_branch_needs() {
     let p = Params::kernel(20.0, -1.5, 0.01, 0.01)
@@ -450,9 +456,10 @@ fn a_ramp_ending_at_a_fold_fails_on_the_grids_its_branch_needs() {
         }
         other => panic!("{other}"),
     }
-    // W = 0.01 needs N = 160 for its kernels; the ramp's states are resolved there
+    // W = 0.01 needs N = 160 for its kernels, and the ramp's states are resolved there;
+    // only the first step off each fold may try grids up to four times finer
     assert!(
-        solver.largest_grid() <= 320,
+        solver.largest_grid() <= 640,
         "Newton ran on N = {}",
         solver.largest_grid()
     );

@@ -33,6 +33,11 @@ pub struct SweepArgs {
     /// through ever more folds stops there, marked partial.
     #[arg(long)]
     pub max_points: Option<usize>,
+    /// Follow an arclength branch on where its folds accumulate (by default it stops
+    /// there with a "folds accumulate" event: 11 folds, each spacing smaller than the
+    /// one before, within 1 % of the range).
+    #[arg(long)]
+    pub through_accumulating_folds: bool,
     /// Skip the eigenvalue stability classification (faster).
     #[arg(long)]
     pub no_stability: bool,
@@ -80,8 +85,12 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     let opts = SweepOptions {
         stability: !args.no_stability,
         after_loss,
+        stop_at_accumulating_folds: !args.through_accumulating_folds,
         ..SweepOptions::default()
     };
+    if args.through_accumulating_folds && !args.arclength {
+        bail!("--through-accumulating-folds: folds are followed by --arclength sweeps only");
+    }
     let max_points = args.max_points.unwrap_or(50 * args.steps);
     if args.max_points.is_some() && (max_points < 2 || !args.arclength) {
         bail!("--max-points {max_points}: it bounds an --arclength sweep, and must be at least 2");

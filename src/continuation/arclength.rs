@@ -7,6 +7,7 @@ use super::cancel::CancelToken;
 use super::linearize::linearize;
 use super::natural::{SweepOptions, check_sweep};
 use super::param::SweepParam;
+use super::snaking::{Accumulation, SHRINKING_SPACINGS, accumulating_folds};
 use super::{SweepError, stability_at};
 use crate::model::Params;
 use crate::solver::{Lu, Solution, Solver};
@@ -135,6 +136,13 @@ pub fn arclength(
                         left: None,
                     });
                     record(&mut branch, solver, opts, &fold, true, on_point);
+                    if opts.stop_at_accumulating_folds
+                        && let Some(acc) = accumulating_folds(&branch.events, (hi - lo).abs())
+                    {
+                        branch.events.push(accumulation_event(param, &acc, &fold, &branch));
+                        branch.partial = true;
+                        return Ok(branch);
+                    }
                 }
                 None => branch.events.push(Event {
                     kind: EventKind::FoldNotLocated,
@@ -208,6 +216,30 @@ pub fn arclength(
     }
     branch.partial = true;
     Ok(branch)
+}
+
+/// The event that ends a sweep whose folds accumulate, at the middle of the last two.
+fn accumulation_event(
+    param: SweepParam,
+    acc: &Accumulation,
+    fold: &Node,
+    branch: &Branch,
+) -> Event {
+    let (a, b) = acc.between;
+    Event {
+        kind: EventKind::FoldsAccumulate,
+        value: 0.5 * (a + b),
+        kappa0: fold.sol.kappa0,
+        tip_y: fold.sol.tip_y,
+        index: branch.points.len() - 1,
+        note: format!(
+            "the last {} folds lie within {:.3e} of each other, each spacing smaller than the one before (the last {:.3} of the one before): the branch winds up ever more tightly, towards {param} between {a:.10} and {b:.10}; the sweep stops here",
+            SHRINKING_SPACINGS + 1,
+            acc.spread,
+            acc.ratio
+        ),
+        left: None,
+    }
 }
 
 /// The node on the grid automatic resolution asks for, with the old N when it moved;

@@ -185,10 +185,13 @@ pub enum EventKind {
     /// point is: a complex pair crossed the imaginary axis (an oscillatory instability
     /// sets in or dies out).
     StabilityChange,
+    /// Folds follow each other ever more closely around one value: the branch winds up
+    /// without end there, and an arclength sweep stops.
+    FoldsAccumulate,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 11] = [
+    pub const ALL: [EventKind; 12] = [
         EventKind::Jump,
         EventKind::Fold,
         EventKind::Branch,
@@ -200,6 +203,7 @@ impl EventKind {
         EventKind::ContactOnset,
         EventKind::ContactRelease,
         EventKind::StabilityChange,
+        EventKind::FoldsAccumulate,
     ];
 
     pub fn name(self) -> &'static str {
@@ -215,6 +219,7 @@ impl EventKind {
             EventKind::ContactOnset => "contact onset",
             EventKind::ContactRelease => "contact release",
             EventKind::StabilityChange => "stability change",
+            EventKind::FoldsAccumulate => "folds accumulate",
         }
     }
 
@@ -321,7 +326,7 @@ impl Branch {
             index,
             note: if same_sign {
                 format!(
-                    "growing modes {} → {} with no fold or branch point: a complex pair crossed the axis",
+                    "growing modes {} → {} with no fold or branch point and the determinant's sign kept: a complex pair crossed the axis (or, within one step, an even number of real modes)",
                     sa.unstable, sb.unstable
                 )
             } else {

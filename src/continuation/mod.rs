@@ -10,6 +10,7 @@ mod natural;
 mod param;
 mod phase;
 mod relax;
+mod snaking;
 
 pub use arclength::{ArclengthBounds, arclength};
 pub use branch::{Branch, BranchPoint, Event, EventKind, PointKind, RampEnd, points_csv};
@@ -20,6 +21,7 @@ pub use natural::{AfterLoss, SweepOptions, check_sweep, natural};
 pub use param::{MAX_RANGE_COUNT, Range, RangeError, SweepParam, grid};
 pub use phase::{Along, LineResult, MAX_PHASE_POINTS, PhaseKind, PhaseSpec, Transition, phase_csv};
 pub use relax::{RelaxOptions, RelaxSummary, Relaxed, relax};
+pub use snaking::{Accumulation, SHRINKING_SPACINGS, SPREAD, accumulating_folds};
 
 use crate::model::ParamError;
 use crate::solver::{Solution, SolveError, Solver, Stability};

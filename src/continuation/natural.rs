@@ -29,6 +29,9 @@ pub struct SweepOptions {
     /// What natural continuation does after the rod ran away from an ended branch.
     pub after_loss: AfterLoss,
     pub relax: RelaxOptions,
+    /// Arclength continuation stops where located folds accumulate around one value
+    /// (`snaking::accumulating_folds`); false follows the coils on (to `max_points`).
+    pub stop_at_accumulating_folds: bool,
 }
 
 /// When a branch ends and the rod's dynamics do not settle (it diverges or oscillates),
@@ -52,6 +55,7 @@ impl Default for SweepOptions {
             max_halvings: 10,
             after_loss: AfterLoss::Follow,
             relax: RelaxOptions::default(),
+            stop_at_accumulating_folds: true,
         }
     }
 }

@@ -32,8 +32,10 @@ pub struct HomotopyReport {
 const MIN_STEP: f64 = 1.0 / (1u64 << 30) as f64;
 const MAX_SOLVES: usize = 2000;
 /// Ramp steps shorter than this (a fraction of the ramp) do not try finer grids when
-/// Newton fails on the current one; nor do steps from a resolved state.
+/// Newton fails on the current one; nor do steps along the branch from a resolved state.
 const CLIMB_STEP: f64 = 1.0 / 64.0;
+/// The first step off the end of a branch (a fraction of the ramp).
+const LEAVE_STEP: f64 = 0.25;
 
 impl Solver {
     /// Solves at `target`, from θ = 0 if Newton gets there, otherwise by continuation.
@@ -160,12 +162,13 @@ impl Solver {
             solves += 1;
             let attempt = if solves > MAX_SOLVES {
                 None
-            } else if dt < CLIMB_STEP || current.resolved() {
-                // a short step, or one from a state its grid holds: Newton failing there
-                // means the branch does not reach the next value (a fold), and finer
-                // grids would only fail more slowly (near G = 20, A = −1.05, W = 0.01,
-                // each try climbed to N = 2048 and cost 9 s, for a two-minute failing
-                // solve)
+            } else if dt < CLIMB_STEP || (current.resolved() && !(leaving && dt >= LEAVE_STEP)) {
+                // a short step, or one along the branch from a state its grid holds:
+                // Newton failing there means the branch does not reach the next value (a
+                // fold), and finer grids would only fail more slowly (near G = 20,
+                // A = −1.05, W = 0.01, each try climbed to N = 2048 and cost 9 s, for a
+                // two-minute failing solve). The first, long step off the end of the
+                // branch may land on a state that needs a finer grid, and tries them.
                 Some(self.solve_nearby(&at(next), &current))
             } else {
                 Some(self.solve(&at(next), Some(&current)))
@@ -202,7 +205,7 @@ impl Solver {
                 Some(Err(_)) if !leaving && t > 0.0 => {
                     report.rejected += 1;
                     leaving = true;
-                    dt = 0.25;
+                    dt = LEAVE_STEP;
                 }
                 Some(Err(e)) => {
                     return Err(SolveError::ContinuationFailed {

@@ -371,14 +371,14 @@ impl Solver {
         System::new(&op, &sol.params).jacobian(&sol.theta)
     }
 
-    /// What Newton did so far on this solver's current grid size (runs, runs on a kept
-    /// factorisation alone, factorisations, linear solves, solves of the sign bound's
-    /// norm estimates).
     /// The largest grid degree Newton has run on since this solver was made.
     pub fn largest_grid(&self) -> usize {
         self.largest_grid
     }
 
+    /// What Newton did so far on this solver's current grid size (runs, runs on a kept
+    /// factorisation alone, factorisations, linear solves, solves of the sign bound's
+    /// norm estimates).
     pub fn newton_counts(&self) -> super::newton::NewtonCounts {
         self.workspace
             .as_ref()

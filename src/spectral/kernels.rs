@@ -234,35 +234,38 @@ fn lu_solve_impl<const FMA: bool>(
     b.copy_from_slice(x);
 }
 
-/// A square matrix's columns as plain slices of its storage: what the solves index in
-/// their inner loops, without faer's checked accessors on every column.
+/// A matrix's columns as plain slices: what the kernels index in their inner loops,
+/// without faer's checked accessors on every column.
 struct Columns<'a> {
-    data: &'a [f64],
+    ptr: *const f64,
     stride: usize,
     n: usize,
+    ncols: usize,
+    _matrix: std::marker::PhantomData<&'a Mat<f64>>,
 }
 
 impl<'a> Columns<'a> {
     #[inline(always)]
     fn of(m: &'a Mat<f64>) -> Self {
-        let n = m.nrows();
-        let stride = m.col_stride().unsigned_abs();
-        let len = if n == 0 || m.ncols() == 0 {
-            0
-        } else {
-            (m.ncols() - 1) * stride + n
-        };
-        assert!(m.col_stride() >= n as isize || m.ncols() <= 1);
-        // SAFETY: an owned faer matrix is column-major with a positive column stride of at
-        // least its row count; its storage from the first entry spans (ncols − 1) strides
-        // plus one column, all initialised, and borrowed for 'a.
-        let data = unsafe { std::slice::from_raw_parts(m.as_ptr(), len) };
-        Self { data, stride, n }
+        // an owned faer matrix is column-major: unit row stride, and a column stride of
+        // at least its row count (its row capacity)
+        assert!(m.row_stride() == 1 && m.col_stride() >= m.nrows() as isize);
+        Self {
+            ptr: m.as_ptr(),
+            stride: m.col_stride().unsigned_abs(),
+            n: m.nrows(),
+            ncols: m.ncols(),
+            _matrix: std::marker::PhantomData,
+        }
     }
 
     #[inline(always)]
     fn col(&self, j: usize) -> &'a [f64] {
-        &self.data[j * self.stride..j * self.stride + self.n]
+        assert!(j < self.ncols, "column {j} of {}", self.ncols);
+        // SAFETY: column j < ncols of a column-major matrix borrowed for 'a starts j
+        // strides from its first entry and holds n initialised entries (the padding
+        // between columns is never part of a slice).
+        unsafe { std::slice::from_raw_parts(self.ptr.add(j * self.stride), self.n) }
     }
 
     #[inline(always)]
