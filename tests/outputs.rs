@@ -853,6 +853,14 @@ fn an_arclength_sweep_stops_where_its_folds_accumulate() {
     let (lo, hi) = (a.min(b), a.max(b));
     assert!(lo < -2.69559 && -2.69520 < hi, "bracket {lo} … {hi}");
     assert!((last["value"].as_f64().unwrap() - 0.5 * (a + b)).abs() < 1e-12);
+    // the state given is the last fold's, at its point
+    let last_fold = events.iter().rfind(|e| e["kind"] == "fold").unwrap();
+    assert_eq!(last["index"], last_fold["index"]);
+    assert_eq!(last["kappa0"], last_fold["kappa0"]);
+    assert!(
+        last["note"].as_str().unwrap().contains("the last 11 folds"),
+        "{last}"
+    );
     assert!(
         folds.len() >= 11 && folds.len() < 30,
         "{} folds",

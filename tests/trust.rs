@@ -402,7 +402,7 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
     let (before, report) = solver.reach(&Params { a: -3.0, ..base }).unwrap();
     assert!(report.left_branch.is_none(), "{report:?}");
     assert!(before.kappa0 < -2.0, "{}", before.kappa0);
-    let mut ramped = 0;
+    let (mut ramped, mut ramped_auto) = (0, 0);
     // at automatic N too, where the ramp's failed steps near the fold stay on the
     // branch's grid and only the first step off its end tries finer ones
     let cases = [-3.5, -3.6, -3.7]
@@ -418,6 +418,7 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
             continue;
         }
         ramped += 1;
+        ramped_auto += usize::from(resolution == Resolution::Auto);
         let (name, at) = report.left_branch.expect("the ramp crossed the fold");
         assert_eq!(name, "A");
         assert!(
@@ -429,8 +430,8 @@ fn reach_beyond_a_fold_says_where_its_branch_ended() {
         assert_eq!(stability.unstable, 0, "A = {a}");
     }
     assert!(
-        ramped > 0,
-        "every target was landed on directly: the ramp went untested"
+        ramped > ramped_auto && ramped_auto > 0,
+        "every target was landed on directly at one resolution: its ramp went untested"
     );
 }
 

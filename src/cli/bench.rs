@@ -434,6 +434,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let start = solver.reach(&base)?.0;
         let opts = SweepOptions {
             stability: false,
+            // the same work in every session's timing
+            stop_at_accumulating_folds: false,
             ..SweepOptions::default()
         };
         let bounds = ArclengthBounds {

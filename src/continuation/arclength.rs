@@ -233,7 +233,7 @@ fn accumulation_event(
         tip_y: fold.sol.tip_y,
         index: branch.points.len() - 1,
         note: format!(
-            "the last {} folds lie within {:.3e} of each other, each spacing smaller than the one before (the last {:.3} of the one before): the branch winds up ever more tightly, towards {param} between {a:.10} and {b:.10}; the sweep stops here",
+            "the last {} folds lie within {:.3e} of each other, each spacing smaller than the one before (the last {:.3} of the one before): they close in on {param} between {a:.10} and {b:.10}, the last two, if the pattern goes on; the sweep stops here (the state given is the last fold's; --through-accumulating-folds follows on)",
             SHRINKING_SPACINGS + 1,
             acc.spread,
             acc.ratio

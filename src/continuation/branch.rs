@@ -183,10 +183,11 @@ pub enum EventKind {
     ContactRelease,
     /// The number of growing modes changed along the branch where no fold or branch
     /// point is: a complex pair crossed the imaginary axis (an oscillatory instability
-    /// sets in or dies out).
+    /// sets in or dies out), or, within one step, an even number of real modes.
     StabilityChange,
-    /// Folds follow each other ever more closely around one value: the branch winds up
-    /// without end there, and an arclength sweep stops.
+    /// Folds follow each other ever more closely around one value (judged from the last
+    /// 11, `snaking::accumulating_folds`), and an arclength sweep stops there. The value
+    /// is the middle of the last two folds; the state is the last fold's.
     FoldsAccumulate,
 }
 
@@ -304,8 +305,8 @@ impl Branch {
     /// Records a change in the number of growing modes between the last two points of a
     /// stretch with no fold and no branch point. Where the determinant kept its sign on one
     /// grid (`same_sign`) a complex pair crossed the imaginary axis (a real eigenvalue through
-    /// zero flips it); across a change of grid the signs do not compare, and the note says
-    /// only what changed.
+    /// zero flips it), or an even number of real ones did within the step; across a change
+    /// of grid the signs do not compare, and the note says only what changed.
     pub(super) fn stability_change(&mut self, before: f64, at: f64, same_sign: bool) {
         let [.., a, b] = self.points.as_slice() else {
             return;

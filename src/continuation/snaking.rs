@@ -11,7 +11,9 @@ pub const SHRINKING_SPACINGS: usize = 10;
 /// The folds of the pattern lie within this fraction of the sweep's range.
 pub const SPREAD: f64 = 0.01;
 
-/// Where the folds accumulate.
+/// Where the folds accumulate, if the pattern goes on: 11 folds suggest it, they do not
+/// prove it (a run of damped folds that then leaves would stop a sweep too; the flag
+/// `--through-accumulating-folds` follows such a branch).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accumulation {
     /// The last two folds: the limit lies between them when the folds close in on it
@@ -103,6 +105,11 @@ mod tests {
         assert!(a.min(b) < -2.6954 && -2.6954 < a.max(b), "{acc:?}");
         assert!(acc.ratio > 0.9 && acc.ratio < 1.0, "{acc:?}");
         assert!(acc.spread < 0.035);
+        // only the last 11 count: an irregular start (a spacing that grows) does not
+        // hide the pattern after it
+        let mut g = vec![-3.3, -2.5, -3.1];
+        g.extend(algebraic(-2.6954, 0.05, 5, 60));
+        assert_eq!(accumulating_folds(&folds(&g), 3.5), Some(acc));
     }
 
     #[test]

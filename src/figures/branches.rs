@@ -26,6 +26,8 @@ pub fn branch(
     let mut solver = Solver::new(Resolution::Auto);
     let opts = SweepOptions {
         stability: true,
+        // a figure draws the branch its bounds ask for, not one cut short by a guess
+        stop_at_accumulating_folds: false,
         ..SweepOptions::default()
     };
     let bounds = ArclengthBounds {
