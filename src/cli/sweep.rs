@@ -182,6 +182,18 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                 end.param, end.value
             ));
         }
+        if let Some(e) = branch.events_of(EventKind::FoldsAccumulate).next() {
+            let folds = branch.events_of(EventKind::Fold).count();
+            notes.push(format!(
+                "stopped after {folds} folds closing in on {param} ≈ {:.6} (folds accumulate; --through-accumulating-folds follows on)",
+                e.value
+            ));
+        } else if branch.partial {
+            notes.push(format!(
+                "partial: stopped after {} points, before the end of the range",
+                branch.points.len()
+            ));
+        }
         let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
         if crossing > 0 {
             notes.push(format!(
