@@ -126,47 +126,38 @@ pub fn arclength(
         if node.t_lambda * next.t_lambda < 0.0 {
             match locate_fold(solver, base, param, &node, ds) {
                 Some(fold) => {
-                    branch.events.push(Event {
-                        kind: EventKind::Fold,
-                        value: fold.lambda,
-                        kappa0: fold.sol.kappa0,
-                        tip_y: fold.sol.tip_y,
-                        index: branch.points.len(),
-                        note: String::new(),
-                        left: None,
-                    });
+                    let at = branch.points.len();
+                    let e = Event::of(EventKind::Fold, fold.lambda, &fold.sol, at);
+                    branch.events.push(e);
                     record(&mut branch, solver, opts, &fold, true, on_point);
                     if opts.stop_at_accumulating_folds
                         && let Some(acc) = accumulating_folds(&branch.events, (hi - lo).abs())
                     {
-                        branch.events.push(accumulation_event(param, &acc, &fold, &branch));
+                        branch
+                            .events
+                            .push(accumulation_event(param, &acc, &fold, &branch));
                         branch.partial = true;
                         return Ok(branch);
                     }
                 }
-                None => branch.events.push(Event {
-                    kind: EventKind::FoldNotLocated,
-                    value: 0.5 * (node.lambda + next.lambda),
-                    kappa0: next.sol.kappa0,
-                    tip_y: next.sol.tip_y,
-                    index: branch.points.len(),
-                    note: format!(
-                        "the tangent's {param}-component changed sign between {param} = {:.10} and {:.10}; false position did not converge",
-                        node.lambda, next.lambda
-                    ),
-                    left: None,
-                }),
+                None => {
+                    let mid = 0.5 * (node.lambda + next.lambda);
+                    let at = branch.points.len();
+                    branch.events.push(Event {
+                        note: format!(
+                            "the tangent's {param}-component changed sign between {param} = {:.10} and {:.10}; false position did not converge",
+                            node.lambda, next.lambda
+                        ),
+                        ..Event::of(EventKind::FoldNotLocated, mid, &next.sol, at)
+                    })
+                }
             }
         } else if node.det_sign * next.det_sign < 0.0 {
-            branch.events.push(Event {
-                kind: EventKind::Branch,
-                value: 0.5 * (node.lambda + next.lambda),
-                kappa0: next.sol.kappa0,
-                tip_y: next.sol.tip_y,
-                index: branch.points.len(),
-                note: String::new(),
-                left: None,
-            });
+            let mid = 0.5 * (node.lambda + next.lambda);
+            let at = branch.points.len();
+            branch
+                .events
+                .push(Event::of(EventKind::Branch, mid, &next.sol, at));
         } else {
             explained = false;
         }
@@ -177,14 +168,10 @@ pub fn arclength(
             match regrid_node(solver, base, param, next) {
                 Ok(moved) => {
                     if let Some(from) = moved.1 {
+                        let (node, at) = (&moved.0, branch.points.len());
                         branch.events.push(Event {
-                            kind: EventKind::Resolution,
-                            value: moved.0.lambda,
-                            kappa0: moved.0.sol.kappa0,
-                            tip_y: moved.0.sol.tip_y,
-                            index: branch.points.len(),
-                            note: format!("N {from} → {}", moved.0.sol.n),
-                            left: None,
+                            note: format!("N {from} → {}", node.sol.n),
+                            ..Event::of(EventKind::Resolution, node.lambda, &node.sol, at)
                         });
                     }
                     moved.0
@@ -226,19 +213,15 @@ fn accumulation_event(
     branch: &Branch,
 ) -> Event {
     let (a, b) = acc.between;
+    let at = branch.points.len() - 1;
     Event {
-        kind: EventKind::FoldsAccumulate,
-        value: 0.5 * (a + b),
-        kappa0: fold.sol.kappa0,
-        tip_y: fold.sol.tip_y,
-        index: branch.points.len() - 1,
         note: format!(
             "the last {} folds lie within {:.3e} of each other, each spacing smaller than the one before (the last {:.3} of the one before): they close in on {param} between {a:.10} and {b:.10}, the last two, if the pattern goes on; the sweep stops here (the state given is the last fold's; --through-accumulating-folds follows on)",
             SHRINKING_SPACINGS + 1,
             acc.spread,
             acc.ratio
         ),
-        left: None,
+        ..Event::of(EventKind::FoldsAccumulate, 0.5 * (a + b), &fold.sol, at)
     }
 }
 

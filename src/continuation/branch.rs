@@ -254,6 +254,21 @@ pub struct Event {
     pub left: Option<[f64; 2]>,
 }
 
+impl Event {
+    /// An event at `value` with the state `sol`, at point `index`, with no note.
+    pub(super) fn of(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Self {
+        Self {
+            kind,
+            value,
+            kappa0: sol.kappa0,
+            tip_y: sol.tip_y,
+            index,
+            note: String::new(),
+            left: None,
+        }
+    }
+}
+
 /// Where the ramp from rest (`Solver::reach`) lost its branch.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RampEnd {

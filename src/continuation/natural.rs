@@ -139,7 +139,7 @@ pub fn natural(
                 let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
                 let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;
                 if det_flip {
-                    branch.events.push(event(
+                    branch.events.push(Event::of(
                         EventKind::Branch,
                         0.5 * (cur_v + v),
                         &sol,
@@ -161,7 +161,7 @@ pub fn natural(
             Ok(Step::Jumped(sol, _stability, note, ended, left)) => {
                 let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
                 // where the branch ended; the state is the one the rod landed on at v
-                let mut e = event(EventKind::Jump, ended, &sol, branch.points.len());
+                let mut e = Event::of(EventKind::Jump, ended, &sol, branch.points.len());
                 e.note = note;
                 e.left = Some(left);
                 branch.events.push(e);
@@ -252,7 +252,7 @@ fn regrid(
     let from = cur.n;
     let sol = solver.refine(sol);
     if sol.n != from {
-        let mut e = event(EventKind::Resolution, v, &sol, branch.points.len());
+        let mut e = Event::of(EventKind::Resolution, v, &sol, branch.points.len());
         e.note = format!("N {from} → {}", sol.n);
         branch.events.push(e);
     }
@@ -272,18 +272,6 @@ fn nearest_equilibrium(solver: &mut Solver, p: &Params, last: &Solution) -> Opti
     all.into_iter()
         .map(|e| e.solution)
         .min_by(|a, b| gap(a).total_cmp(&gap(b)))
-}
-
-fn event(kind: EventKind, value: f64, sol: &Solution, index: usize) -> Event {
-    Event {
-        kind,
-        value,
-        kappa0: sol.kappa0,
-        tip_y: sol.tip_y,
-        index,
-        note: String::new(),
-        left: None,
-    }
 }
 
 fn push(

@@ -5,7 +5,7 @@
 use super::error::SolveError;
 use super::solution::Solution;
 use super::solve::Solver;
-use crate::model::{Params, Regime, Resolution};
+use crate::model::{Params, Regime};
 use serde::Serialize;
 
 /// How a target was reached.
@@ -70,10 +70,7 @@ impl Solver {
             && !first.touching()
             && first.crossing().is_none()
         {
-            let sol = match self.resolution {
-                Resolution::Auto => self.refine(first),
-                Resolution::Fixed(_) => first,
-            };
+            let sol = self.settle(first);
             if monotone(&sol) && self.admits_direct_landing(&sol) {
                 report.direct = true;
                 return Ok((sol, report));
@@ -160,19 +157,15 @@ impl Solver {
         while t < 1.0 {
             let next = (t + dt).min(1.0);
             solves += 1;
-            let attempt = if solves > MAX_SOLVES {
-                None
-            } else if dt < CLIMB_STEP || (current.resolved() && !(leaving && dt >= LEAVE_STEP)) {
-                // a short step, or one along the branch from a state its grid holds:
-                // Newton failing there means the branch does not reach the next value (a
-                // fold), and finer grids would only fail more slowly (near G = 20,
-                // A = −1.05, W = 0.01, each try climbed to N = 2048 and cost 9 s, for a
-                // two-minute failing solve). The first, long step off the end of the
-                // branch may land on a state that needs a finer grid, and tries them.
-                Some(self.solve_nearby(&at(next), &current))
-            } else {
-                Some(self.solve(&at(next), Some(&current)))
-            };
+            // Finer grids only for a long step from a state its grid does not hold, or
+            // the first, long step off the end of the branch (which may land on a state
+            // that needs one). Otherwise Newton failing means the branch does not reach
+            // the next value (a fold), and finer grids would only fail more slowly: near
+            // G = 20, A = −1.05, W = 0.01 each try climbed to N = 2048 and cost 9 s, for
+            // a two-minute failing solve.
+            let climb = dt >= CLIMB_STEP && (!current.resolved() || (leaving && dt >= LEAVE_STEP));
+            let attempt =
+                (solves <= MAX_SOLVES).then(|| self.solve_stepping(&at(next), &current, climb));
             match attempt {
                 // farther than a step along the branch goes: shorter steps, down to the
                 // shortest, where the branch is taken to have ended

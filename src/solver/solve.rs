@@ -108,12 +108,16 @@ impl Solver {
         params: &Params,
         guess: Option<&Solution>,
     ) -> Result<Solution, SolveError> {
-        params.validate()?;
-        match self.resolution.validated()? {
-            Resolution::Fixed(n) => self
-                .solve_on(n, params, guess)
-                .map(|s| self.check_contact(s)),
-            Resolution::Auto => self.solve_auto(params, guess),
+        let first = self.first_run(params, guess, true)?;
+        Ok(self.settle(first))
+    }
+
+    /// A first converged run moved where the resolution asks: along the ladder in
+    /// automatic resolution, and a touching state compared with finer grids.
+    pub fn settle(&mut self, first: Solution) -> Solution {
+        match self.resolution {
+            Resolution::Auto => self.refine(first),
+            Resolution::Fixed(_) => self.check_contact(first),
         }
     }
 
@@ -422,44 +426,38 @@ impl Solver {
         MAX_N
     }
 
-    /// `solve` from `guess` without trying finer grids when Newton fails on the guess's
-    /// own: for a short step from a state that grid holds, where a failure means the
-    /// branch does not reach the new point (a fold), not that the grid is too coarse.
+    /// `solve` from `guess`, trying finer grids where Newton fails on the guess's own
+    /// only when `climb`: a short step from a state that grid holds fails because the
+    /// branch does not reach the new point (a fold), not because the grid is too coarse.
     /// A converged state still moves up or down the ladder as `solve` would move it.
-    pub fn solve_nearby(
+    pub fn solve_stepping(
         &mut self,
         params: &Params,
         guess: &Solution,
+        climb: bool,
     ) -> Result<Solution, SolveError> {
-        params.validate()?;
-        match self.resolution.validated()? {
-            Resolution::Fixed(_) => self.solve(params, Some(guess)),
-            Resolution::Auto => {
-                let n = self.first_kernel_degree(params, guess.n);
-                let sol = self.solve_on(n, params, Some(guess))?;
-                Ok(self.refine(sol))
-            }
-        }
+        let first = self.first_run(params, Some(guess), climb)?;
+        Ok(self.settle(first))
     }
 
-    /// Automatic resolution: Newton on the guess's grid (or the smallest grid that
-    /// resolves the kernels), then up or down the ladder until resolved.
-    fn solve_auto(
-        &mut self,
-        params: &Params,
-        guess: Option<&Solution>,
-    ) -> Result<Solution, SolveError> {
-        let first = self.solve_unrefined(params, guess)?;
-        Ok(self.refine(first))
-    }
-
-    /// The first converged Newton run of `solve`, before automatic resolution moves it
-    /// along the ladder or a touching state is compared with finer grids: on the fixed
-    /// grid, or on the guess's (trying up to four times finer where Newton fails).
+    /// The first converged Newton run of `solve`, before `settle` moves it along the
+    /// ladder or compares a touching state with finer grids: on the fixed grid, or on the
+    /// guess's (or the smallest that holds the kernels), trying up to four times finer
+    /// where Newton fails.
     pub fn solve_unrefined(
         &mut self,
         params: &Params,
         guess: Option<&Solution>,
+    ) -> Result<Solution, SolveError> {
+        self.first_run(params, guess, true)
+    }
+
+    /// `solve_unrefined`, with the finer grids tried only when `climb`.
+    fn first_run(
+        &mut self,
+        params: &Params,
+        guess: Option<&Solution>,
+        climb: bool,
     ) -> Result<Solution, SolveError> {
         params.validate()?;
         if let Resolution::Fixed(n) = self.resolution.validated()? {
@@ -468,18 +466,17 @@ impl Solver {
         let from = guess.map_or(AUTO_LADDER[0], |g| g.n);
         let mut n = self.first_kernel_degree(params, from);
         // Newton may fail on a coarse grid that cannot hold the shape: try finer ones.
-        let first = loop {
+        loop {
             match self.solve_on(n, params, guess) {
-                Ok(sol) => break sol,
+                Ok(sol) => return Ok(sol),
                 Err(e) => match AUTO_LADDER.iter().find(|&&m| m > n) {
-                    Some(&m) if m <= 4 * from.max(AUTO_LADDER[0]) => {
+                    Some(&m) if climb && m <= 4 * from.max(AUTO_LADDER[0]) => {
                         n = self.first_kernel_degree(params, m)
                     }
                     _ => return Err(e),
                 },
             }
-        };
-        Ok(first)
+        }
     }
 
     /// Moves a converged solution to the degree automatic resolution asks for: up the
