@@ -5,6 +5,8 @@
 //! Under automatic resolution every accepted point passes the resolution test, N moving
 //! up or down.
 
+use std::borrow::Cow;
+
 use super::branch::{Branch, BranchPoint, Event, EventKind, PointKind, RampEnd};
 use super::cancel::CancelToken;
 use super::linearize::linearize;
@@ -132,10 +134,9 @@ pub fn natural(
         if prev.is_none() {
             older.clear();
         }
-        let behind = (prev.as_ref(), older.as_slice());
+        let behind = (prev.as_ref().map(|(v, s)| (*v, s)), older.as_slice());
         match advance(solver, base, param, (cur_v, &cur), behind, v, opts) {
-            Ok(Step::On(sol, sub_prev, sub_older)) => {
-                let sub_prev = *sub_prev;
+            Ok(Step::On(sol, trail)) => {
                 let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
                 let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;
                 if det_flip {
@@ -152,10 +153,22 @@ pub fn natural(
                     let same_sign = cur.n == sol.n && cur.det_sign * sol.det_sign > 0.0;
                     branch.stability_change(cur_v, v, same_sign);
                 }
-                older = sub_older;
-                older.retain(|(_, t)| t.len() == sol.n + 1);
-                prev = (sub_prev.1.n == sol.n).then_some(sub_prev);
-                cur = sol;
+                let last = match trail {
+                    Trail::Direct => {
+                        if let Some((pv, ps)) = prev.take() {
+                            older.insert(0, (pv, ps.theta));
+                            older.truncate(OLDER);
+                        }
+                        (cur_v, std::mem::replace(&mut cur, sol))
+                    }
+                    Trail::Own(last, sub_older) => {
+                        older = sub_older;
+                        cur = sol;
+                        *last
+                    }
+                };
+                older.retain(|(_, t)| t.len() == cur.n + 1);
+                prev = (last.1.n == cur.n).then_some(last);
                 cur_v = v;
             }
             Ok(Step::Jumped(sol, _stability, note, ended, left)) => {
@@ -295,7 +308,17 @@ fn push(
 
 /// The points behind the current one: the last (value, solution) and the θ of up to
 /// `OLDER` before it, the nearest first.
-type Behind<'a> = (Option<&'a (f64, Solution)>, &'a [(f64, Vec<f64>)]);
+type Behind<'a> = (Option<(f64, &'a Solution)>, &'a [(f64, Vec<f64>)]);
+
+/// The points behind the target after a step reached it.
+enum Trail {
+    /// One step straight from the current point: it becomes the last point behind, and
+    /// the one before it joins the older θ's (the caller's own, moved rather than copied).
+    Direct,
+    /// Sub-steps, or a relaxation that came back: the last point before the target and
+    /// the older θ's, the nearest first.
+    Own(Box<(f64, Solution)>, Vec<(f64, Vec<f64>)>),
+}
 
 /// Halvings of a step whose states Newton reaches but which are doubtful (far from the
 /// prediction, or farther than `MAX_STEP_CHANGE`): a fast stretch of a branch needs many
@@ -359,9 +382,8 @@ const CUBIC_WEIGHTS: f64 = 20.0;
 
 /// The outcome of one natural step.
 enum Step {
-    /// Still on the branch; with the last point before the target and the θ's of the ones
-    /// before that, the nearest first (for the prediction).
-    On(Box<Solution>, Box<(f64, Solution)>, Vec<(f64, Vec<f64>)>),
+    /// Still on the branch, with the points behind the target (for the prediction).
+    On(Box<Solution>, Trail),
     /// The branch ended after the value given; the rod relaxed to this stable state
     /// (note: how it got there).
     Jumped(Box<Solution>, Stability, String, f64, [f64; 2]),
@@ -380,17 +402,22 @@ fn advance(
     target: f64,
     opts: &SweepOptions,
 ) -> Result<Step, SolveError> {
-    let mut here = cur.clone();
-    let mut before: Option<(f64, Solution)> = prev.cloned();
-    let mut older: Vec<(f64, Vec<f64>)> = older.to_vec();
+    // borrowed until a sub-step moves them: a direct step copies no solution
+    let mut here = Cow::Borrowed(cur);
+    let mut before: Option<(f64, Cow<'_, Solution>)> = prev.map(|(v, s)| (v, Cow::Borrowed(s)));
+    let mut older = Cow::Borrowed(older);
     let mut step = StepSize::new(cur_v, target, opts);
     loop {
         if cancelled(opts) {
-            return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
+            return Ok(Step::Lost(
+                Relaxed::Cancelled,
+                cur_v,
+                Box::new(here.into_owned()),
+            ));
         }
         let t = step.next(cur_v);
         let p = param.set(base, t);
-        let behind = (before.as_ref(), older.as_slice());
+        let behind = (before.as_ref().map(|(v, s)| (*v, &**s)), &*older);
         let guess = predict(solver, base, param, (cur_v, &here), behind, t);
         // Err(true): converged, but doubtful; Err(false): Newton failed
         let attempt = match solver.solve_from_theta(here.n, &p, guess.clone()) {
@@ -400,7 +427,7 @@ fn advance(
                 // prediction is trusted or the branch is shown to end.
                 let suspicious = left_branch(&here, &guess, &sol)
                     || here.moved_far(&sol)
-                    || (fast(&here, before.as_ref(), cur_v, t, &sol)
+                    || (fast(&here, behind.0, cur_v, t, &sol)
                         && !returns_to(solver, base, param, cur_v, &here, &sol));
                 if suspicious { Err(true) } else { Ok(sol) }
             }
@@ -408,19 +435,24 @@ fn advance(
         };
         match attempt {
             Ok(sol) => {
+                if t == target && matches!(here, Cow::Borrowed(_)) {
+                    return Ok(Step::On(Box::new(sol), Trail::Direct));
+                }
                 if let Some((v, s)) = before.take() {
-                    older.insert(0, (v, s.theta));
+                    let theta = match s {
+                        Cow::Borrowed(s) => s.theta.clone(),
+                        Cow::Owned(s) => s.theta,
+                    };
+                    let older = older.to_mut();
+                    older.insert(0, (v, theta));
                     older.truncate(OLDER);
                 }
-                before = Some((cur_v, here));
-                here = sol;
+                before = Some((cur_v, std::mem::replace(&mut here, Cow::Owned(sol))));
                 cur_v = t;
                 if t == target {
-                    return Ok(Step::On(
-                        Box::new(here),
-                        Box::new(before.expect("set above")),
-                        older,
-                    ));
+                    let (v, b) = before.expect("set above");
+                    let trail = Trail::Own(Box::new((v, b.into_owned())), older.into_owned());
+                    return Ok(Step::On(Box::new(here.into_owned()), trail));
                 }
                 step.taken(cur_v);
             }
@@ -476,17 +508,22 @@ fn advance(
                 opts,
             );
             if cancelled(opts) {
-                return Ok(Step::Lost(Relaxed::Cancelled, cur_v, Box::new(here)));
+                return Ok(Step::Lost(
+                    Relaxed::Cancelled,
+                    cur_v,
+                    Box::new(here.into_owned()),
+                ));
             }
             if continued {
                 // It came back to the same branch: no jump after all (a slow stretch).
-                Ok(Step::On(solution, Box::new((cur_v, here)), Vec::new()))
+                let trail = Trail::Own(Box::new((cur_v, here.into_owned())), Vec::new());
+                Ok(Step::On(solution, trail))
             } else {
                 let left = [here.kappa0, here.tip_y];
                 Ok(Step::Jumped(solution, stability, note, cur_v, left))
             }
         }
-        other => Ok(Step::Lost(other, cur_v, Box::new(here))),
+        other => Ok(Step::Lost(other, cur_v, Box::new(here.into_owned()))),
     }
 }
 
@@ -495,7 +532,7 @@ fn advance(
 /// did not jump over a fold.
 fn fast(
     here: &Solution,
-    before: Option<&(f64, Solution)>,
+    before: Option<(f64, &Solution)>,
     cur_v: f64,
     t: f64,
     sol: &Solution,
@@ -659,15 +696,25 @@ fn predict(
         && ps.n == cur.n
     {
         // the candidates oldest first: the older θ's on this grid, then the last two
-        let usable: Vec<&(f64, Vec<f64>)> = older
+        let usable = older
             .iter()
+            .take(OLDER)
             .take_while(|(_, th)| th.len() == cur.theta.len())
-            .collect();
-        let mut values: Vec<f64> = usable.iter().rev().map(|(v, _)| *v).collect();
-        values.extend([*pv, cur_v]);
-        let mut thetas: Vec<&[f64]> = usable.iter().rev().map(|(_, th)| th.as_slice()).collect();
-        thetas.extend([ps.theta.as_slice(), cur.theta.as_slice()]);
-        let k = polynomial_nodes(&values, t);
+            .count();
+        let mut values = [0.0; OLDER + 2];
+        let mut thetas: [&[f64]; OLDER + 2] = [&[]; OLDER + 2];
+        let candidates = older[..usable]
+            .iter()
+            .rev()
+            .map(|(v, th)| (*v, th.as_slice()))
+            .chain([(pv, ps.theta.as_slice()), (cur_v, cur.theta.as_slice())]);
+        let mut count = 0;
+        for (i, (v, th)) in candidates.enumerate() {
+            (values[i], thetas[i]) = (v, th);
+            count = i + 1;
+        }
+        let (values, thetas) = (&values[..count], &thetas[..count]);
+        let k = polynomial_nodes(values, t);
         if k > 2 {
             let w = lagrange_weights(&values[values.len() - k..], t);
             let mut out = vec![0.0; cur.theta.len()];
@@ -681,7 +728,7 @@ fn predict(
     }
     if let Some((pv, ps)) = prev
         && ps.n == cur.n
-        && *pv != cur_v
+        && pv != cur_v
     {
         let r = (t - cur_v) / (cur_v - pv);
         return cur
