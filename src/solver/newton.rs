@@ -229,10 +229,17 @@ impl<'a> System<'a> {
 
     /// R(θ) with the boundary rows in place of the end rows.
     pub fn residual(&self, theta: &[f64]) -> Vec<f64> {
-        let mut r = crate::spectral::mat_vec(&self.lin, theta);
-        trig::sub_scaled_cos(&mut r, &self.load, theta);
+        let mut r = vec![0.0; theta.len()];
+        self.residual_into(theta, &mut r);
+        r
+    }
+
+    /// `residual` written into `r` (θ's length).
+    pub fn residual_into(&self, theta: &[f64], r: &mut [f64]) {
+        crate::spectral::kernels::mat_vec_into(&self.lin, theta, r);
+        trig::sub_scaled_cos(r, &self.load, theta);
         if let Some((t, basis)) = self.touch_at(theta) {
-            t.add_residual(basis, theta, &mut r);
+            t.add_residual(basis, theta, r);
         }
         let n = theta.len() - 1;
         r[0] = theta[0];
@@ -243,7 +250,6 @@ impl<'a> System<'a> {
             .map(|(a, b)| a * b)
             .sum::<f64>()
             - self.tip_value;
-        r
     }
 
     /// Makes `theta` satisfy the (linear) boundary rows: θ(0) = 0, and the tip row solved
@@ -568,7 +574,7 @@ impl<'a> System<'a> {
                 *t -= d;
                 step = step.max(d.abs());
             }
-            r = self.residual(&theta);
+            self.residual_into(&theta, &mut r);
             if chord && self.may_touch(&theta) {
                 // the step reached where contact may act: plain Newton from the start
                 break;

@@ -3,6 +3,7 @@
 
 use realfft::RealToComplex;
 use realfft::num_complex::Complex;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 /// The values → coefficients transform of one Lobatto grid of degree N.
@@ -35,25 +36,41 @@ impl CoefficientTransform {
     pub fn apply(&self, f: &[f64]) -> Vec<f64> {
         let n = self.n;
         assert_eq!(f.len(), n + 1, "nodal values of the wrong length");
-        let mut g = Vec::with_capacity(2 * n);
-        g.extend_from_slice(f);
-        g.extend(f[1..n].iter().rev());
-        let mut spectrum = vec![Complex::new(0.0, 0.0); n + 1];
-        let mut scratch = vec![Complex::new(0.0, 0.0); self.fft.get_scratch_len()];
-        self.fft
-            .process_with_scratch(&mut g, &mut spectrum, &mut scratch)
-            .expect("buffers of the planned lengths");
         let nf = n as f64;
-        spectrum
-            .iter()
-            .enumerate()
-            .map(|(k, z)| {
-                let scale = if k == 0 || k == n { 0.5 / nf } else { 1.0 / nf };
-                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-                sign * scale * z.re
-            })
-            .collect()
+        BUFFERS.with_borrow_mut(|b| {
+            b.input.clear();
+            b.input.extend_from_slice(f);
+            b.input.extend(f[1..n].iter().rev());
+            b.spectrum.resize(n + 1, Complex::new(0.0, 0.0));
+            b.scratch
+                .resize(self.fft.get_scratch_len(), Complex::new(0.0, 0.0));
+            self.fft
+                .process_with_scratch(&mut b.input, &mut b.spectrum, &mut b.scratch)
+                .expect("buffers of the planned lengths");
+            b.spectrum
+                .iter()
+                .enumerate()
+                .map(|(k, z)| {
+                    let scale = if k == 0 || k == n { 0.5 / nf } else { 1.0 / nf };
+                    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    sign * scale * z.re
+                })
+                .collect()
+        })
     }
+}
+
+/// The FFT's input, output and scratch, kept per thread between transforms (a solve asks
+/// for two or three, and sweeps run on several threads at once).
+#[derive(Default)]
+struct Buffers {
+    input: Vec<f64>,
+    spectrum: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+}
+
+thread_local! {
+    static BUFFERS: RefCell<Buffers> = RefCell::new(Buffers::default());
 }
 
 #[cfg(test)]
