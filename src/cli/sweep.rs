@@ -2,8 +2,9 @@
 
 use super::ModelArgs;
 use crate::continuation::{
-    AfterLoss, ArclengthBounds, EventKind, SweepOptions, SweepParam, arclength, natural,
+    AfterLoss, ArclengthBounds, Branch, EventKind, SweepOptions, SweepParam, arclength, natural,
 };
+use crate::model::Params;
 use crate::output::{num, write_atomic};
 use crate::solver::Solver;
 use anyhow::{Result, bail};
@@ -175,33 +176,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             fixed.join(", "),
             base.bc
         );
-        let mut notes = vec![format!("kernel convention: {}", base.convention)];
-        if let Some(end) = branch.start_off_rest {
-            notes.push(format!(
-                "the start lies beyond the end of the branch connected to rest ({} = {:.6}): another branch",
-                end.param, end.value
-            ));
-        }
-        if let Some(e) = branch.events_of(EventKind::FoldsAccumulate).next() {
-            let folds = branch.events_of(EventKind::Fold).count();
-            notes.push(format!(
-                "stopped after {folds} folds closing in on {param} ≈ {:.6} (folds accumulate; --through-accumulating-folds follows on)",
-                e.value
-            ));
-        } else if branch.partial {
-            notes.push(format!(
-                "partial: stopped after {} points, before the end of the range",
-                branch.points.len()
-            ));
-        }
-        let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
-        if crossing > 0 {
-            notes.push(format!(
-                "{crossing} of {} points pass through themselves ({})",
-                branch.points.len(),
-                contact_words(&base)
-            ));
-        }
+        let notes = png_notes(&branch, &base, param);
         let fig = crate::figures::sweep_figure(&branch, &title, notes);
         write_atomic(path, &crate::render::figure_png(&fig, 1400, 620)?)?;
     }
@@ -299,10 +274,163 @@ pub fn run(args: &SweepArgs) -> Result<()> {
 }
 
 /// Why a shape can pass through itself: contact off, or through the penalty.
+/// The notes under a sweep's PNG: the kernel convention, then what a reader must know
+/// about the branch drawn — a start off the branch from rest, where and why an
+/// arclength sweep stopped short, and how many points pass through themselves.
+fn png_notes(branch: &Branch, base: &Params, param: SweepParam) -> Vec<String> {
+    let mut notes = vec![format!("kernel convention: {}", base.convention)];
+    if let Some(end) = branch.start_off_rest {
+        notes.push(format!(
+            "the start lies beyond the end of the branch connected to rest ({} = {:.6}): another branch",
+            end.param, end.value
+        ));
+    }
+    if let Some(e) = branch.events_of(EventKind::FoldsAccumulate).next() {
+        let folds = branch.events_of(EventKind::Fold).count();
+        notes.push(format!(
+            "stopped after {folds} folds closing in on {param} ≈ {:.6} (folds accumulate; --through-accumulating-folds follows on)",
+            e.value
+        ));
+    } else if branch.partial {
+        notes.push(format!(
+            "partial: stopped after {} points, before the end of the range",
+            branch.points.len()
+        ));
+    }
+    let crossing = branch.points.iter().filter(|p| p.self_intersecting).count();
+    if crossing > 0 {
+        notes.push(format!(
+            "{crossing} of {} points pass through themselves ({})",
+            branch.points.len(),
+            contact_words(base)
+        ));
+    }
+    notes
+}
+
 fn contact_words(p: &crate::model::Params) -> &'static str {
     if p.h > 0.0 {
         "through the contact penalty"
     } else {
         "contact is off, h = 0"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Resolution;
+
+    fn arclength_branch(base: &Params, to: f64, max_points: usize) -> Branch {
+        let mut solver = Solver::new(Resolution::Auto);
+        let bounds = ArclengthBounds {
+            from: base.a,
+            to,
+            steps: 21,
+            max_points,
+        };
+        let opts = SweepOptions {
+            stability: false,
+            ..SweepOptions::default()
+        };
+        arclength(
+            &mut solver,
+            base,
+            SweepParam::A,
+            bounds,
+            None,
+            &opts,
+            &mut |_, _| {},
+        )
+        .unwrap()
+    }
+
+    fn natural_branch(base: &Params, to: f64) -> Branch {
+        let mut solver = Solver::new(Resolution::Auto);
+        let values = crate::continuation::grid(base.a, to, 3);
+        let opts = SweepOptions {
+            stability: false,
+            ..SweepOptions::default()
+        };
+        natural(
+            &mut solver,
+            base,
+            SweepParam::A,
+            &values,
+            None,
+            &opts,
+            &mut |_, _| {},
+        )
+        .unwrap()
+    }
+
+    /// The notes under a sweep's PNG say why an arclength sweep stopped short (folds
+    /// accumulating, with their count and the value they close in on, or the point
+    /// bound), that a start lies off the branch from rest, and how many points pass
+    /// through themselves; a sweep with none of these has the convention alone.
+    #[test]
+    fn png_notes_say_where_and_why_a_sweep_stopped() {
+        // the snake of G = 20, W_s = 0.3, W_a = 0.2 (h = 0): folds close in on A ≈ −2.6954
+        let snake = Params::kernel(20.0, 0.0, 0.3, 0.2).without_contact();
+        let branch = arclength_branch(&snake, -3.5, 1000);
+        let notes = png_notes(&branch, &snake, SweepParam::A);
+        let folds = branch.events_of(EventKind::Fold).count();
+        assert!(folds >= 11, "{folds} folds");
+        let stop = notes
+            .iter()
+            .find_map(|n| {
+                n.strip_prefix(&format!("stopped after {folds} folds closing in on A ≈ "))
+            })
+            .unwrap_or_else(|| panic!("{notes:?}"));
+        let value: f64 = stop.split_whitespace().next().unwrap().parse().unwrap();
+        assert!((-2.6990..-2.6914).contains(&value), "{value}");
+        assert!(stop.ends_with("(folds accumulate; --through-accumulating-folds follows on)"));
+        // partial, but the reason is the folds: no second line for it
+        assert!(
+            branch.partial && !notes.iter().any(|n| n.starts_with("partial")),
+            "{notes:?}"
+        );
+
+        // the same sweep cut short by its point bound before the folds close in
+        let short = arclength_branch(&snake, -3.5, 20);
+        assert_eq!(short.points.len(), 20);
+        let notes = png_notes(&short, &snake, SweepParam::A);
+        assert_eq!(
+            notes[1..],
+            [
+                "partial: stopped after 20 points, before the end of the range",
+                "1 of 20 points pass through themselves (contact is off, h = 0)"
+            ],
+            "{notes:?}"
+        );
+
+        // beyond the hysteresis fold at A = −3.4527 (G = 20, W_s = 0.3, h = 0): the coil,
+        // not connected to rest, passing through itself at all three points
+        let coil = Params::kernel(20.0, -3.5, 0.3, 0.0).without_contact();
+        let notes = png_notes(&natural_branch(&coil, -3.0), &coil, SweepParam::A);
+        assert_eq!(notes[0], format!("kernel convention: {}", coil.convention));
+        assert!(
+            notes[1].starts_with(
+                "the start lies beyond the end of the branch connected to rest (A = -3.452674)"
+            ),
+            "{notes:?}"
+        );
+        assert_eq!(
+            notes[2],
+            "3 of 3 points pass through themselves (contact is off, h = 0)"
+        );
+        assert_eq!(notes.len(), 3);
+        // from A = −3.9 (on the branch from rest) the first point does not cross
+        let deep = Params::kernel(20.0, -3.9, 0.3, 0.0).without_contact();
+        let notes = png_notes(&natural_branch(&deep, -3.5), &deep, SweepParam::A);
+        assert_eq!(
+            notes[1..],
+            ["2 of 3 points pass through themselves (contact is off, h = 0)"],
+            "{notes:?}"
+        );
+        // a plain sweep: the convention alone
+        let plain = Params::kernel(8.0, 0.0, 0.22, 0.0);
+        let notes = png_notes(&natural_branch(&plain, 1.0), &plain, SweepParam::A);
+        assert_eq!(notes, [format!("kernel convention: {}", plain.convention)]);
     }
 }
