@@ -907,3 +907,45 @@ fn an_arclength_sweep_records_the_complex_pair_crossing_too() {
         b.events
     );
 }
+
+/// The last step, the landing on the window's edge, records a change in the count of
+/// growing modes like any other step: with the edge at W_s = 0.0969, just past the
+/// complex pair's crossing (W_s ≈ 0.09697), the count goes 0 → 2 on the landing step
+/// (from W_s = 0.09703, both on N = 48). Before, that step recorded nothing.
+#[test]
+fn an_arclength_sweep_records_a_stability_change_on_its_landing_step() {
+    let base = Params::kernel(20.0, -1.5, 0.5, 0.0).without_contact();
+    let mut solver = Solver::new(Resolution::Auto);
+    let b = arc(&mut solver, &base, SweepParam::Ws, (0.5, 0.0969), 40, 400);
+    let last = b.points.last().unwrap();
+    assert_eq!(last.value, 0.0969, "the sweep lands on its edge");
+    let before = &b.points[b.points.len() - 2];
+    assert_eq!(before.stability.map(|s| s.unstable), Some(0));
+    assert_eq!(last.stability.map(|s| s.unstable), Some(2));
+    assert!(
+        before.value > 0.09697 && before.value < 0.0972,
+        "{}",
+        before.value
+    );
+    let change = b
+        .events
+        .iter()
+        .rfind(|e| e.kind == EventKind::StabilityChange)
+        .unwrap_or_else(|| panic!("no stability change recorded: {:?}", b.events));
+    assert_eq!(change.index, b.points.len() - 1, "{change:?}");
+    assert!(
+        (change.value - 0.5 * (before.value + 0.0969)).abs() < 1e-15,
+        "{change:?}"
+    );
+    assert_eq!((before.n, last.n), (48, 48));
+    assert!(
+        change.note.contains("0 → 2") && change.note.contains("complex pair"),
+        "{change:?}"
+    );
+    let stability_events = b
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::StabilityChange | EventKind::Branch))
+        .count();
+    assert_eq!(stability_events, 1, "{:?}", b.events);
+}

@@ -273,7 +273,6 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
-/// Why a shape can pass through itself: contact off, or through the penalty.
 /// The notes under a sweep's PNG: the kernel convention, then what a reader must know
 /// about the branch drawn — a start off the branch from rest, where and why an
 /// arclength sweep stopped short, and how many points pass through themselves.
@@ -308,6 +307,7 @@ fn png_notes(branch: &Branch, base: &Params, param: SweepParam) -> Vec<String> {
     notes
 }
 
+/// Why a shape can pass through itself: contact off, or through the penalty.
 fn contact_words(p: &crate::model::Params) -> &'static str {
     if p.h > 0.0 {
         "through the contact penalty"
@@ -374,16 +374,41 @@ mod tests {
         let snake = Params::kernel(20.0, 0.0, 0.3, 0.2).without_contact();
         let branch = arclength_branch(&snake, -3.5, 1000);
         let notes = png_notes(&branch, &snake, SweepParam::A);
-        let folds = branch.events_of(EventKind::Fold).count();
-        assert!(folds >= 11, "{folds} folds");
+        // 17 folds, counted here from the turns of the branch's points in A (each located
+        // fold is a point of its own, where the direction of travel in A reverses)
+        let values: Vec<f64> = branch.points.iter().map(|p| p.value).collect();
+        let turns = values
+            .windows(3)
+            .filter(|w| (w[1] - w[0]) * (w[2] - w[1]) < 0.0)
+            .count();
+        // 16 turns between points, and the 17th fold is the last point, where it stopped
+        assert_eq!(turns, 16, "{values:?}");
+        assert!(branch.points.last().unwrap().fold);
         let stop = notes
             .iter()
-            .find_map(|n| {
-                n.strip_prefix(&format!("stopped after {folds} folds closing in on A ≈ "))
-            })
+            .find_map(|n| n.strip_prefix("stopped after 17 folds closing in on A ≈ "))
             .unwrap_or_else(|| panic!("{notes:?}"));
         let value: f64 = stop.split_whitespace().next().unwrap().parse().unwrap();
-        assert!((-2.6990..-2.6914).contains(&value), "{value}");
+        // the midpoint of the last two folds (−2.69149 … −2.69893), neither fold itself
+        let at_folds: Vec<f64> = branch
+            .points
+            .iter()
+            .filter(|p| p.fold)
+            .map(|p| p.value)
+            .collect();
+        let (a, b) = (at_folds[at_folds.len() - 2], at_folds[at_folds.len() - 1]);
+        assert!(
+            (a.min(b) - -2.69893).abs() < 1e-5 && (a.max(b) - -2.69149).abs() < 1e-5,
+            "{a} {b}"
+        );
+        assert!(
+            (value - 0.5 * (a + b)).abs() < 1e-6,
+            "{value} against {a}, {b}"
+        );
+        assert!(
+            (value - a).abs() > 1e-3 && (value - b).abs() > 1e-3,
+            "{value}"
+        );
         assert!(stop.ends_with("(folds accumulate; --through-accumulating-folds follows on)"));
         // partial, but the reason is the folds: no second line for it
         assert!(
@@ -408,12 +433,10 @@ mod tests {
         // not connected to rest, passing through itself at all three points
         let coil = Params::kernel(20.0, -3.5, 0.3, 0.0).without_contact();
         let notes = png_notes(&natural_branch(&coil, -3.0), &coil, SweepParam::A);
-        assert_eq!(notes[0], format!("kernel convention: {}", coil.convention));
-        assert!(
-            notes[1].starts_with(
-                "the start lies beyond the end of the branch connected to rest (A = -3.452674)"
-            ),
-            "{notes:?}"
+        assert_eq!(notes[0], "kernel convention: stated");
+        assert_eq!(
+            notes[1],
+            "the start lies beyond the end of the branch connected to rest (A = -3.452674): another branch"
         );
         assert_eq!(
             notes[2],
@@ -431,6 +454,6 @@ mod tests {
         // a plain sweep: the convention alone
         let plain = Params::kernel(8.0, 0.0, 0.22, 0.0);
         let notes = png_notes(&natural_branch(&plain, 1.0), &plain, SweepParam::A);
-        assert_eq!(notes, [format!("kernel convention: {}", plain.convention)]);
+        assert_eq!(notes, ["kernel convention: stated"]);
     }
 }

@@ -103,6 +103,7 @@ pub fn arclength(
                     land_on(solver, base, param, &node, None, predicted.clamp(lo, hi))
             {
                 record(&mut branch, solver, opts, &last, false, on_point);
+                landed(&mut branch, &node, &last);
                 return Ok(branch);
             }
             ds *= 0.5;
@@ -117,6 +118,7 @@ pub fn arclength(
             let edge = if next.lambda > hi { hi } else { lo };
             if let Some(last) = land_on(solver, base, param, &node, Some(&next), edge) {
                 record(&mut branch, solver, opts, &last, false, on_point);
+                landed(&mut branch, &node, &last);
             }
             return Ok(branch);
         }
@@ -446,6 +448,19 @@ fn correct(
         }
     }
     None
+}
+
+/// The last step, onto the window's edge: a change in the count of growing modes is
+/// recorded as after any other step with neither the tangent's λ-component nor the
+/// bordered determinant changing sign (a landing across a fold or a branch point is
+/// not located, and records nothing).
+fn landed(branch: &mut Branch, node: &Node, last: &Node) {
+    let turned = node.t_lambda * last.t_lambda < 0.0;
+    let flipped = node.det_sign * last.det_sign < 0.0;
+    if !turned && !flipped {
+        let same_sign = node.sol.n == last.sol.n && node.det_sign * last.det_sign > 0.0;
+        branch.stability_change(node.lambda, last.lambda, same_sign);
+    }
 }
 
 /// Corrects onto λ = edge from the last node inside the window: from the secant towards
