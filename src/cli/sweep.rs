@@ -321,6 +321,14 @@ mod tests {
     use super::*;
     use crate::model::Resolution;
 
+    /// The notes need no stability classification.
+    fn unclassified() -> SweepOptions {
+        SweepOptions {
+            stability: false,
+            ..SweepOptions::default()
+        }
+    }
+
     fn arclength_branch(base: &Params, to: f64, max_points: usize) -> Branch {
         let mut solver = Solver::new(Resolution::Auto);
         let bounds = ArclengthBounds {
@@ -329,10 +337,7 @@ mod tests {
             steps: 21,
             max_points,
         };
-        let opts = SweepOptions {
-            stability: false,
-            ..SweepOptions::default()
-        };
+        let opts = unclassified();
         arclength(
             &mut solver,
             base,
@@ -348,10 +353,7 @@ mod tests {
     fn natural_branch(base: &Params, to: f64) -> Branch {
         let mut solver = Solver::new(Resolution::Auto);
         let values = crate::continuation::grid(base.a, to, 3);
-        let opts = SweepOptions {
-            stability: false,
-            ..SweepOptions::default()
-        };
+        let opts = unclassified();
         natural(
             &mut solver,
             base,

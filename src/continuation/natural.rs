@@ -156,8 +156,7 @@ pub fn natural(
                 let last = match trail {
                     Trail::Direct => {
                         if let Some((pv, ps)) = prev.take() {
-                            older.insert(0, (pv, ps.theta));
-                            older.truncate(OLDER);
+                            remember(&mut older, pv, ps.theta);
                         }
                         (cur_v, std::mem::replace(&mut cur, sol))
                     }
@@ -376,6 +375,12 @@ impl StepSize {
 /// How many θ's before the last point the prediction keeps (a cubic through four points).
 const OLDER: usize = 2;
 
+/// Puts the θ of the point at `v` first among the older ones, keeping at most `OLDER`.
+fn remember(older: &mut Vec<(f64, Vec<f64>)>, v: f64, theta: Vec<f64>) {
+    older.insert(0, (v, theta));
+    older.truncate(OLDER);
+}
+
 /// The largest Σ|w| of the cubic's Lagrange weights taken (15 at even spacing); above it
 /// the quadratic through the last three serves.
 const CUBIC_WEIGHTS: f64 = 20.0;
@@ -443,9 +448,7 @@ fn advance(
                         Cow::Borrowed(s) => s.theta.clone(),
                         Cow::Owned(s) => s.theta,
                     };
-                    let older = older.to_mut();
-                    older.insert(0, (v, theta));
-                    older.truncate(OLDER);
+                    remember(older.to_mut(), v, theta);
                 }
                 before = Some((cur_v, std::mem::replace(&mut here, Cow::Owned(sol))));
                 cur_v = t;
@@ -708,11 +711,10 @@ fn predict(
             .rev()
             .map(|(v, th)| (*v, th.as_slice()))
             .chain([(pv, ps.theta.as_slice()), (cur_v, cur.theta.as_slice())]);
-        let mut count = 0;
         for (i, (v, th)) in candidates.enumerate() {
             (values[i], thetas[i]) = (v, th);
-            count = i + 1;
         }
+        let count = usable + 2;
         let (values, thetas) = (&values[..count], &thetas[..count]);
         let k = polynomial_nodes(values, t);
         if k > 2 {

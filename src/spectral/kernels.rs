@@ -358,11 +358,6 @@ mod wide {
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn add_scaled(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
-        super::add_scaled_impl::<true>(out, base, a, v)
-    }
-
-    #[target_feature(enable = "avx2,fma")]
     pub(super) fn add_scaled_columns(out: &mut Mat<f64>, base: &Mat<f64>, a: f64, v: &Mat<f64>) {
         super::add_scaled_columns_impl::<true>(out, base, a, v)
     }
@@ -465,18 +460,6 @@ pub(crate) fn lu_solve_portable(
     transpose: bool,
 ) {
     lu_solve_impl::<false>(lu, perm, b, scratch, transpose)
-}
-
-/// out = base + a·v, entry by entry (all three of one length).
-pub fn add_scaled(out: &mut [f64], base: &[f64], a: f64, v: &[f64]) {
-    assert!(
-        base.len() == out.len() && v.len() == out.len(),
-        "add_scaled: out of {}, base of {}, v of {}",
-        out.len(),
-        base.len(),
-        v.len()
-    );
-    wide_or_portable!(wide::add_scaled, add_scaled_impl::<false>, out, base, a, v)
 }
 
 /// out = base + a·v for three matrices of one shape, column by column in one call (one
@@ -591,18 +574,15 @@ mod tests {
             let d: f64 = col.iter().zip(&plain).map(|(a, b)| a * b).sum();
             assert!((dot(col, &plain) - d).abs() < 1e-13 * r as f64);
             assert!((dot_impl::<false>(col, &plain) - d).abs() < 1e-13 * r as f64);
-            // base + a·v, both copies, within one rounding of the plain expression
-            let mut out = vec![f64::NAN; r];
+            // base + a·v, the portable copy exactly the plain expression
             let mut portable = vec![f64::NAN; r];
-            add_scaled(&mut out, col, -0.7, &plain);
             add_scaled_impl::<false>(&mut portable, col, -0.7, &plain);
             for i in 0..r {
                 let e = col[i] + -0.7 * plain[i];
-                let tol = 2.0 * f64::EPSILON * (col[i].abs() + (0.7 * plain[i]).abs());
-                assert!((out[i] - e).abs() <= tol, "{r}×{c} add_scaled row {i}");
                 assert_eq!(portable[i], e, "{r}×{c} portable add_scaled row {i}");
             }
-            // the same over whole matrices (out = M + a·M²-like second matrix)
+            // over whole matrices, the dispatched (wide) copy within one rounding of it
+            // (out = M + a·M²-like second matrix)
             let v = Mat::from_fn(r, c, |i, j| ((i * 3 + j) as f64 * 0.13).cos());
             let mut whole = Mat::from_fn(r, c, |_, _| f64::NAN);
             add_scaled_columns(&mut whole, &m, 1.3, &v);
