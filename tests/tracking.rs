@@ -69,12 +69,18 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
             followed * 10 >= 8 * b.points.len(),
             "N = {n}: {full} full, {followed} followed"
         );
-        // and most followed points need only plain subspace iteration (seen failing, 0,
-        // with that path switched off); every one of them is checked below
+        // and most followed points need no Krylov space: Rayleigh–Ritz on the last
+        // points' subspaces without a factorisation, or plain subspace iteration (each
+        // seen failing with its path switched off); every one of them is checked below
         let plain = counts.by_subspace_iteration - before.by_subspace_iteration;
+        let history = counts.by_history - before.by_history;
         assert!(
-            plain * 10 >= 8 * followed,
-            "N = {n}: {plain} of {followed} by subspace iteration"
+            history * 2 >= followed,
+            "N = {n}: {history} of {followed} from the last points' subspaces"
+        );
+        assert!(
+            (plain + history) * 10 >= 8 * followed,
+            "N = {n}: {plain} by subspace iteration, {history} by history, of {followed}"
         );
         assert_eq!(agrees_with_full(&mut solver, &b, "mixed A"), 0);
     }

@@ -239,7 +239,8 @@ fn stability_sweep(args: &BenchArgs, repeats: usize) -> Result<()> {
             "ratio": (with / without * 100.0).round() / 100.0,
             "per_point": { "full_decompositions": per(after.full, before.full),
                            "followed": per(after.followed, before.followed),
-                           "by_subspace_iteration": per(after.by_subspace_iteration, before.by_subspace_iteration) },
+                           "by_subspace_iteration": per(after.by_subspace_iteration, before.by_subspace_iteration),
+                           "by_history": per(after.by_history, before.by_history) },
         });
         say!("{line}");
     }

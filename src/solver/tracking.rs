@@ -1,10 +1,13 @@
 //! Stability along a branch without an eigen-decomposition at every point. A full
 //! decomposition sets a reference; while a Bauer–Fike bound proves that no other
 //! eigenvalue can have crossed the axis, only the rightmost one (or pair) and up to two
-//! more near the axis are followed (shift-and-invert subspace iteration from the last
-//! point's subspace with Rayleigh–Ritz in closed form when at most two are followed, else
-//! or when that has not settled a block Krylov space and Rayleigh–Ritz on it), and the
-//! count and the leading real part come from them.
+//! more near the axis are followed, and the count and the leading real part come from
+//! them. Three routes find the followed subspace, the first that meets its tolerances
+//! being taken: Rayleigh–Ritz on the sum of the last few points' subspaces (no
+//! factorisation: along a smooth branch their extrapolation lies in that sum);
+//! shift-and-invert subspace iteration from the last point's subspace with Rayleigh–Ritz
+//! in closed form when at most two are followed; a block Krylov space of the same
+//! operator and Rayleigh–Ritz on it.
 //!
 //! The argument, for S = S_ref + E with S_ref = U B U⁻¹ (B block diagonal with normal
 //! 1×1 and 2×2 blocks, so Bauer–Fike holds with κ₂(U)): every eigenvalue of S lies within
@@ -45,6 +48,23 @@ const MARGIN: f64 = 0.9;
 const MAX_KRYLOV: usize = 32;
 /// Shift-and-invert steps of plain subspace iteration tried before the Krylov space.
 const SUBSPACE_STEPS: usize = 3;
+/// Rayleigh–Ritz on the sum of the watched subspaces of the last this many points is
+/// tried first (with at least `HISTORY_MIN` of them): along a smooth branch the new
+/// subspace is close to their polynomial extrapolation, which lies in that sum.
+const HISTORY: usize = 4;
+/// Fewer subspaces than this (just after a full decomposition) are not tried.
+const HISTORY_MIN: usize = 3;
+/// The leading block's residual that route must reach, as a fraction of the Krylov
+/// route's: its Ritz vectors go into the next points' spaces, and the extrapolation
+/// carries their errors forward, so an acceptance at the Krylov route's own tolerance
+/// settles just below it and its leading values drift to 1.8e-8 relative of a full
+/// decomposition's on the bench path (a quarter: 4.2e-9, the other routes' worst in the
+/// tests being 5.7e-9).
+const HISTORY_LEAD: f64 = 0.25;
+/// Inverse iteration steps on a small Rayleigh quotient (`nearest_real`): the shift is
+/// the last point's value, so each step gains the ratio of its distance to the sought
+/// eigenvalue and to the next one, typically 10⁻³ or less.
+const INVERSE_STEPS: usize = 8;
 /// The leading Ritz value has settled when its error estimated from two steps is below
 /// this (relative).
 const SETTLED: f64 = 1e-12;
@@ -60,6 +80,9 @@ pub struct TrackingCounts {
     /// Followed points whose subspace came from plain subspace iteration (closed-form
     /// Rayleigh–Ritz on one or two vectors) without building the Krylov space.
     pub by_subspace_iteration: usize,
+    /// Followed points whose subspace came from Rayleigh–Ritz on the last points'
+    /// watched subspaces, with no factorisation.
+    pub by_history: usize,
 }
 
 /// Classifies the equilibria of one branch in order, reusing what the last one learnt.
@@ -107,6 +130,9 @@ struct Reference {
     /// Ritz values.
     basis: Mat<f64>,
     ritz: Vec<(f64, f64)>,
+    /// The watched subspaces of the points before the last (newest first, at most
+    /// `HISTORY` − 1).
+    history: Vec<Mat<f64>>,
     since: usize,
 }
 
@@ -158,8 +184,7 @@ impl StabilityTracker {
         }
         let e = norm2_bound(s, Some(&reference.s)) + reference.defect;
         let allowed = MARGIN * reference.limit;
-        let too_far = |r: f64| r.is_nan() || r > allowed;
-        if too_far(reference.kappa * e) {
+        if too_far(reference.kappa * e, allowed) {
             return None;
         }
         // the count's tolerance is also the rounding floor of an exact invariant subspace
@@ -169,63 +194,42 @@ impl StabilityTracker {
             subspace: (1e-3 * (allowed / reference.kappa - e)).max(floor),
             lead: floor,
         };
-        let mut lu = match self.lu.take() {
-            Some(lu) if lu.dim() == m => lu,
-            _ => Lu::from_owned(Mat::identity(m, m)),
-        };
-        // every other eigenvalue of S is within this of one of the reference's others
-        let moved = Others {
-            values: &reference.others,
-            radius: reference.kappa * e,
-        };
-        let followed = follow(s, &reference.basis, &reference.ritz, tols, moved, &mut lu);
-        self.lu = Some(lu);
-        let f = followed?;
+        let room = Room { e, allowed, floor };
+        // the subspaces of the last points first: no factorisation where they suffice
+        let mut found = from_history(s, reference, tols)
+            .and_then(|f| judge(reference, room, &f).map(|st| (st, f, Route::History)));
+        if found.is_none() {
+            let mut lu = match self.lu.take() {
+                Some(lu) if lu.dim() == m => lu,
+                _ => Lu::from_owned(Mat::identity(m, m)),
+            };
+            // every other eigenvalue of S is within this of one of the reference's others
+            let moved = Others {
+                values: &reference.others,
+                radius: reference.kappa * e,
+            };
+            let followed = follow(s, &reference.basis, &reference.ritz, tols, moved, &mut lu);
+            self.lu = Some(lu);
+            let f = followed?;
+            let route = if f.by_subspace {
+                Route::SubspaceIteration
+            } else {
+                Route::Krylov
+            };
+            found = Some((judge(reference, room, &f)?, f, route));
+        }
+        let (st, f, route) = found?;
         let reference = self.reference.as_mut()?;
-        let r = reference.kappa * (e + f.residual);
-        if too_far(r) {
-            return None;
-        }
-        // each Ritz value continues a watched eigenvalue (within its disc)
-        let near = |z: &(f64, f64)| {
-            reference
-                .watched
-                .iter()
-                .any(|w| (z.0 - w.0).hypot(z.1 - w.1) <= r)
-        };
-        if f.ritz.len() != reference.watched.len() || !f.ritz.iter().all(near) {
-            return None;
-        }
-        // each one's side of the axis is certain
-        // (the Ritz values are eigenvalues of S − R Vᵀ; how far that moves them is judged
-        // by the larger of the reference's and the Ritz vectors' conditioning)
-        let sure = 2.0 * (floor + reference.kappa.max(f.kappa) * f.residual);
-        // (every check below is written so that a NaN fails it)
-        if !f.ritz.iter().all(|z| z.0.abs() > sure) {
-            return None;
-        }
-        // the leading one is the rightmost of all
-        let leading = f.lead.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-        let lead_ritz = f.ritz.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-        let close_to_lead = f
-            .ritz
-            .iter()
-            .filter(|z| z.0.is_nan() || z.0 >= leading - sure)
-            .count();
-        let rightmost = leading > reference.others_right + r
-            && (leading - lead_ritz).abs() <= sure
-            && close_to_lead <= f.lead.len();
-        if !rightmost {
-            return None;
-        }
-        let st = Stability {
-            unstable: reference.others_unstable + summarize(&f.ritz, reference.radius).unstable,
-            leading,
-        };
-        reference.basis = f.basis;
+        let older = std::mem::replace(&mut reference.basis, f.basis);
+        reference.history.insert(0, older);
+        reference.history.truncate(HISTORY - 1);
         reference.ritz = f.ritz;
         reference.since += 1;
-        self.counts.by_subspace_iteration += usize::from(f.by_subspace);
+        match route {
+            Route::History => self.counts.by_history += 1,
+            Route::SubspaceIteration => self.counts.by_subspace_iteration += 1,
+            Route::Krylov => {}
+        }
         Some(st)
     }
 
@@ -277,10 +281,76 @@ impl StabilityTracker {
             watched,
             radius,
             basis,
+            history: Vec::new(),
             since: 0,
         });
         Some(st)
     }
+}
+
+/// A disc radius's ingredients at one point: ‖S − S_ref‖₂'s bound (with the
+/// reference's own defect), the largest radius allowed, and the rounding floor.
+#[derive(Clone, Copy)]
+struct Room {
+    e: f64,
+    allowed: f64,
+    floor: f64,
+}
+
+/// How a followed point's subspace was found.
+#[derive(Clone, Copy)]
+enum Route {
+    History,
+    SubspaceIteration,
+    Krylov,
+}
+
+/// A radius beyond what the argument allows (or NaN).
+fn too_far(r: f64, allowed: f64) -> bool {
+    r.is_nan() || r > allowed
+}
+
+/// The stability a followed subspace proves, or `None` where it does not: its Ritz
+/// values must continue the watched eigenvalues, each on a certain side of the axis,
+/// and the leading one must be the rightmost of all.
+fn judge(reference: &Reference, room: Room, f: &Followed) -> Option<Stability> {
+    let r = reference.kappa * (room.e + f.residual);
+    if too_far(r, room.allowed) {
+        return None;
+    }
+    // each Ritz value continues a watched eigenvalue (within its disc)
+    let near = |z: &(f64, f64)| {
+        reference
+            .watched
+            .iter()
+            .any(|w| (z.0 - w.0).hypot(z.1 - w.1) <= r)
+    };
+    if f.ritz.len() != reference.watched.len() || !f.ritz.iter().all(near) {
+        return None;
+    }
+    // each one's side of the axis is certain
+    // (the Ritz values are eigenvalues of S − R Vᵀ; how far that moves them is judged
+    // by the larger of the reference's and the Ritz vectors' conditioning)
+    let sure = 2.0 * (room.floor + reference.kappa.max(f.kappa) * f.residual);
+    // (every check below is written so that a NaN fails it)
+    if !f.ritz.iter().all(|z| z.0.abs() > sure) {
+        return None;
+    }
+    // the leading one is the rightmost of all
+    let leading = f.lead.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+    let lead_ritz = f.ritz.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+    let close_to_lead = f
+        .ritz
+        .iter()
+        .filter(|z| z.0.is_nan() || z.0 >= leading - sure)
+        .count();
+    let rightmost = leading > reference.others_right + r
+        && (leading - lead_ritz).abs() <= sure
+        && close_to_lead <= f.lead.len();
+    rightmost.then(|| Stability {
+        unstable: reference.others_unstable + summarize(&f.ritz, reference.radius).unstable,
+        leading,
+    })
 }
 
 /// One real eigenvalue (column `col`) or a complex pair re ± i·im (columns col, col + 1
@@ -647,20 +717,10 @@ fn follow(
     let mut block = start;
     loop {
         let mut added = Vec::new();
-        for mut v in block {
-            for _ in 0..2 {
-                for q in &k {
-                    let dot: f64 = q.iter().zip(&v).map(|(a, b)| a * b).sum();
-                    v.iter_mut().zip(q).for_each(|(x, y)| *x -= dot * y);
-                }
+        for v in block {
+            if extend_orthonormal(&mut k, v) {
+                added.push(k[k.len() - 1].clone());
             }
-            let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if norm < 1e-12 || !norm.is_finite() {
-                continue;
-            }
-            v.iter_mut().for_each(|x| *x /= norm);
-            k.push(v.clone());
-            added.push(v);
         }
         // Rayleigh–Ritz once two blocks beyond the start are in (one rarely suffices), or
         // when the space stopped growing (it is invariant)
@@ -685,6 +745,43 @@ fn follow(
     }
 }
 
+/// Appends `v` to the orthonormal set `k` (Gram–Schmidt twice, then unit length);
+/// false, leaving `k` as it was, when nothing of `v` is left outside it.
+fn extend_orthonormal(k: &mut Vec<Vec<f64>>, mut v: Vec<f64>) -> bool {
+    for _ in 0..2 {
+        for q in k.iter() {
+            let dot = dot(q, &v);
+            v.iter_mut().zip(q).for_each(|(x, y)| *x -= dot * y);
+        }
+    }
+    let norm = dot(&v, &v).sqrt();
+    if norm < 1e-12 || !norm.is_finite() {
+        return false;
+    }
+    v.iter_mut().for_each(|x| *x /= norm);
+    k.push(v);
+    true
+}
+
+/// The watched subspace of `s` from Rayleigh–Ritz on the sum of the last points'
+/// watched subspaces, accepted on the same residual tests as the Krylov route; `None`
+/// when there are too few of them or the residuals are too large.
+fn from_history(s: &Mat<f64>, reference: &Reference, tols: Tolerances) -> Option<Followed> {
+    if reference.history.len() + 1 < HISTORY_MIN {
+        return None;
+    }
+    let p = reference.basis.ncols();
+    let mut k: Vec<Vec<f64>> = Vec::with_capacity(HISTORY * p);
+    for b in std::iter::once(&reference.basis).chain(&reference.history) {
+        for c in 0..b.ncols() {
+            extend_orthonormal(&mut k, b.col_as_slice(c).to_vec());
+        }
+    }
+    let found = ritz_select(s, &k, &reference.ritz)?;
+    let lead = lead_residual(s, &found);
+    (found.residual <= tols.subspace && lead <= HISTORY_LEAD * tols.lead).then_some(found)
+}
+
 /// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ of `f.basis` (the subspace's
 /// own residual when the leading block is the whole subspace).
 fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
@@ -707,10 +804,17 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     // faer's general products cost more in set-up and allocation than in arithmetic
     let sk: Vec<Vec<f64>> = k.iter().map(|c| mat_vec(s, c)).collect();
     let h = Mat::from_fn(d, d, |i, j| dot(&k[i], &sk[j]));
-    let (re, im, y) = if d <= 2 {
-        eigen_small(&h)?
+    let real = last.iter().all(|z| z.1 == 0.0);
+    let nearest = if d > 2 && real {
+        let shifts: Vec<f64> = last.iter().map(|z| z.0).collect();
+        nearest_real(&h, &shifts)
     } else {
-        eigen_real(&h)?
+        None
+    };
+    let (re, im, y) = match nearest {
+        Some(found) => found,
+        None if d <= 2 => eigen_small(&h)?,
+        None => eigen_real(&h)?,
     };
     let blocks = blocks_of(&re, &im);
     let dist = |b: &Block| {
@@ -736,9 +840,15 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     chosen.sort_by(|a, b| b.re.total_cmp(&a.re));
     let lead = chosen[0].values();
     let cols: Vec<usize> = chosen.iter().flat_map(|b| b.columns()).collect();
-    let mut v = Mat::from_fn(m, cols.len(), |r, c| {
-        (0..d).map(|i| k[i][r] * y[(i, cols[c])]).sum::<f64>()
-    });
+    // the Ritz vectors K y, one column at a time
+    let mut v = Mat::<f64>::zeros(m, cols.len());
+    for (c, &col) in cols.iter().enumerate() {
+        let out = v.col_as_slice_mut(c);
+        for (i, ki) in k.iter().enumerate() {
+            let w = y[(i, col)];
+            out.iter_mut().zip(ki).for_each(|(o, x)| *o += w * x);
+        }
+    }
     if !orthonormalize(&mut v) {
         return None;
     }
@@ -774,6 +884,70 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
         kappa,
         by_subspace: false,
     })
+}
+
+/// The real eigenpairs of a small `h` nearest each of `shifts`, by inverse iteration
+/// from the j-th unit vector for the j-th shift (where `h` is a Rayleigh quotient on a
+/// space that starts with the last point's Ritz vectors, in the order of `shifts`), in
+/// `eigen_real`'s form; `None` when one has not converged to rounding within a few
+/// steps (a complex pair nearest, or no eigenvalue near) or two found the same
+/// eigenvalue: then the caller decomposes `h` in full. Cheaper than faer's general
+/// decomposition at these sizes, whose set-up dominates.
+fn nearest_real(h: &Mat<f64>, shifts: &[f64]) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
+    let d = h.nrows();
+    let scale = h.norm_l2();
+    let mut values = Vec::with_capacity(shifts.len());
+    let mut vectors = Mat::<f64>::zeros(d, shifts.len());
+    let mut lu = Lu::new(h.as_ref());
+    let (mut y, mut hy) = (vec![0.0; d], vec![0.0; d]);
+    for (j, &shift) in shifts.iter().enumerate() {
+        lu.refactor_with(|a| {
+            a.copy_from(h);
+            (0..d).for_each(|i| a[(i, i)] -= shift);
+        });
+        y.iter_mut().for_each(|v| *v = 0.0);
+        y[j.min(d - 1)] = 1.0;
+        let mut found = None;
+        for _ in 0..INVERSE_STEPS {
+            lu.solve_in_place(&mut y);
+            let norm = dot(&y, &y).sqrt();
+            if norm == 0.0 || !norm.is_finite() {
+                return None;
+            }
+            y.iter_mut().for_each(|v| *v /= norm);
+            hy.iter_mut()
+                .enumerate()
+                .for_each(|(i, v)| *v = dot_row(h, i, &y));
+            let rq = dot(&y, &hy);
+            let residual = hy
+                .iter()
+                .zip(&y)
+                .map(|(a, b)| (a - rq * b).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if residual <= 16.0 * f64::EPSILON * scale && rq.is_finite() {
+                found = Some(rq);
+                break;
+            }
+        }
+        let value = found?;
+        // two shifts on one eigenvalue: not the distinct pairs sought
+        if values
+            .iter()
+            .any(|&v: &f64| (v - value).abs() <= 1e3 * f64::EPSILON * scale)
+        {
+            return None;
+        }
+        values.push(value);
+        vectors.col_as_slice_mut(j).copy_from_slice(&y);
+    }
+    let zeros = vec![0.0; values.len()];
+    Some((values, zeros, vectors))
+}
+
+/// (H y)_i for a small H.
+fn dot_row(h: &Mat<f64>, i: usize, y: &[f64]) -> f64 {
+    (0..h.ncols()).map(|j| h[(i, j)] * y[j]).sum()
 }
 
 /// An eigenvector of the 2 × 2 matrix `h` for λ = re + i·im: (b, λ − a) or (λ − d, c),
