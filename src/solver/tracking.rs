@@ -525,30 +525,46 @@ fn decomposition_defect(s: &Mat<f64>, u: &Mat<f64>, blocks: &[Block]) -> f64 {
 /// of the row and column sums.
 fn norm2_bound(a: &Mat<f64>, b: Option<&Mat<f64>>) -> f64 {
     let mut rows = vec![0.0; a.nrows()];
+    #[cfg(target_arch = "x86_64")]
+    if crate::spectral::kernels::wide() {
+        // SAFETY: the CPU was just found to support AVX2 and FMA.
+        return unsafe { norm2_bound_wide(a, b, &mut rows) };
+    }
+    norm2_bound_impl(a, b, &mut rows)
+}
+
+/// `norm2_bound` compiled for AVX2 (the same operations in the same order: the same
+/// bits as the portable copy).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn norm2_bound_wide(a: &Mat<f64>, b: Option<&Mat<f64>>, rows: &mut [f64]) -> f64 {
+    norm2_bound_impl(a, b, rows)
+}
+
+/// One pass over the columns: each column's absolute sum and squares (four partial
+/// sums each, so that they vectorise), the row sums accumulated alongside.
+#[inline(always)]
+fn norm2_bound_impl(a: &Mat<f64>, b: Option<&Mat<f64>>, rows: &mut [f64]) -> f64 {
     let (mut col_max, mut squares): (f64, f64) = (0.0, 0.0);
-    let mut diff = vec![0.0; a.nrows()];
+    let zeros = vec![0.0; if b.is_some() { 0 } else { a.nrows() }];
     for j in 0..a.ncols() {
         let col = a.col_as_slice(j);
-        match b {
-            Some(b) => {
-                for ((d, &x), &y) in diff.iter_mut().zip(col).zip(b.col_as_slice(j)) {
-                    *d = x - y;
-                }
-            }
-            None => diff.copy_from_slice(col),
-        }
-        // four partial sums each, so that the sums vectorise
+        let other = b.map_or(&zeros[..], |b| b.col_as_slice(j));
         let (mut sum, mut sq) = ([0.0f64; 4], [0.0f64; 4]);
-        let mut chunks = diff.chunks_exact(4);
-        let mut row_chunks = rows.chunks_exact_mut(4);
-        for (d, r) in (&mut chunks).zip(&mut row_chunks) {
+        let mut x4 = col.chunks_exact(4);
+        let mut y4 = other.chunks_exact(4);
+        let mut r4 = rows.chunks_exact_mut(4);
+        for ((x, y), r) in (&mut x4).zip(&mut y4).zip(&mut r4) {
             for k in 0..4 {
-                sum[k] += d[k].abs();
-                sq[k] += d[k] * d[k];
-                r[k] += d[k].abs();
+                let d = x[k] - y[k];
+                sum[k] += d.abs();
+                sq[k] += d * d;
+                r[k] += d.abs();
             }
         }
-        for (d, r) in chunks.remainder().iter().zip(row_chunks.into_remainder()) {
+        let tail = x4.remainder().iter().zip(y4.remainder());
+        for ((x, y), r) in tail.zip(r4.into_remainder()) {
+            let d = x - y;
             sum[0] += d.abs();
             sq[0] += d * d;
             *r += d.abs();

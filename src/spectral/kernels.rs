@@ -375,7 +375,7 @@ mod wide {
 
 /// The CPU runs the AVX2 + FMA copies (detected once; std caches the answer).
 #[inline]
-pub(super) fn wide() -> bool {
+pub(crate) fn wide() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
