@@ -1163,6 +1163,47 @@ mod tests {
     }
 
     #[test]
+    fn inverse_iteration_finds_the_real_eigenpairs_nearest_the_shifts() {
+        // H = Q diag(λ) Q⁻¹ with a non-orthogonal Q: eigenvalues known exactly
+        let lambda = [-1.0, -5.0, 30.0, 200.0];
+        let q = Mat::from_fn(4, 4, |i, j| {
+            if i == j {
+                1.0
+            } else {
+                0.3 * libm::sin((1 + i + 3 * j) as f64)
+            }
+        });
+        use faer::linalg::solvers::DenseSolveCore;
+        let qinv = q.as_ref().partial_piv_lu().inverse();
+        let d = Mat::from_fn(4, 4, |i, j| if i == j { lambda[i] } else { 0.0 });
+        let h = &q * &d * &qinv;
+        let (re, im, y) = nearest_real(&h, &[-1.001, -4.99]).unwrap();
+        assert_eq!(im, vec![0.0, 0.0]);
+        for (c, want) in [-1.0, -5.0].into_iter().enumerate() {
+            assert!((re[c] - want).abs() < 1e-12, "{} for {want}", re[c]);
+            // H y = λ y for the returned unit vector
+            let defect: f64 = (0..4)
+                .map(|i| {
+                    let hy: f64 = (0..4).map(|k| h[(i, k)] * y[(k, c)]).sum();
+                    (hy - re[c] * y[(i, c)]).powi(2)
+                })
+                .sum::<f64>()
+                .sqrt();
+            assert!(defect < 1e-12, "defect {defect:e}");
+        }
+        // two shifts on one eigenvalue, and a complex pair nearest: refused
+        assert!(nearest_real(&h, &[-1.001, -0.999]).is_none());
+        let rotation = Mat::from_fn(4, 4, |i, j| match (i, j) {
+            (0, 1) => -1.0,
+            (1, 0) => 1.0,
+            (2, 2) => 5.0,
+            (3, 3) => 6.0,
+            _ => 0.0,
+        });
+        assert!(nearest_real(&rotation, &[0.01]).is_none());
+    }
+
+    #[test]
     fn the_closed_form_2x2_agrees_with_the_general_path() {
         let cases = [
             [1.0, 2.0, 0.5, -3.0],
