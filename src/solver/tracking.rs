@@ -3,7 +3,8 @@
 //! eigenvalue can have crossed the axis, only the rightmost one (or pair) and up to two
 //! more near the axis are followed, and the count and the leading real part come from
 //! them. Three routes find the followed subspace, the first that meets its tolerances
-//! being taken: Rayleigh–Ritz on the sum of the last few points' subspaces (no
+//! and passes the checks below being taken (the argument holds for any orthonormal
+//! subspace, whichever route found it): Rayleigh–Ritz on the sum of the last few points' subspaces (no
 //! factorisation: along a smooth branch their extrapolation lies in that sum);
 //! shift-and-invert subspace iteration from the last point's subspace with Rayleigh–Ritz
 //! in closed form when at most two are followed; a block Krylov space of the same
@@ -780,8 +781,9 @@ fn extend_orthonormal(k: &mut Vec<Vec<f64>>, mut v: Vec<f64>) -> bool {
 }
 
 /// The watched subspace of `s` from Rayleigh–Ritz on the sum of the last points'
-/// watched subspaces, accepted on the same residual tests as the Krylov route; `None`
-/// when there are too few of them or the residuals are too large.
+/// watched subspaces, accepted on the Krylov route's residual tests with the leading
+/// block's at `HISTORY_LEAD` of that route's tolerance; `None` when there are too few of
+/// them or the residuals are too large.
 fn from_history(s: &Mat<f64>, reference: &Reference, tols: Tolerances) -> Option<Followed> {
     if reference.history.len() + 1 < HISTORY_MIN {
         return None;
@@ -810,28 +812,44 @@ fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
     (&sv1 - v1 * &h11).norm_l2()
 }
 
-/// Rayleigh–Ritz on the Krylov space: the Ritz values nearest `last` (as many, conjugate
-/// pairs kept whole), the leading one first, as an orthonormal real basis with its Ritz
-/// values and residual.
+/// Rayleigh–Ritz on the orthonormal space `k` (a Krylov space, the last points'
+/// subspaces, or one step of subspace iteration): the Ritz values nearest `last` (as
+/// many, conjugate pairs kept whole), the leading one first, as an orthonormal real basis
+/// with its Ritz values and residual. Where all of `last` are real the eigenpairs of the
+/// Rayleigh quotient come from inverse iteration at them (`nearest_real`); where that
+/// fails, or its vectors do not give an independent basis, from the general
+/// decomposition.
 fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
     let d = k.len();
-    let m = k[0].len();
     // the products through the crate's mat-vec kernel: at one to a few dozen columns
     // faer's general products cost more in set-up and allocation than in arithmetic
     let sk: Vec<Vec<f64>> = k.iter().map(|c| mat_vec(s, c)).collect();
     let h = Mat::from_fn(d, d, |i, j| dot(&k[i], &sk[j]));
     let real = last.iter().all(|z| z.1 == 0.0);
-    let nearest = if d > 2 && real {
+    if d > 2 && real {
         let shifts: Vec<f64> = last.iter().map(|z| z.0).collect();
-        nearest_real(&h, &shifts)
+        let found = nearest_real(&h, &shifts).and_then(|e| ritz_from(s, k, last, e));
+        if found.is_some() {
+            return found;
+        }
+    }
+    let eigen = if d <= 2 {
+        eigen_small(&h)?
     } else {
-        None
+        eigen_real(&h)?
     };
-    let (re, im, y) = match nearest {
-        Some(found) => found,
-        None if d <= 2 => eigen_small(&h)?,
-        None => eigen_real(&h)?,
-    };
+    ritz_from(s, k, last, eigen)
+}
+
+/// `ritz_select`'s second half, from the eigenpairs (re, im, y) of the Rayleigh
+/// quotient on `k`.
+fn ritz_from(
+    s: &Mat<f64>,
+    k: &[Vec<f64>],
+    last: &[(f64, f64)],
+    (re, im, y): (Vec<f64>, Vec<f64>, Mat<f64>),
+) -> Option<Followed> {
+    let m = k[0].len();
     let blocks = blocks_of(&re, &im);
     let dist = |b: &Block| {
         last.iter()
@@ -904,7 +922,8 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
 
 /// The real eigenpairs of a small `h` nearest each of `shifts`, by inverse iteration
 /// from the j-th unit vector for the j-th shift (where `h` is a Rayleigh quotient on a
-/// space that starts with the last point's Ritz vectors, in the order of `shifts`), in
+/// space whose first columns span the last point's followed subspace, so that the start
+/// is near the sought vector; only the speed depends on it), in
 /// `eigen_real`'s form; `None` when one has not converged to rounding within a few
 /// steps (a complex pair nearest, or no eigenvalue near) or two found the same
 /// eigenvalue: then the caller decomposes `h` in full. Cheaper than faer's general
@@ -1160,6 +1179,25 @@ mod tests {
         let shifted = Mat::from_fn(m, m, |i, j| dense[(i, j)] + if i == j { 0.5 } else { 0.0 });
         let d = norm2_bound(&shifted, Some(&dense));
         assert!((d - 0.5).abs() < 1e-12, "{d}");
+    }
+
+    #[test]
+    fn the_wide_and_portable_norm_bounds_give_the_same_bits() {
+        for (r, c) in [(1, 1), (5, 3), (63, 63), (66, 65)] {
+            let a = Mat::from_fn(r, c, |i, j| libm::sin(0.7 + (3 * i + 5 * j) as f64) * 1e3);
+            let b = Mat::from_fn(r, c, |i, j| a[(i, j)] + 1e-3 * libm::cos((i * j) as f64));
+            for other in [None, Some(&b)] {
+                // `norm2_bound` takes the AVX2 copy where the CPU has it; the inlined
+                // body here is compiled without it
+                let mut rows = vec![0.0; r];
+                let portable = norm2_bound_impl(&a, other, &mut rows);
+                assert_eq!(
+                    norm2_bound(&a, other).to_bits(),
+                    portable.to_bits(),
+                    "{r}×{c}"
+                );
+            }
+        }
     }
 
     #[test]
