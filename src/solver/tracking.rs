@@ -197,8 +197,8 @@ impl StabilityTracker {
         };
         let room = Room { e, allowed, floor };
         // the subspaces of the last points first: no factorisation where they suffice
-        let mut found = from_history(s, reference, tols)
-            .and_then(|f| judge(reference, room, &f).map(|st| (st, f, Route::History)));
+        let mut found =
+            from_history(s, reference, tols).and_then(|f| Some((judge(reference, room, &f)?, f)));
         if found.is_none() {
             let mut lu = match self.lu.take() {
                 Some(lu) if lu.dim() == m => lu,
@@ -212,21 +212,16 @@ impl StabilityTracker {
             let followed = follow(s, &reference.basis, &reference.ritz, tols, moved, &mut lu);
             self.lu = Some(lu);
             let f = followed?;
-            let route = if f.by_subspace {
-                Route::SubspaceIteration
-            } else {
-                Route::Krylov
-            };
-            found = Some((judge(reference, room, &f)?, f, route));
+            found = Some((judge(reference, room, &f)?, f));
         }
-        let (st, f, route) = found?;
+        let (st, f) = found?;
         let reference = self.reference.as_mut()?;
         let older = std::mem::replace(&mut reference.basis, f.basis);
         reference.history.insert(0, older);
         reference.history.truncate(HISTORY - 1);
         reference.ritz = f.ritz;
         reference.since += 1;
-        match route {
+        match f.route {
             Route::History => self.counts.by_history += 1,
             Route::SubspaceIteration => self.counts.by_subspace_iteration += 1,
             Route::Krylov => {}
@@ -645,8 +640,8 @@ struct Followed {
     lead: Vec<(f64, f64)>,
     /// κ₂ of H's eigenvector matrix (unit columns): the Ritz vectors' conditioning.
     kappa: f64,
-    /// Found by plain subspace iteration (no Krylov space).
-    by_subspace: bool,
+    /// Which route found it.
+    route: Route,
 }
 
 /// The watched invariant subspace of `s`, from the last one (`basis`, Ritz values
@@ -723,7 +718,7 @@ fn follow(
                 });
             if settled && found.residual <= tols.subspace && lead_residual(s, &found) <= tols.lead {
                 return Some(Followed {
-                    by_subspace: true,
+                    route: Route::SubspaceIteration,
                     ..found
                 });
             }
@@ -797,6 +792,10 @@ fn from_history(s: &Mat<f64>, reference: &Reference, tols: Tolerances) -> Option
     }
     let found = ritz_select(s, &k, &reference.ritz)?;
     let lead = lead_residual(s, &found);
+    let found = Followed {
+        route: Route::History,
+        ..found
+    };
     (found.residual <= tols.subspace && lead <= HISTORY_LEAD * tols.lead).then_some(found)
 }
 
@@ -916,7 +915,7 @@ fn ritz_from(
         residual,
         lead,
         kappa,
-        by_subspace: false,
+        route: Route::Krylov,
     })
 }
 
