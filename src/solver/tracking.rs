@@ -4,8 +4,9 @@
 //! more near the axis are followed, and the count and the leading real part come from
 //! them. Three routes find the followed subspace, the first that meets its tolerances
 //! and passes the checks below being taken (the argument holds for any orthonormal
-//! subspace, whichever route found it): Rayleigh–Ritz on the sum of the last few points' subspaces (no
-//! factorisation: along a smooth branch their extrapolation lies in that sum);
+//! subspace, whichever route found it): Rayleigh–Ritz on the sum of the last few
+//! points' subspaces (no factorisation: along a smooth branch their extrapolation lies
+//! in that sum);
 //! shift-and-invert subspace iteration from the last point's subspace with Rayleigh–Ritz
 //! in closed form when at most two are followed; a block Krylov space of the same
 //! operator and Rayleigh–Ritz on it.
@@ -29,7 +30,7 @@
 
 use super::dense::Lu;
 use super::stability::{Stability, constrained, count_tol, summarize};
-use crate::spectral::kernels::dot;
+use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use crate::spectral::mat_vec;
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -521,12 +522,7 @@ fn decomposition_defect(s: &Mat<f64>, u: &Mat<f64>, blocks: &[Block]) -> f64 {
 /// of the row and column sums.
 fn norm2_bound(a: &Mat<f64>, b: Option<&Mat<f64>>) -> f64 {
     let mut rows = vec![0.0; a.nrows()];
-    #[cfg(target_arch = "x86_64")]
-    if crate::spectral::kernels::wide() {
-        // SAFETY: the CPU was just found to support AVX2 and FMA.
-        return unsafe { norm2_bound_wide(a, b, &mut rows) };
-    }
-    norm2_bound_impl(a, b, &mut rows)
+    wide_or_portable!(norm2_bound_wide, norm2_bound_impl, a, b, &mut rows)
 }
 
 /// `norm2_bound` compiled for AVX2 (the same operations in the same order: the same
@@ -636,6 +632,9 @@ struct Followed {
     ritz: Vec<(f64, f64)>,
     /// ‖S V − V H‖_F.
     residual: f64,
+    /// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ (what `leading` is read
+    /// from; `residual` when that block is the whole subspace).
+    lead_residual: f64,
     /// The leading block's values (from its own 1 × 1 or 2 × 2 Rayleigh quotient).
     lead: Vec<(f64, f64)>,
     /// κ₂ of H's eigenvector matrix (unit columns): the Ritz vectors' conditioning.
@@ -716,7 +715,7 @@ fn follow(
                             change * rho / (1.0 - rho) <= SETTLED * y.0.hypot(y.1).max(tols.lead)
                         })
                 });
-            if settled && found.residual <= tols.subspace && lead_residual(s, &found) <= tols.lead {
+            if settled && found.residual <= tols.subspace && found.lead_residual <= tols.lead {
                 return Some(Followed {
                     route: Route::SubspaceIteration,
                     ..found
@@ -740,7 +739,7 @@ fn follow(
         if (k.len() >= 3 * p || exhausted)
             && let Some(found) = ritz_select(s, &k, last)
             && found.residual <= tols.subspace
-            && lead_residual(s, &found) <= tols.lead
+            && found.lead_residual <= tols.lead
         {
             return Some(found);
         }
@@ -791,24 +790,12 @@ fn from_history(s: &Mat<f64>, reference: &Reference, tols: Tolerances) -> Option
         }
     }
     let found = ritz_select(s, &k, &reference.ritz)?;
-    let lead = lead_residual(s, &found);
     let found = Followed {
         route: Route::History,
         ..found
     };
-    (found.residual <= tols.subspace && lead <= HISTORY_LEAD * tols.lead).then_some(found)
-}
-
-/// ‖S V₁ − V₁ H₁₁‖_F for the leading block's columns V₁ of `f.basis` (the subspace's
-/// own residual when the leading block is the whole subspace).
-fn lead_residual(s: &Mat<f64>, f: &Followed) -> f64 {
-    if f.lead.len() == f.basis.ncols() {
-        return f.residual;
-    }
-    let v1 = f.basis.subcols(0, f.lead.len());
-    let sv1 = s * v1;
-    let h11 = v1.transpose() * &sv1;
-    (&sv1 - v1 * &h11).norm_l2()
+    let passed = found.residual <= tols.subspace && found.lead_residual <= HISTORY_LEAD * tols.lead;
+    passed.then_some(found)
 }
 
 /// Rayleigh–Ritz on the orthonormal space `k` (a Krylov space, the last points'
@@ -888,16 +875,21 @@ fn ritz_from(
     let p = v.ncols();
     let sv: Vec<Vec<f64>> = (0..p).map(|c| mat_vec(s, v.col_as_slice(c))).collect();
     let hp = Mat::from_fn(p, p, |i, j| dot(v.col_as_slice(i), &sv[j]));
-    // ‖S V − V H‖_F
-    let mut squares = 0.0;
+    // ‖S V − V H‖_F, and ‖S V₁ − V₁ H₁₁‖_F for the leading block's q columns V₁ (its
+    // own Rayleigh quotient H₁₁, the top left of H)
+    let q = lead.len();
+    let (mut squares, mut lead_squares) = (0.0, 0.0);
     for (j, svj) in sv.iter().enumerate() {
         for (r, &x) in svj.iter().enumerate() {
             let e = x - (0..p).map(|i| v[(r, i)] * hp[(i, j)]).sum::<f64>();
             squares += e * e;
+            if j < q {
+                let e = x - (0..q).map(|i| v[(r, i)] * hp[(i, j)]).sum::<f64>();
+                lead_squares += e * e;
+            }
         }
     }
     let residual = squares.sqrt();
-    let q = lead.len();
     let lead = eigenvalues_small(hp.submatrix(0, 0, q, q).to_owned())?;
     let (ritz, kappa) = match hp.nrows() {
         1 => (vec![(hp[(0, 0)], 0.0)], 1.0),
@@ -913,6 +905,7 @@ fn ritz_from(
         basis: v,
         ritz,
         residual,
+        lead_residual: lead_squares.sqrt(),
         lead,
         kappa,
         route: Route::Krylov,
@@ -932,13 +925,24 @@ fn nearest_real(h: &Mat<f64>, shifts: &[f64]) -> Option<(Vec<f64>, Vec<f64>, Mat
     let scale = h.norm_l2();
     let mut values = Vec::with_capacity(shifts.len());
     let mut vectors = Mat::<f64>::zeros(d, shifts.len());
-    let mut lu = Lu::new(h.as_ref());
+    let shifted = |a: &mut Mat<f64>, shift: f64| {
+        a.copy_from(h);
+        (0..d).for_each(|i| a[(i, i)] -= shift);
+    };
+    let mut lu: Option<Lu> = None;
     let (mut y, mut hy) = (vec![0.0; d], vec![0.0; d]);
     for (j, &shift) in shifts.iter().enumerate() {
-        lu.refactor_with(|a| {
-            a.copy_from(h);
-            (0..d).for_each(|i| a[(i, i)] -= shift);
-        });
+        let lu = match &mut lu {
+            Some(lu) => {
+                lu.refactor_with(|a| shifted(a, shift));
+                lu
+            }
+            none => none.insert(Lu::from_owned({
+                let mut a = Mat::zeros(d, d);
+                shifted(&mut a, shift);
+                a
+            })),
+        };
         y.iter_mut().for_each(|v| *v = 0.0);
         y[j.min(d - 1)] = 1.0;
         let mut found = None;
@@ -949,9 +953,7 @@ fn nearest_real(h: &Mat<f64>, shifts: &[f64]) -> Option<(Vec<f64>, Vec<f64>, Mat
                 return None;
             }
             y.iter_mut().for_each(|v| *v /= norm);
-            hy.iter_mut()
-                .enumerate()
-                .for_each(|(i, v)| *v = dot_row(h, i, &y));
+            mat_vec_into(h, &y, &mut hy);
             let rq = dot(&y, &hy);
             let residual = hy
                 .iter()
@@ -977,11 +979,6 @@ fn nearest_real(h: &Mat<f64>, shifts: &[f64]) -> Option<(Vec<f64>, Vec<f64>, Mat
     }
     let zeros = vec![0.0; values.len()];
     Some((values, zeros, vectors))
-}
-
-/// (H y)_i for a small H.
-fn dot_row(h: &Mat<f64>, i: usize, y: &[f64]) -> f64 {
-    (0..h.ncols()).map(|j| h[(i, j)] * y[j]).sum()
 }
 
 /// An eigenvector of the 2 × 2 matrix `h` for λ = re + i·im: (b, λ − a) or (λ − d, c),
@@ -1230,6 +1227,8 @@ mod tests {
         }
         // two shifts on one eigenvalue, and a complex pair nearest: refused
         assert!(nearest_real(&h, &[-1.001, -0.999]).is_none());
+        // (the pair ±i mixed with the real eigenvectors by the same Q, so that no unit
+        // start vector lies in its invariant plane)
         let rotation = Mat::from_fn(4, 4, |i, j| match (i, j) {
             (0, 1) => -1.0,
             (1, 0) => 1.0,
@@ -1237,7 +1236,8 @@ mod tests {
             (3, 3) => 6.0,
             _ => 0.0,
         });
-        assert!(nearest_real(&rotation, &[0.01]).is_none());
+        let mixed = &q * &rotation * &qinv;
+        assert!(nearest_real(&mixed, &[0.01]).is_none());
     }
 
     #[test]

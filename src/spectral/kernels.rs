@@ -399,7 +399,7 @@ macro_rules! wide_or_portable {
         $portable($($arg),*)
     }};
 }
-pub(super) use wide_or_portable;
+pub(crate) use wide_or_portable;
 
 /// y = M x (y has M's row count, x its column count).
 pub fn mat_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
