@@ -64,6 +64,14 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
         let counts = solver.tracker.counts;
         let (full, followed) = (counts.full - before.full, counts.followed - before.followed);
         assert_eq!(full + followed, b.points.len());
+        // the bound renewed in the reference's eigenbasis (anchors) halves the full
+        // decompositions: 5 and 7 with them, 10 and 16 without (seen)
+        let anchors = counts.anchors - before.anchors;
+        let most_full = if n == 64 { 7 } else { 10 };
+        assert!(
+            anchors > 0 && full <= most_full,
+            "N = {n}: {full} full with {anchors} anchors"
+        );
         // the point of the tracker: most points skip the decomposition
         assert!(
             followed * 10 >= 8 * b.points.len(),
@@ -160,6 +168,15 @@ fn across_folds_and_unstable_foci_the_count_is_exact() {
         )
         .unwrap();
         let followed = solver.tracker.counts.followed - before.followed;
+        // large steps run the plain bound out within a few points; anchors keep the
+        // reference (full decompositions 36 of 324 and 35 of 396 points with them, 93
+        // and 98 without, seen)
+        let full = solver.tracker.counts.full - before.full;
+        assert!(
+            full * 5 <= b.points.len(),
+            "G = {g}: {full} full of {}",
+            b.points.len()
+        );
         let unstable = agrees_with_full(&mut solver, &b, "arclength");
         assert!(unstable >= 50, "G = {g}: only {unstable} unstable points");
         assert!(
@@ -228,6 +245,9 @@ fn known_spectra(fixed: &[f64]) {
         );
     }
     let c = tracker.counts;
+    // anchors: 9 and 26 full decompositions with them, 37 and 74 without (seen)
+    let most_full = if fixed.is_empty() { 15 } else { 40 };
+    assert!(c.anchors > 0 && c.full <= most_full, "{fixed:?}: {c:?}");
     assert_eq!(c.full + c.followed, steps + 1);
     assert!(c.followed >= steps / 2, "{fixed:?}: {c:?}");
 }
@@ -259,17 +279,19 @@ fn built(values: &[f64], pair: (f64, f64)) -> Mat<f64> {
 }
 
 #[test]
-fn the_reference_is_refreshed_every_two_hundred_points() {
+fn the_reference_is_refreshed_every_thousand_points() {
     let s = built(&[-1.0, -5.0, -30.0, -60.0, -90.0, -120.0], (-2.0, 1.0));
     let j = jacobian_with(&s);
     let mut tracker = StabilityTracker::default();
-    for _ in 0..450 {
+    for _ in 0..2100 {
         let st = tracker.classify(&j).unwrap();
         assert_eq!(st.unstable, 0);
         assert!((st.leading + 1.0).abs() < 1e-10, "{}", st.leading);
     }
-    assert_eq!(elastica::solver::FULL_EVERY, 200);
-    assert_eq!((tracker.counts.full, tracker.counts.followed), (3, 447));
+    assert_eq!(elastica::solver::FULL_EVERY, 1000);
+    assert_eq!((tracker.counts.full, tracker.counts.followed), (3, 2097));
+    // a constant S never runs the plain bound out
+    assert_eq!(tracker.counts.anchors, 0);
 }
 
 #[test]

@@ -240,7 +240,8 @@ fn stability_sweep(args: &BenchArgs, repeats: usize) -> Result<()> {
             "per_point": { "full_decompositions": per(after.full, before.full),
                            "followed": per(after.followed, before.followed),
                            "by_subspace_iteration": per(after.by_subspace_iteration, before.by_subspace_iteration),
-                           "by_history": per(after.by_history, before.by_history) },
+                           "by_history": per(after.by_history, before.by_history),
+                           "anchors": per(after.anchors, before.anchors) },
         });
         say!("{line}");
     }

@@ -3,6 +3,7 @@
 
 pub mod contact;
 mod dense;
+mod eigenbasis;
 mod error;
 mod geometry;
 mod homotopy;

@@ -12,15 +12,23 @@
 //! operator and Rayleigh–Ritz on it.
 //!
 //! The argument, for S = S_ref + E with S_ref = U B U⁻¹ (B block diagonal with normal
-//! 1×1 and 2×2 blocks, so Bauer–Fike holds with κ₂(U)): every eigenvalue of S lies within
-//! r = κ₂(U)·‖E‖₂ of one of S_ref, and each connected union of such discs keeps its
-//! count along S_ref + tE. The followed ("watched") eigenvalues are more than 2r from the
-//! others, and every other one is more than r from the axis, so S has exactly as many
-//! eigenvalues near the watched ones as were watched, the others keep their side of the
-//! axis, and the watched ones are the Ritz values of an invariant subspace whose residual
-//! is folded into r. ‖E‖₂ is bounded from above by the smaller of ‖E‖_F and
-//! √(‖E‖₁‖E‖∞), and κ₂(U) comes from U's singular values with 1 % to spare; the radius
-//! may use 90 % of what the argument allows. A full decomposition also comes at least every `FULL_EVERY` points.
+//! 1×1 and 2×2 blocks): S is similar to B + U⁻¹EU, so by Bauer–Fike every eigenvalue of
+//! S lies within r = ‖U⁻¹EU‖₂ of one of S_ref, and each connected union of such discs
+//! keeps its count along S_ref + tE. The followed ("watched") eigenvalues are more than
+//! 2r from the others, and every other one is more than r from the axis, so S has
+//! exactly as many eigenvalues near the watched ones as were watched, the others keep
+//! their side of the axis, and the watched ones are the Ritz values of an invariant
+//! subspace whose residual is folded into r.
+//!
+//! The radius at most points is κ₂(U)·‖E‖₂, with ‖E‖₂ bounded from above by the smaller
+//! of ‖E‖_F and √(‖E‖₁‖E‖∞) and κ₂(U) from U's singular values with 1 % to spare. Where
+//! that runs out, the point becomes an anchor S_a: ‖U⁻¹(S_a − S_ref)U‖₂ is bounded
+//! through an approximate inverse of U with every rounding error counted
+//! (`eigenbasis`), and later points use that bound plus κ₂(U)·‖S − S_a‖₂. Along the
+//! bench path it is 2.2 times tighter than κ₂(U)·‖E‖₂, so a reference lasts about twice
+//! as long for a few products per anchor. The radius may use 90 % of what the argument
+//! allows; an anchor is set only where it leaves `ANCHOR_ROOM` of that free. A full
+//! decomposition also comes at least every `FULL_EVERY` points.
 //!
 //! Proven by that bound: the count of the unfollowed eigenvalues and that none of them
 //! passes the followed lead. Judged, not proven: the side of the axis of each followed
@@ -29,6 +37,7 @@
 //! eigenvalue that close to the axis sends the point to a full decomposition.
 
 use super::dense::Lu;
+use super::eigenbasis::Inverse;
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use crate::spectral::mat_vec;
@@ -42,7 +51,11 @@ use faer::{Mat, Par};
 const EXTRA_WATCHED: usize = 2;
 /// A full decomposition at least every this many classifications: a refresh of the
 /// reference that does not wait for the bound to run out.
-pub const FULL_EVERY: usize = 200;
+pub const FULL_EVERY: usize = 1000;
+/// A new anchor (the bound renewed in the reference's eigenbasis) is set only where it
+/// leaves at least this fraction of the allowed radius free; otherwise the point is
+/// decomposed in full (each anchor then buys a useful stretch of points).
+const ANCHOR_ROOM: f64 = 0.95;
 /// The disc radius may use at most this fraction of what the argument allows (the
 /// bound is already an upper bound; this leaves room for rounding).
 const MARGIN: f64 = 0.9;
@@ -85,6 +98,9 @@ pub struct TrackingCounts {
     /// Followed points whose subspace came from Rayleigh–Ritz on the last points'
     /// watched subspaces, with no factorisation.
     pub by_history: usize,
+    /// Points where the plain bound had run out and was renewed in the reference's
+    /// eigenbasis (‖U⁻¹(S − S_ref)U‖₂) instead of a full decomposition.
+    pub anchors: usize,
 }
 
 /// Classifies the equilibria of one branch in order, reusing what the last one learnt.
@@ -136,6 +152,22 @@ struct Reference {
     /// `HISTORY` − 1).
     history: Vec<Mat<f64>>,
     since: usize,
+    /// The (column-normalised) eigenvectors U of S_ref = U B U⁻¹ + F.
+    vectors: Mat<f64>,
+    /// U's approximate inverse, made at the first anchor (`None` inside while U is too
+    /// ill-conditioned for it).
+    inverse: Option<Option<Inverse>>,
+    /// The last anchor: a point S_a with ‖U⁻¹(S_a − S_ref)U‖₂ bounded, so that for later
+    /// points ‖U⁻¹(S − S_ref)U‖₂ ≤ that + κ₂(U)‖S − S_a‖₂ (the reference itself, with 0,
+    /// until the plain bound runs out).
+    anchor: Option<Anchor>,
+}
+
+/// A point where the perturbation was bounded in the reference's eigenbasis.
+struct Anchor {
+    s: Mat<f64>,
+    /// Upper bound of ‖U⁻¹(S_a − S_ref)U‖₂.
+    moved: f64,
 }
 
 impl StabilityTracker {
@@ -180,23 +212,42 @@ impl StabilityTracker {
 
     fn try_follow(&mut self, s: &Mat<f64>) -> Option<Stability> {
         let m = s.nrows();
-        let reference = self.reference.as_ref()?;
+        let reference = self.reference.as_mut()?;
         if reference.s.nrows() != m || reference.since + 1 >= FULL_EVERY {
             return None;
         }
-        let e = norm2_bound(s, Some(&reference.s)) + reference.defect;
         let allowed = MARGIN * reference.limit;
-        if too_far(reference.kappa * e, allowed) {
-            return None;
+        let mut room = reference.room(s, allowed);
+        if too_far(room.base(reference.kappa), allowed) {
+            // the plain bound has run out: renew it here in the eigenbasis, if that
+            // leaves enough room, before giving up on the reference
+            let moved = reference.moved_bound(s)?;
+            if too_far(
+                moved + reference.kappa * reference.defect,
+                ANCHOR_ROOM * allowed,
+            ) {
+                return None;
+            }
+            let mut at = match reference.anchor.take() {
+                Some(old) => old.s,
+                None => Mat::zeros(m, m),
+            };
+            at.copy_from(s);
+            reference.anchor = Some(Anchor { s: at, moved });
+            self.counts.anchors += 1;
+            room = reference.room(s, allowed);
         }
+        let reference = &*reference;
+        let room = room;
+        let base = room.base(reference.kappa);
         // the count's tolerance is also the rounding floor of an exact invariant subspace
         let floor = count_tol(reference.radius);
         let tols = Tolerances {
             // the subspace's residual only widens the discs: a small part of the room left
-            subspace: (1e-3 * (allowed / reference.kappa - e)).max(floor),
+            subspace: (1e-3 * (allowed - base) / reference.kappa).max(floor),
             lead: floor,
         };
-        let room = Room { e, allowed, floor };
+        let room = Room { floor, ..room };
         // the subspaces of the last points first: no factorisation where they suffice
         let mut found =
             from_history(s, reference, tols).and_then(|f| Some((judge(reference, room, &f)?, f)));
@@ -208,7 +259,7 @@ impl StabilityTracker {
             // every other eigenvalue of S is within this of one of the reference's others
             let moved = Others {
                 values: &reference.others,
-                radius: reference.kappa * e,
+                radius: base,
             };
             let followed = follow(s, &reference.basis, &reference.ritz, tols, moved, &mut lu);
             self.lu = Some(lu);
@@ -242,17 +293,17 @@ impl StabilityTracker {
         let Some((set, limit)) = choose_watched(&blocks) else {
             return Some(st);
         };
-        let (normalized, kappa, smin) = match conditioning(&u, &blocks) {
+        let (vectors, kappa, smin) = match conditioning(&u, &blocks) {
             Some(x) => x,
             None => return Some(st),
         };
         // S_ref = U B U⁻¹ + F with ‖F‖₂ ≤ ‖S U − U B‖_F / σ_min(U): part of every radius
-        let defect = decomposition_defect(&s, &normalized, &blocks) / smin;
+        let defect = decomposition_defect(&s, &vectors, &blocks) / smin;
         if !defect.is_finite() {
             return Some(st);
         }
         let cols: Vec<usize> = set.iter().flat_map(|&i| blocks[i].columns()).collect();
-        let mut basis = Mat::from_fn(m, cols.len(), |r, c| normalized[(r, cols[c])]);
+        let mut basis = Mat::from_fn(m, cols.len(), |r, c| vectors[(r, cols[c])]);
         if !orthonormalize(&mut basis) {
             return Some(st);
         }
@@ -280,18 +331,57 @@ impl StabilityTracker {
             basis,
             history: Vec::new(),
             since: 0,
+            vectors,
+            inverse: None,
+            anchor: None,
         });
         Some(st)
     }
 }
 
-/// A disc radius's ingredients at one point: ‖S − S_ref‖₂'s bound (with the
-/// reference's own defect), the largest radius allowed, and the rounding floor.
+/// A disc radius's ingredients at one point: the anchor's bound of ‖U⁻¹(S_a − S_ref)U‖₂
+/// (0 without one), the bound of ‖S − S_a‖₂ with the reference's own defect (the
+/// radius being `moved` + κ₂(U)·`e`), the largest radius allowed, and the rounding
+/// floor.
 #[derive(Clone, Copy)]
 struct Room {
+    moved: f64,
     e: f64,
     allowed: f64,
     floor: f64,
+}
+
+impl Room {
+    /// The disc radius before the followed subspace's residual.
+    fn base(&self, kappa: f64) -> f64 {
+        self.moved + kappa * self.e
+    }
+}
+
+impl Reference {
+    /// The radius's ingredients for `s` from the last anchor (the rounding floor left 0).
+    fn room(&self, s: &Mat<f64>, allowed: f64) -> Room {
+        let (from, moved) = match &self.anchor {
+            Some(a) => (&a.s, a.moved),
+            None => (&self.s, 0.0),
+        };
+        Room {
+            moved,
+            e: norm2_bound(s, Some(from)) + self.defect,
+            allowed,
+            floor: 0.0,
+        }
+    }
+
+    /// An upper bound of ‖U⁻¹(S − S_ref)U‖₂, `None` where U is too ill-conditioned for
+    /// the approximate inverse (kept from the first call).
+    fn moved_bound(&mut self, s: &Mat<f64>) -> Option<f64> {
+        let vectors = &self.vectors;
+        let inverse = self.inverse.get_or_insert_with(|| Inverse::of(vectors));
+        inverse
+            .as_ref()?
+            .similar_norm_bound(&self.vectors, s, &self.s)
+    }
 }
 
 /// How a followed point's subspace was found.
@@ -311,7 +401,7 @@ fn too_far(r: f64, allowed: f64) -> bool {
 /// values must continue the watched eigenvalues, each on a certain side of the axis,
 /// and the leading one must be the rightmost of all.
 fn judge(reference: &Reference, room: Room, f: &Followed) -> Option<Stability> {
-    let r = reference.kappa * (room.e + f.residual);
+    let r = room.moved + reference.kappa * (room.e + f.residual);
     if too_far(r, room.allowed) {
         return None;
     }
@@ -520,7 +610,7 @@ fn decomposition_defect(s: &Mat<f64>, u: &Mat<f64>, blocks: &[Block]) -> f64 {
 /// and the Frobenius norm, both of which bound it from above. Which is smaller depends on
 /// the matrix: the Frobenius norm is within √rank of ‖·‖₂, the other within the spread
 /// of the row and column sums.
-fn norm2_bound(a: &Mat<f64>, b: Option<&Mat<f64>>) -> f64 {
+pub(super) fn norm2_bound(a: &Mat<f64>, b: Option<&Mat<f64>>) -> f64 {
     let mut rows = vec![0.0; a.nrows()];
     wide_or_portable!(norm2_bound_wide, norm2_bound_impl, a, b, &mut rows)
 }

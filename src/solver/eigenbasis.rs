@@ -1,0 +1,159 @@
+//! A perturbation measured in the eigenbasis of a reference matrix: an upper bound of
+//! ‖U⁻¹ E U‖₂ from an approximate inverse W of U, every rounding error of the products
+//! accounted for. The stability tracker's Bauer–Fike discs use it at an anchor in place
+//! of κ₂(U)·‖E‖₂, which it never exceeds by more than rounding and is usually well below.
+//!
+//! With P = W U (so U⁻¹ = P⁻¹ W when ‖I − P‖₂ ≤ ρ < 1): ‖U⁻¹ E U‖₂ ≤ ‖W E U‖₂ / (1 − ρ).
+//! A product of length-m dot products is within γ_m |A||B| of the exact one entry by
+//! entry (γ_m = m u / (1 − m u), u the unit roundoff), whose Frobenius norm is at most
+//! γ_m ‖A‖_F ‖B‖_F; the difference S − S_ref is within u of exact entry by entry.
+
+use super::dense::Lu;
+use super::tracking::norm2_bound;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
+
+/// γ_m = m u / (1 − m u): the relative rounding bound of a length-m dot product.
+fn gamma(m: usize) -> f64 {
+    let mu = m as f64 * (f64::EPSILON / 2.0);
+    mu / (1.0 - mu)
+}
+
+/// a · b (faer's product, sequential).
+fn product(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
+    let mut c = Mat::<f64>::zeros(a.nrows(), b.ncols());
+    matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
+    c
+}
+
+/// W ≈ U⁻¹ with what the bound needs of it.
+pub(super) struct Inverse {
+    w: Mat<f64>,
+    /// ‖U‖_F and ‖W‖_F.
+    u_fro: f64,
+    w_fro: f64,
+    /// 1 / (1 − ρ) for ρ ≥ ‖I − W U‖₂.
+    scale: f64,
+}
+
+impl Inverse {
+    /// W from U's LU, one solve per unit vector; `None` where U is singular to working
+    /// precision or ‖I − W U‖₂ is not shown below one half.
+    pub(super) fn of(u: &Mat<f64>) -> Option<Self> {
+        let m = u.nrows();
+        let mut lu = Lu::new(u.as_ref());
+        if lu.is_singular() {
+            return None;
+        }
+        let mut w = Mat::<f64>::zeros(m, m);
+        for j in 0..m {
+            let col = w.col_as_slice_mut(j);
+            col[j] = 1.0;
+            lu.solve_in_place(col);
+        }
+        let (u_fro, w_fro) = (u.norm_l2(), w.norm_l2());
+        let mut r = product(&w, u);
+        (0..m).for_each(|i| r[(i, i)] -= 1.0);
+        // 1 % for the rounding of the norm bound's own sums and the diagonal's subtraction
+        let rho = 1.01 * norm2_bound(&r, None) + gamma(m) * w_fro * u_fro;
+        (rho.is_finite() && rho < 0.5).then(|| Self {
+            w,
+            u_fro,
+            w_fro,
+            scale: 1.0 / (1.0 - rho),
+        })
+    }
+
+    /// An upper bound of ‖U⁻¹ (A − B) U‖₂ (`None` if not finite).
+    pub(super) fn similar_norm_bound(
+        &self,
+        u: &Mat<f64>,
+        a: &Mat<f64>,
+        b: &Mat<f64>,
+    ) -> Option<f64> {
+        let m = u.nrows();
+        let d = a - b;
+        let x = product(&d, u);
+        let y = product(&self.w, &x);
+        let g = gamma(m);
+        // ‖W (D U) − fl(W fl(D U))‖_F, and W δ U for the subtraction's error δ (|δ| ≤ u|D|
+        // up to a factor 1 + u, covered by taking 2u)
+        let rounding =
+            self.w_fro * (g * x.norm_l2() + (g + f64::EPSILON) * d.norm_l2() * self.u_fro);
+        let bound = self.scale * (1.01 * norm2_bound(&y, None) + rounding);
+        bound.is_finite().then_some(bound)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x − 2 (v·x) v for a unit v.
+    fn reflect(v: &[f64], x: &[f64]) -> Vec<f64> {
+        let t = 2.0 * v.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        x.iter().zip(v).map(|(xi, vi)| xi - t * vi).collect()
+    }
+
+    fn norm(x: &[f64]) -> f64 {
+        x.iter().map(|v| v * v).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn a_rank_one_perturbation_is_bounded_to_one_percent_in_the_eigenbasis() {
+        // U = H D (H a Householder reflection that nearly swaps the first and last unit
+        // vectors, D from 1 to 10): U⁻¹ = D⁻¹ H and Uᵀ = D H in closed form, κ₂(U) = 10;
+        // with the swap, Uᵀ for U⁻¹ gives a norm 23 % high (seen failing)
+        let m = 40;
+        let raw: Vec<f64> = (0..m)
+            .map(|i| f64::from(u8::from(i == 0 || i == m - 1)) + 0.1 * ((i * 7 + 3) % 11) as f64)
+            .collect();
+        let v: Vec<f64> = raw.iter().map(|x| x / norm(&raw)).collect();
+        let d: Vec<f64> = (0..m)
+            .map(|i| 1.0 + 9.0 * i as f64 / (m - 1) as f64)
+            .collect();
+        let u = Mat::from_fn(m, m, |r, c| {
+            (f64::from(u8::from(r == c)) - 2.0 * v[r] * v[c]) * d[c]
+        });
+        let inverse = Inverse::of(&u).expect("well-conditioned");
+        // S = S_ref + a bᵀ: U⁻¹ a bᵀ U = (D⁻¹ H a)(D H b)ᵀ, whose 2-norm (rank one) is the
+        // product of the two vectors' norms
+        let a: Vec<f64> = (0..m)
+            .map(|i| 0.2 * (0.3 * i as f64).sin() + f64::from(u8::from(i == 0)))
+            .collect();
+        let b: Vec<f64> = (0..m)
+            .map(|i| 0.2 * (0.7 * i as f64).cos() + f64::from(u8::from(i == m - 1)))
+            .collect();
+        let s_ref = Mat::from_fn(m, m, |r, c| ((r * 3 + c * 5) % 7) as f64 - 3.0);
+        let s = Mat::from_fn(m, m, |r, c| s_ref[(r, c)] + a[r] * b[c]);
+        let left: Vec<f64> = reflect(&v, &a)
+            .iter()
+            .zip(&d)
+            .map(|(x, di)| x / di)
+            .collect();
+        let right: Vec<f64> = reflect(&v, &b)
+            .iter()
+            .zip(&d)
+            .map(|(x, di)| x * di)
+            .collect();
+        let exact = norm(&left) * norm(&right);
+        let bound = inverse.similar_norm_bound(&u, &s, &s_ref).unwrap();
+        // an upper bound, and no looser than the 1 % the norm bound's sums are given
+        assert!(
+            bound >= exact && bound <= 1.0101 * exact,
+            "{bound} against {exact}"
+        );
+        // well below κ₂(U)·‖E‖₂ = 10 ‖a‖‖b‖ here
+        assert!(bound < 0.5 * 10.0 * norm(&a) * norm(&b), "{bound}");
+    }
+
+    #[test]
+    fn a_singular_basis_gives_no_inverse() {
+        let m = 6;
+        let mut u = Mat::from_fn(m, m, |r, c| if r == c { 2.0 } else { 0.1 * (r + c) as f64 });
+        for r in 0..m {
+            u[(r, 4)] = u[(r, 1)];
+        }
+        assert!(Inverse::of(&u).is_none());
+    }
+}
