@@ -336,7 +336,7 @@ impl<'a> System<'a> {
         let last = &self.lin.col_as_slice(n)[1..n];
         // v · 0 is NaN exactly when v is not finite: one product per entry checks them
         // all (the clamp column too, which the general elimination multiplies by zero)
-        let mut check: f64 = self.lin.col_as_slice(0)[1..n].iter().map(|v| v * 0.0).sum();
+        let mut check = zero_unless_not_finite(&self.lin.col_as_slice(0)[1..n]);
         let diag = self.load_diagonal(theta);
         for c in 0..n - 1 {
             let x1 = inv * self.tip_row[c + 1];
@@ -350,7 +350,7 @@ impl<'a> System<'a> {
             }
             let i = c + 1;
             out[c] = (self.lin[(i, i)] + diag[i]) - last[c] * x1;
-            check += out.iter().map(|v| v * 0.0).sum::<f64>();
+            check += zero_unless_not_finite(out);
         }
         check == 0.0
     }
@@ -652,6 +652,23 @@ pub(crate) fn inf_norm(v: &[f64]) -> f64 {
     })
 }
 
+/// Σ v·0 over `x`: 0 when every entry is finite, NaN otherwise, summed in four
+/// independent lanes so that the loop vectorises (a single running sum is a chain of
+/// dependent additions).
+fn zero_unless_not_finite(x: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            lanes[k] += c[k] * 0.0;
+        }
+    }
+    for &v in chunks.remainder() {
+        lanes[0] += v * 0.0;
+    }
+    lanes.iter().sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -668,6 +685,17 @@ mod tests {
     /// general elimination of the full Jacobian (the same values, a zero's sign aside) in
     /// every regime and tip condition; a value that is not finite is refused; where the
     /// penalty acts, the general elimination is what runs.
+    #[test]
+    fn the_finiteness_check_sees_every_entry_in_the_lanes_and_the_tail() {
+        let x = [1.0, -2.0, 3.5, 1e300, 0.0, -7.0, 2.0];
+        assert_eq!(zero_unless_not_finite(&x), 0.0);
+        for (i, bad) in [(2, f64::INFINITY), (4, f64::NEG_INFINITY), (6, f64::NAN)] {
+            let mut y = x;
+            y[i] = bad;
+            assert!(zero_unless_not_finite(&y).is_nan(), "{bad} at {i}");
+        }
+    }
+
     #[test]
     fn the_direct_interior_operator_is_the_elimination_of_the_jacobian() {
         let cases = [

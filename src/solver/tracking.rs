@@ -633,10 +633,10 @@ fn norm2_bound_impl(a: &Mat<f64>, b: Option<&Mat<f64>>, rows: &mut [f64]) -> f64
         let col = a.col_as_slice(j);
         let other = b.map_or(&zeros[..], |b| b.col_as_slice(j));
         let (mut sum, mut sq) = ([0.0f64; 4], [0.0f64; 4]);
-        let mut x4 = col.chunks_exact(4);
-        let mut y4 = other.chunks_exact(4);
-        let mut r4 = rows.chunks_exact_mut(4);
-        for ((x, y), r) in (&mut x4).zip(&mut y4).zip(&mut r4) {
+        let (x4, x_tail) = col.as_chunks::<4>();
+        let (y4, y_tail) = other.as_chunks::<4>();
+        let (r4, r_tail) = rows.as_chunks_mut::<4>();
+        for ((x, y), r) in x4.iter().zip(y4).zip(r4) {
             for k in 0..4 {
                 let d = x[k] - y[k];
                 sum[k] += d.abs();
@@ -644,8 +644,7 @@ fn norm2_bound_impl(a: &Mat<f64>, b: Option<&Mat<f64>>, rows: &mut [f64]) -> f64
                 r[k] += d.abs();
             }
         }
-        let tail = x4.remainder().iter().zip(y4.remainder());
-        for ((x, y), r) in tail.zip(r4.into_remainder()) {
+        for ((x, y), r) in x_tail.iter().zip(y_tail).zip(r_tail) {
             let d = x - y;
             sum[0] += d.abs();
             sq[0] += d * d;
