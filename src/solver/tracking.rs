@@ -40,7 +40,6 @@ use super::dense::Lu;
 use super::eigenbasis::Inverse;
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
-use crate::spectral::mat_vec;
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -887,6 +886,16 @@ fn from_history(s: &Mat<f64>, reference: &Reference, tols: Tolerances) -> Option
     passed.then_some(found)
 }
 
+/// S x for each x of `xs`, the columns of one matrix (one allocation: these come at
+/// every try, and glibc serves zeroed blocks off its fast path).
+fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(s.nrows(), xs.len());
+    for (j, x) in xs.enumerate() {
+        mat_vec_into(s, x, out.col_as_slice_mut(j));
+    }
+    out
+}
+
 /// Rayleigh–Ritz on the orthonormal space `k` (a Krylov space, the last points'
 /// subspaces, or one step of subspace iteration): the Ritz values nearest `last` (as
 /// many, conjugate pairs kept whole), the leading one first, as an orthonormal real basis
@@ -898,8 +907,8 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     let d = k.len();
     // the products through the crate's mat-vec kernel: at one to a few dozen columns
     // faer's general products cost more in set-up and allocation than in arithmetic
-    let sk: Vec<Vec<f64>> = k.iter().map(|c| mat_vec(s, c)).collect();
-    let h = Mat::from_fn(d, d, |i, j| dot(&k[i], &sk[j]));
+    let sk = products(s, k.iter().map(|c| &c[..]));
+    let h = Mat::from_fn(d, d, |i, j| dot(&k[i], sk.col_as_slice(j)));
     let real = last.iter().all(|z| z.1 == 0.0);
     if d > 2 && real {
         let shifts: Vec<f64> = last.iter().map(|z| z.0).collect();
@@ -962,14 +971,14 @@ fn ritz_from(
         return None;
     }
     let p = v.ncols();
-    let sv: Vec<Vec<f64>> = (0..p).map(|c| mat_vec(s, v.col_as_slice(c))).collect();
-    let hp = Mat::from_fn(p, p, |i, j| dot(v.col_as_slice(i), &sv[j]));
+    let sv = products(s, (0..p).map(|c| v.col_as_slice(c)));
+    let hp = Mat::from_fn(p, p, |i, j| dot(v.col_as_slice(i), sv.col_as_slice(j)));
     // ‖S V − V H‖_F, and ‖S V₁ − V₁ H₁₁‖_F for the leading block's q columns V₁ (its
     // own Rayleigh quotient H₁₁, the top left of H)
     let q = lead.len();
     let (mut squares, mut lead_squares) = (0.0, 0.0);
-    for (j, svj) in sv.iter().enumerate() {
-        for (r, &x) in svj.iter().enumerate() {
+    for j in 0..p {
+        for (r, &x) in sv.col_as_slice(j).iter().enumerate() {
             let e = x - (0..p).map(|i| v[(r, i)] * hp[(i, j)]).sum::<f64>();
             squares += e * e;
             if j < q {
