@@ -95,6 +95,33 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
 }
 
 #[test]
+fn references_that_last_hundreds_of_points_still_agree_at_every_point() {
+    // the bench path at fine steps: a reference now lasts past 200 points (the old
+    // periodic refresh), through several anchors; every point against a full decomposition
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+    let start = solver.reach(&base).unwrap().0;
+    let values: Vec<f64> = (0..=1000).map(|i| 1.2 * i as f64 / 1000.0).collect();
+    let before = solver.tracker.counts;
+    let b = natural(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        &values,
+        Some(start),
+        &opts(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let c = solver.tracker.counts;
+    let (full, anchors) = (c.full - before.full, c.anchors - before.anchors);
+    // 4 full decompositions in 1001 points (seen; a refresh every 200 points alone would
+    // make at least 6 with the first), 13 anchors
+    assert!(anchors > 0 && full <= 4, "{full} full, {anchors} anchors");
+    assert_eq!(agrees_with_full(&mut solver, &b, "fine mixed A"), 0);
+}
+
+#[test]
 fn a_nonlocal_g_sweep_in_both_directions_agrees() {
     let mut solver = Solver::new(Resolution::Fixed(64));
     let base = Params::kernel(0.1, 2.0, 0.1, 0.3);

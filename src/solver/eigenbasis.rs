@@ -14,7 +14,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 
 /// γ_m = m u / (1 − m u): the relative rounding bound of a length-m dot product.
-fn gamma(m: usize) -> f64 {
+pub(super) fn gamma(m: usize) -> f64 {
     let mu = m as f64 * (f64::EPSILON / 2.0);
     mu / (1.0 - mu)
 }
@@ -51,6 +51,13 @@ impl Inverse {
             col[j] = 1.0;
             lu.solve_in_place(col);
         }
+        Self::from_parts(u, w)
+    }
+
+    /// Any W as U's approximate inverse, `None` unless ‖I − W U‖₂ is shown below one half
+    /// (the bound holds for any such W; a better one only makes it tighter).
+    fn from_parts(u: &Mat<f64>, w: Mat<f64>) -> Option<Self> {
+        let m = u.nrows();
         let (u_fro, w_fro) = (u.norm_l2(), w.norm_l2());
         let mut r = product(&w, u);
         (0..m).for_each(|i| r[(i, i)] -= 1.0);
@@ -99,11 +106,12 @@ mod tests {
         x.iter().map(|v| v * v).sum::<f64>().sqrt()
     }
 
-    #[test]
-    fn a_rank_one_perturbation_is_bounded_to_one_percent_in_the_eigenbasis() {
-        // U = H D (H a Householder reflection that nearly swaps the first and last unit
-        // vectors, D from 1 to 10): U⁻¹ = D⁻¹ H and Uᵀ = D H in closed form, κ₂(U) = 10;
-        // with the swap, Uᵀ for U⁻¹ gives a norm 23 % high (seen failing)
+    /// U = H D (H a Householder reflection that nearly swaps the first and last unit
+    /// vectors, D from 1 to 10), so that U⁻¹ = D⁻¹ H and Uᵀ = D H in closed form and
+    /// κ₂(U) = 10; S = S_ref + a bᵀ, where U⁻¹ a bᵀ U = (D⁻¹ H a)(D H b)ᵀ has (rank one)
+    /// the product of the two vectors' norms as its 2-norm. Returns U, U⁻¹, S_ref, S,
+    /// that norm and κ₂(U)·‖a bᵀ‖₂.
+    fn rank_one_case() -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, f64, f64) {
         let m = 40;
         let raw: Vec<f64> = (0..m)
             .map(|i| f64::from(u8::from(i == 0 || i == m - 1)) + 0.1 * ((i * 7 + 3) % 11) as f64)
@@ -112,12 +120,9 @@ mod tests {
         let d: Vec<f64> = (0..m)
             .map(|i| 1.0 + 9.0 * i as f64 / (m - 1) as f64)
             .collect();
-        let u = Mat::from_fn(m, m, |r, c| {
-            (f64::from(u8::from(r == c)) - 2.0 * v[r] * v[c]) * d[c]
-        });
-        let inverse = Inverse::of(&u).expect("well-conditioned");
-        // S = S_ref + a bᵀ: U⁻¹ a bᵀ U = (D⁻¹ H a)(D H b)ᵀ, whose 2-norm (rank one) is the
-        // product of the two vectors' norms
+        let h = |r: usize, c: usize| f64::from(u8::from(r == c)) - 2.0 * v[r] * v[c];
+        let u = Mat::from_fn(m, m, |r, c| h(r, c) * d[c]);
+        let u_inv = Mat::from_fn(m, m, |r, c| h(r, c) / d[r]);
         let a: Vec<f64> = (0..m)
             .map(|i| 0.2 * (0.3 * i as f64).sin() + f64::from(u8::from(i == 0)))
             .collect();
@@ -137,14 +142,38 @@ mod tests {
             .map(|(x, di)| x * di)
             .collect();
         let exact = norm(&left) * norm(&right);
+        (u, u_inv, s_ref, s, exact, 10.0 * norm(&a) * norm(&b))
+    }
+
+    #[test]
+    fn a_rank_one_perturbation_is_bounded_to_one_percent_in_the_eigenbasis() {
+        let (u, _, s_ref, s, exact, plain) = rank_one_case();
+        let inverse = Inverse::of(&u).expect("well-conditioned");
         let bound = inverse.similar_norm_bound(&u, &s, &s_ref).unwrap();
         // an upper bound, and no looser than the 1 % the norm bound's sums are given
+        // (with the swap, Uᵀ for U⁻¹ gives 9.66 against 7.85: seen failing)
         assert!(
             bound >= exact && bound <= 1.0101 * exact,
             "{bound} against {exact}"
         );
-        // well below κ₂(U)·‖E‖₂ = 10 ‖a‖‖b‖ here
-        assert!(bound < 0.5 * 10.0 * norm(&a) * norm(&b), "{bound}");
+        // well below κ₂(U)·‖E‖₂ here
+        assert!(bound < 0.5 * plain, "{bound} against {plain}");
+    }
+
+    #[test]
+    fn a_rough_inverse_is_paid_for_by_the_factor_and_a_poor_one_refused() {
+        // W = 0.7 U⁻¹: ‖I − W U‖₂ = 0.3, so ‖W E U‖₂ is 0.7 of the exact norm and the
+        // factor 1 / (1 − ρ) must bring it back (without it: 0.707 of it); ρ itself is
+        // bounded with 1 % to spare, so the bound is 1.01 · 0.7 / (1 − 0.303) of it
+        let (u, u_inv, s_ref, s, exact, _) = rank_one_case();
+        let rough = Inverse::from_parts(&u, &u_inv * 0.7).expect("ρ = 0.3");
+        let bound = rough.similar_norm_bound(&u, &s, &s_ref).unwrap();
+        assert!(
+            bound >= exact && bound <= 1.015 * exact,
+            "{bound} against {exact}"
+        );
+        // W = 0.4 U⁻¹: ρ = 0.6, not below one half
+        assert!(Inverse::from_parts(&u, &u_inv * 0.4).is_none());
     }
 
     #[test]

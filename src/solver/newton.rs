@@ -681,21 +681,27 @@ mod tests {
             .find(|&(r, c)| a[(r, c)] != b[(r, c)])
     }
 
+    /// The finiteness check over every length from 0 to 9 (empty, lanes only, tail
+    /// only, both), each entry in turn made infinite or NaN.
+    #[test]
+    fn the_finiteness_check_sees_every_entry_in_the_lanes_and_the_tail() {
+        for len in 0..10 {
+            let x: Vec<f64> = (0..len).map(|i| 1e300 * (i as f64 - 3.5)).collect();
+            assert_eq!(zero_unless_not_finite(&x), 0.0, "length {len}");
+            for i in 0..len {
+                for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                    let mut y = x.clone();
+                    y[i] = bad;
+                    assert!(zero_unless_not_finite(&y).is_nan(), "{bad} at {i} of {len}");
+                }
+            }
+        }
+    }
+
     /// The interior operator written straight from L, the load and the tip row is the
     /// general elimination of the full Jacobian (the same values, a zero's sign aside) in
     /// every regime and tip condition; a value that is not finite is refused; where the
     /// penalty acts, the general elimination is what runs.
-    #[test]
-    fn the_finiteness_check_sees_every_entry_in_the_lanes_and_the_tail() {
-        let x = [1.0, -2.0, 3.5, 1e300, 0.0, -7.0, 2.0];
-        assert_eq!(zero_unless_not_finite(&x), 0.0);
-        for (i, bad) in [(2, f64::INFINITY), (4, f64::NEG_INFINITY), (6, f64::NAN)] {
-            let mut y = x;
-            y[i] = bad;
-            assert!(zero_unless_not_finite(&y).is_nan(), "{bad} at {i}");
-        }
-    }
-
     #[test]
     fn the_direct_interior_operator_is_the_elimination_of_the_jacobian() {
         let cases = [

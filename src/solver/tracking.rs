@@ -27,7 +27,8 @@
 //! (`eigenbasis`), and later points use that bound plus κ₂(U)·‖S − S_a‖₂. Along the
 //! bench path it is 2.2 times tighter than κ₂(U)·‖E‖₂, so a reference lasts about twice
 //! as long for a few products per anchor. The radius may use 90 % of what the argument
-//! allows; an anchor is set only where it leaves `ANCHOR_ROOM` of that free. A full
+//! allows; an anchor is set only where its own bound (with the defect) uses at most
+//! `ANCHOR_ROOM` of that, leaving the rest for the points after it. A full
 //! decomposition also comes at least every `FULL_EVERY` points.
 //!
 //! Proven by that bound: the count of the unfollowed eigenvalues and that none of them
@@ -37,7 +38,7 @@
 //! eigenvalue that close to the axis sends the point to a full decomposition.
 
 use super::dense::Lu;
-use super::eigenbasis::Inverse;
+use super::eigenbasis::{Inverse, gamma};
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::diag::Diag;
@@ -51,9 +52,10 @@ const EXTRA_WATCHED: usize = 2;
 /// A full decomposition at least every this many classifications: a refresh of the
 /// reference that does not wait for the bound to run out.
 pub const FULL_EVERY: usize = 1000;
-/// A new anchor (the bound renewed in the reference's eigenbasis) is set only where it
-/// leaves at least this fraction of the allowed radius free; otherwise the point is
-/// decomposed in full (each anchor then buys a useful stretch of points).
+/// A new anchor (the bound renewed in the reference's eigenbasis) is set only where its
+/// own bound, with the reference's defect, uses at most this fraction of the allowed
+/// radius; otherwise the point is decomposed in full (measured: 0.95 cost the fewest
+/// instructions on the bench path, 0.6 the most).
 const ANCHOR_ROOM: f64 = 0.95;
 /// The disc radius may use at most this fraction of what the argument allows (the
 /// bound is already an upper bound; this leaves room for rounding).
@@ -98,7 +100,8 @@ pub struct TrackingCounts {
     /// watched subspaces, with no factorisation.
     pub by_history: usize,
     /// Points where the plain bound had run out and was renewed in the reference's
-    /// eigenbasis (‖U⁻¹(S − S_ref)U‖₂) instead of a full decomposition.
+    /// eigenbasis (‖U⁻¹(S − S_ref)U‖₂) rather than the reference dropped (the point
+    /// itself may still go to a full decomposition if following it fails).
     pub anchors: usize,
 }
 
@@ -243,7 +246,8 @@ impl StabilityTracker {
         let floor = count_tol(reference.radius);
         let tols = Tolerances {
             // the subspace's residual only widens the discs: a small part of the room left
-            subspace: (1e-3 * (allowed - base) / reference.kappa).max(floor),
+            // (written so that without an anchor it is the same expression as before)
+            subspace: (1e-3 * ((allowed - room.moved) / reference.kappa - room.e)).max(floor),
             lead: floor,
         };
         let room = Room { floor, ..room };
@@ -296,8 +300,16 @@ impl StabilityTracker {
             Some(x) => x,
             None => return Some(st),
         };
-        // S_ref = U B U⁻¹ + F with ‖F‖₂ ≤ ‖S U − U B‖_F / σ_min(U): part of every radius
-        let defect = decomposition_defect(&s, &vectors, &blocks) / smin;
+        // S_ref = U B U⁻¹ + F with ‖F‖₂ ≤ ‖S U − U B‖_F / σ_min(U): part of every radius,
+        // with the rounding of the computed residual itself (γ_{m+4} (‖S‖_F + ‖B‖_F) ‖U‖_F;
+        // ‖B‖_F² is the sum of |λ|² over all eigenvalues)
+        let b_fro = all
+            .iter()
+            .map(|z| z.0 * z.0 + z.1 * z.1)
+            .sum::<f64>()
+            .sqrt();
+        let rounding = gamma(m + 4) * (s.norm_l2() + b_fro) * vectors.norm_l2();
+        let defect = (decomposition_defect(&s, &vectors, &blocks) + rounding) / smin;
         if !defect.is_finite() {
             return Some(st);
         }
@@ -651,6 +663,10 @@ fn norm2_bound_impl(a: &Mat<f64>, b: Option<&Mat<f64>>, rows: &mut [f64]) -> f64
         }
         col_max = col_max.max(sum.iter().sum());
         squares += sq.iter().sum::<f64>();
+    }
+    if squares.is_nan() {
+        // a NaN entry (which the maxima below would drop)
+        return f64::NAN;
     }
     let row_max = rows.iter().copied().fold(0.0, f64::max);
     // rounding of the sums: a relative 1e-12 is far above it for any size used here
