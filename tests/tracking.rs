@@ -7,7 +7,7 @@ use elastica::continuation::{
     ArclengthBounds, Branch, SweepOptions, SweepParam, arclength, natural,
 };
 use elastica::model::TipBc;
-use elastica::solver::StabilityTracker;
+use elastica::solver::{StabilityTracker, TrackingCounts};
 use elastica::{Params, Resolution, Solver};
 use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
@@ -43,30 +43,43 @@ fn agrees_with_full(solver: &mut Solver, branch: &Branch, what: &str) -> usize {
     unstable
 }
 
+/// The bench path (G = 8, W_s = 0.22, A from 0 to `to` in `steps` natural steps) at
+/// N = `n`, solutions kept: the solver, the branch and the tracker's counts on it alone.
+fn mixed_a_sweep(n: usize, to: f64, steps: usize) -> (Solver, Branch, TrackingCounts) {
+    let mut solver = Solver::new(Resolution::Fixed(n));
+    let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
+    let start = solver.reach(&base).unwrap().0;
+    let values: Vec<f64> = (0..=steps).map(|i| to * i as f64 / steps as f64).collect();
+    let before = solver.tracker.counts;
+    let b = natural(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        &values,
+        Some(start),
+        &opts(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let c = solver.tracker.counts;
+    let counts = TrackingCounts {
+        full: c.full - before.full,
+        followed: c.followed - before.followed,
+        by_subspace_iteration: c.by_subspace_iteration - before.by_subspace_iteration,
+        by_history: c.by_history - before.by_history,
+        anchors: c.anchors - before.anchors,
+    };
+    (solver, b, counts)
+}
+
 #[test]
 fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
     for n in [64, 128] {
-        let mut solver = Solver::new(Resolution::Fixed(n));
-        let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
-        let start = solver.reach(&base).unwrap().0;
-        let values: Vec<f64> = (0..=400).map(|i| 1.6 * i as f64 / 400.0).collect();
-        let before = solver.tracker.counts;
-        let b = natural(
-            &mut solver,
-            &base,
-            SweepParam::A,
-            &values,
-            Some(start),
-            &opts(),
-            &mut |_, _| {},
-        )
-        .unwrap();
-        let counts = solver.tracker.counts;
-        let (full, followed) = (counts.full - before.full, counts.followed - before.followed);
+        let (mut solver, b, counts) = mixed_a_sweep(n, 1.6, 400);
+        let (full, followed, anchors) = (counts.full, counts.followed, counts.anchors);
         assert_eq!(full + followed, b.points.len());
         // the bound renewed in the reference's eigenbasis (anchors) halves the full
         // decompositions: 5 and 7 with them, 10 and 16 without (seen)
-        let anchors = counts.anchors - before.anchors;
         let most_full = if n == 64 { 7 } else { 10 };
         assert!(
             anchors > 0 && full <= most_full,
@@ -80,8 +93,7 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
         // and most followed points need no Krylov space: Rayleigh–Ritz on the last
         // points' subspaces without a factorisation, or plain subspace iteration (each
         // seen failing with its path switched off); every one of them is checked below
-        let plain = counts.by_subspace_iteration - before.by_subspace_iteration;
-        let history = counts.by_history - before.by_history;
+        let (plain, history) = (counts.by_subspace_iteration, counts.by_history);
         assert!(
             history * 2 >= followed,
             "N = {n}: {history} of {followed} from the last points' subspaces"
@@ -98,23 +110,8 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
 fn references_that_last_hundreds_of_points_still_agree_at_every_point() {
     // the bench path at fine steps: a reference now lasts past 200 points (the old
     // periodic refresh), through several anchors; every point against a full decomposition
-    let mut solver = Solver::new(Resolution::Fixed(64));
-    let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
-    let start = solver.reach(&base).unwrap().0;
-    let values: Vec<f64> = (0..=1000).map(|i| 1.2 * i as f64 / 1000.0).collect();
-    let before = solver.tracker.counts;
-    let b = natural(
-        &mut solver,
-        &base,
-        SweepParam::A,
-        &values,
-        Some(start),
-        &opts(),
-        &mut |_, _| {},
-    )
-    .unwrap();
-    let c = solver.tracker.counts;
-    let (full, anchors) = (c.full - before.full, c.anchors - before.anchors);
+    let (mut solver, b, counts) = mixed_a_sweep(64, 1.2, 1000);
+    let (full, anchors) = (counts.full, counts.anchors);
     // 4 full decompositions in 1001 points (seen; a refresh every 200 points alone would
     // make at least 6 with the first), 13 anchors
     assert!(anchors > 0 && full <= 4, "{full} full, {anchors} anchors");
