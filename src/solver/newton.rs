@@ -333,26 +333,8 @@ impl<'a> System<'a> {
             return false;
         }
         let inv = 1.0 / det;
-        let last = &self.lin.col_as_slice(n)[1..n];
-        // v · 0 is NaN exactly when v is not finite: one product per entry checks them
-        // all (the clamp column too, which the general elimination multiplies by zero)
-        let mut check = zero_unless_not_finite(&self.lin.col_as_slice(0)[1..n]);
         let diag = self.load_diagonal(theta);
-        for c in 0..n - 1 {
-            let x1 = inv * self.tip_row[c + 1];
-            let out = s.col_as_slice_mut(c);
-            for ((o, &v), &l) in out
-                .iter_mut()
-                .zip(&self.lin.col_as_slice(c + 1)[1..n])
-                .zip(last)
-            {
-                *o = v - l * x1;
-            }
-            let i = c + 1;
-            out[c] = (self.lin[(i, i)] + diag[i]) - last[c] * x1;
-            check += zero_unless_not_finite(out);
-        }
-        check == 0.0
+        fill_interior(&self.lin, &self.tip_row, inv, &diag, s) == 0.0
     }
 
     /// Derivative of the residual with respect to G (zero in the boundary rows).
@@ -652,9 +634,64 @@ pub(crate) fn inf_norm(v: &[f64]) -> f64 {
     })
 }
 
+/// S's columns from L, the tip row t (scaled by `inv` = 1/t_N) and the load's diagonal:
+/// S[:, c] = L[1..N, c+1] − (t_{c+1}/t_N)·L[1..N, N], with the load on the diagonal;
+/// returns 0 when every entry (and L's clamp column) is finite, NaN otherwise. Compiled
+/// twice like the kernels, with no fused operations, so both copies give the same bits.
+fn fill_interior(lin: &Mat<f64>, tip_row: &[f64], inv: f64, diag: &[f64], s: &mut Mat<f64>) -> f64 {
+    crate::spectral::kernels::wide_or_portable!(
+        fill_interior_wide,
+        fill_interior_impl,
+        lin,
+        tip_row,
+        inv,
+        diag,
+        s
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn fill_interior_wide(
+    lin: &Mat<f64>,
+    tip_row: &[f64],
+    inv: f64,
+    diag: &[f64],
+    s: &mut Mat<f64>,
+) -> f64 {
+    fill_interior_impl(lin, tip_row, inv, diag, s)
+}
+
+#[inline(always)]
+fn fill_interior_impl(
+    lin: &Mat<f64>,
+    tip_row: &[f64],
+    inv: f64,
+    diag: &[f64],
+    s: &mut Mat<f64>,
+) -> f64 {
+    let n = tip_row.len() - 1;
+    let last = &lin.col_as_slice(n)[1..n];
+    // v · 0 is NaN exactly when v is not finite: one product per entry checks them
+    // all (the clamp column too, which the general elimination multiplies by zero)
+    let mut check = zero_unless_not_finite(&lin.col_as_slice(0)[1..n]);
+    for c in 0..n - 1 {
+        let x1 = inv * tip_row[c + 1];
+        let out = s.col_as_slice_mut(c);
+        for ((o, &v), &l) in out.iter_mut().zip(&lin.col_as_slice(c + 1)[1..n]).zip(last) {
+            *o = v - l * x1;
+        }
+        let i = c + 1;
+        out[c] = (lin[(i, i)] + diag[i]) - last[c] * x1;
+        check += zero_unless_not_finite(out);
+    }
+    check
+}
+
 /// Σ v·0 over `x`: 0 when every entry is finite, NaN otherwise, summed in four
 /// independent lanes so that the loop vectorises (a single running sum is a chain of
 /// dependent additions).
+#[inline(always)]
 fn zero_unless_not_finite(x: &[f64]) -> f64 {
     let mut lanes = [0.0f64; 4];
     let mut chunks = x.chunks_exact(4);
@@ -679,6 +716,31 @@ mod tests {
         (0..a.ncols())
             .flat_map(|c| (0..a.nrows()).map(move |r| (r, c)))
             .find(|&(r, c)| a[(r, c)] != b[(r, c)])
+    }
+
+    /// The AVX2 copy of S's fill gives the same bits as the portable one (no fused
+    /// operations in either), and both see a NaN.
+    #[test]
+    fn the_wide_and_portable_fills_of_s_give_the_same_bits() {
+        let n = 37;
+        let lin = Mat::from_fn(n + 1, n + 1, |r, c| {
+            ((r * 7 + c * 13) % 17) as f64 / 3.0 - 2.5
+        });
+        let tip_row: Vec<f64> = (0..=n).map(|j| 0.3 + (j as f64 * 0.7).sin()).collect();
+        let diag: Vec<f64> = (0..=n).map(|j| (j as f64).sqrt()).collect();
+        let inv = 1.0 / tip_row[n];
+        let (mut a, mut b) = (Mat::zeros(n - 1, n - 1), Mat::zeros(n - 1, n - 1));
+        assert_eq!(fill_interior(&lin, &tip_row, inv, &diag, &mut a), 0.0);
+        assert_eq!(fill_interior_impl(&lin, &tip_row, inv, &diag, &mut b), 0.0);
+        for c in 0..n - 1 {
+            for r in 0..n - 1 {
+                assert_eq!(a[(r, c)].to_bits(), b[(r, c)].to_bits(), "({r}, {c})");
+            }
+        }
+        let mut bad = lin.clone();
+        bad[(5, 9)] = f64::NAN;
+        assert!(fill_interior(&bad, &tip_row, inv, &diag, &mut a).is_nan());
+        assert!(fill_interior_impl(&bad, &tip_row, inv, &diag, &mut b).is_nan());
     }
 
     /// The finiteness check over every length from 0 to 9 (empty, lanes only, tail
