@@ -862,7 +862,19 @@ fn follow(
 
 /// Appends `v` to the orthonormal set `k` (Gram–Schmidt twice, then unit length);
 /// false, leaving `k` as it was, when nothing of `v` is left outside it.
-fn extend_orthonormal(k: &mut Vec<Vec<f64>>, mut v: Vec<f64>) -> bool {
+fn extend_orthonormal(k: &mut Vec<Vec<f64>>, v: Vec<f64>) -> bool {
+    wide_or_portable!(extend_orthonormal_wide, extend_orthonormal_impl, k, v)
+}
+
+/// `extend_orthonormal` compiled for AVX2 (no fused operations: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn extend_orthonormal_wide(k: &mut Vec<Vec<f64>>, v: Vec<f64>) -> bool {
+    extend_orthonormal_impl(k, v)
+}
+
+#[inline(always)]
+fn extend_orthonormal_impl(k: &mut Vec<Vec<f64>>, mut v: Vec<f64>) -> bool {
     for _ in 0..2 {
         for q in k.iter() {
             let dot = dot(q, &v);
