@@ -334,7 +334,13 @@ impl<'a> System<'a> {
         }
         let inv = 1.0 / det;
         let diag = self.load_diagonal(theta);
-        fill_interior(&self.lin, &self.tip_row, inv, &diag, s) == 0.0
+        let fill = Fill {
+            lin: &self.lin,
+            tip_row: &self.tip_row,
+            inv,
+            diag: &diag,
+        };
+        fill_interior(&fill, s) == 0.0
     }
 
     /// Derivative of the residual with respect to G (zero in the boundary rows).
@@ -635,41 +641,35 @@ pub(crate) fn inf_norm(v: &[f64]) -> f64 {
 }
 
 /// S's columns from L, the tip row t (scaled by `inv` = 1/t_N) and the load's diagonal:
-/// S[:, c] = L[1..N, c+1] − (t_{c+1}/t_N)·L[1..N, N], with the load on the diagonal;
-/// returns 0 when every entry (and L's clamp column) is finite, NaN otherwise. Compiled
-/// twice like the kernels, with no fused operations, so both copies give the same bits.
-fn fill_interior(lin: &Mat<f64>, tip_row: &[f64], inv: f64, diag: &[f64], s: &mut Mat<f64>) -> f64 {
-    crate::spectral::kernels::wide_or_portable!(
-        fill_interior_wide,
-        fill_interior_impl,
-        lin,
-        tip_row,
-        inv,
-        diag,
-        s
-    )
+/// S[:, c] = L[1..N, c+1] − (t_{c+1}/t_N)·L[1..N, N], with the load on the diagonal.
+struct Fill<'a> {
+    lin: &'a Mat<f64>,
+    tip_row: &'a [f64],
+    inv: f64,
+    diag: &'a [f64],
+}
+
+/// Writes `f` into `s`; returns 0 when every entry (and L's clamp column) is finite, NaN
+/// otherwise. Compiled twice like the kernels, with no fused operations, so both copies
+/// give the same bits.
+fn fill_interior(f: &Fill<'_>, s: &mut Mat<f64>) -> f64 {
+    crate::spectral::kernels::wide_or_portable!(fill_interior_wide, fill_interior_impl, f, s)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn fill_interior_wide(
-    lin: &Mat<f64>,
-    tip_row: &[f64],
-    inv: f64,
-    diag: &[f64],
-    s: &mut Mat<f64>,
-) -> f64 {
-    fill_interior_impl(lin, tip_row, inv, diag, s)
+fn fill_interior_wide(f: &Fill<'_>, s: &mut Mat<f64>) -> f64 {
+    fill_interior_impl(f, s)
 }
 
 #[inline(always)]
-fn fill_interior_impl(
-    lin: &Mat<f64>,
-    tip_row: &[f64],
-    inv: f64,
-    diag: &[f64],
-    s: &mut Mat<f64>,
-) -> f64 {
+fn fill_interior_impl(f: &Fill<'_>, s: &mut Mat<f64>) -> f64 {
+    let Fill {
+        lin,
+        tip_row,
+        inv,
+        diag,
+    } = *f;
     let n = tip_row.len() - 1;
     let last = &lin.col_as_slice(n)[1..n];
     // v · 0 is NaN exactly when v is not finite: one product per entry checks them
@@ -730,8 +730,14 @@ mod tests {
         let diag: Vec<f64> = (0..=n).map(|j| (j as f64).sqrt()).collect();
         let inv = 1.0 / tip_row[n];
         let (mut a, mut b) = (Mat::zeros(n - 1, n - 1), Mat::zeros(n - 1, n - 1));
-        assert_eq!(fill_interior(&lin, &tip_row, inv, &diag, &mut a), 0.0);
-        assert_eq!(fill_interior_impl(&lin, &tip_row, inv, &diag, &mut b), 0.0);
+        let fill = |lin| Fill {
+            lin,
+            tip_row: &tip_row,
+            inv,
+            diag: &diag,
+        };
+        assert_eq!(fill_interior(&fill(&lin), &mut a), 0.0);
+        assert_eq!(fill_interior_impl(&fill(&lin), &mut b), 0.0);
         for c in 0..n - 1 {
             for r in 0..n - 1 {
                 assert_eq!(a[(r, c)].to_bits(), b[(r, c)].to_bits(), "({r}, {c})");
@@ -739,8 +745,8 @@ mod tests {
         }
         let mut bad = lin.clone();
         bad[(5, 9)] = f64::NAN;
-        assert!(fill_interior(&bad, &tip_row, inv, &diag, &mut a).is_nan());
-        assert!(fill_interior_impl(&bad, &tip_row, inv, &diag, &mut b).is_nan());
+        assert!(fill_interior(&fill(&bad), &mut a).is_nan());
+        assert!(fill_interior_impl(&fill(&bad), &mut b).is_nan());
     }
 
     /// The finiteness check over every length from 0 to 9 (empty, lanes only, tail
