@@ -831,3 +831,23 @@ fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
     );
     assert!(lag > 0.05, "no lag behind the branch: {lag}");
 }
+
+/// Every input widget a user can act on has an accessible name, in both modes, once the
+/// answers are drawn (egui_kittest also checks this whenever a run settles, which made
+/// the tests fail now and then where a frame showed the unnamed range fields, the
+/// presets box or the export folder; seen: 8 widgets unnamed before they were labelled).
+#[test]
+fn every_input_widget_has_an_accessible_name_in_both_modes() {
+    use elastica::app::Mode;
+    let mut h = harness(Settings::default());
+    settle(&mut h);
+    assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "self-weight");
+    h.state_mut().mode = Mode::Morphing;
+    h.run_steps(2);
+    assert!(
+        h.state_mut().morph.settle(Duration::from_secs(60)),
+        "no answer"
+    );
+    h.run_steps(2);
+    assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "morphing");
+}

@@ -251,8 +251,9 @@ impl MorphPanel {
             "pin the tip angle (external moment; comparison only)",
         );
         ui.add_space(6.0);
-        ui.label("target curvature κ_t(s):");
-        ui.add(egui::TextEdit::singleline(&mut s.target).desired_width(f32::INFINITY));
+        let target = ui.label("target curvature κ_t(s):");
+        ui.add(egui::TextEdit::singleline(&mut s.target).desired_width(f32::INFINITY))
+            .labelled_by(target.id);
         if let Some(e) = &self.target_error {
             ui.colored_label(egui::Color32::from_rgb(200, 40, 40), e);
         }
@@ -261,8 +262,9 @@ impl MorphPanel {
         }
         ui.add_space(6.0);
         ui.horizontal(|ui| {
-            ui.label("landscape grid");
-            ui.add(egui::DragValue::new(&mut s.grid).range(4..=200));
+            let grid = ui.label("landscape grid");
+            ui.add(egui::DragValue::new(&mut s.grid).range(4..=200))
+                .labelled_by(grid.id);
         });
         if let Some(fit) = &self.landscape.fit {
             ui.label(RichText::new(fit).small());

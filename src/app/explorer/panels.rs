@@ -26,13 +26,17 @@ impl Explorer {
                             chosen = Some(p.name.clone());
                         }
                     }
-                });
+                })
+                // a name for assistive technology (and the UI tests' accessibility check)
+                .response
+                .on_hover_text("presets: the paper's cases, loaded into the sliders");
             if let Some(name) = chosen {
                 self.load_preset(&name);
             }
-            ui.label("save to")
+            let save_to = ui.label("save to")
                 .on_hover_text("the folder Save PNG, Export and Save scenario write to; files get new names, nothing is overwritten");
-            ui.add(egui::TextEdit::singleline(&mut self.settings.export_dir).desired_width(120.0));
+            ui.add(egui::TextEdit::singleline(&mut self.settings.export_dir).desired_width(120.0))
+                .labelled_by(save_to.id);
             if ui.button("Save PNG").clicked() {
                 self.save_png();
             }
@@ -291,9 +295,13 @@ impl Explorer {
                 ui.add(slider).labelled_by(name.id).on_hover_text(hint);
             });
             ui.horizontal(|ui| {
-                ui.label("   range");
-                ui.add(egui::DragValue::new(&mut s.ranges[i].min).speed(0.05));
-                ui.add(egui::DragValue::new(&mut s.ranges[i].max).speed(0.05));
+                let range = ui.label("   range");
+                ui.add(egui::DragValue::new(&mut s.ranges[i].min).speed(0.05))
+                    .labelled_by(range.id)
+                    .on_hover_text("the slider's lower end");
+                ui.add(egui::DragValue::new(&mut s.ranges[i].max).speed(0.05))
+                    .labelled_by(range.id)
+                    .on_hover_text("the slider's upper end");
             });
             if matches!(p, SweepParam::Ws | SweepParam::Wa) {
                 v = v.clamp(0.0, 1.0);
