@@ -30,6 +30,17 @@ fn settle(h: &mut Harness<'static, Explorer>) {
     h.run_steps(2);
 }
 
+/// Switches to morphing mode, waits for the morphing worker, and draws its answer.
+fn settle_morphing(h: &mut Harness<'static, Explorer>) {
+    h.state_mut().mode = elastica::app::Mode::Morphing;
+    h.run_steps(2);
+    assert!(
+        h.state_mut().morph.settle(Duration::from_secs(60)),
+        "no answer"
+    );
+    h.run_steps(2);
+}
+
 fn reference(p: Params) -> elastica::Solution {
     Solver::new(Resolution::Fixed(64)).reach(&p).unwrap().0
 }
@@ -472,16 +483,9 @@ fn the_window_follows_the_rods_history_through_a_hysteresis_loop() {
 
 #[test]
 fn morphing_mode_answers_with_the_library_numbers() {
-    use elastica::app::Mode;
     use elastica::morph::{MorphParams, MorphTip, Morpher, Target};
     let mut h = harness(Settings::default());
-    h.state_mut().mode = Mode::Morphing;
-    h.run_steps(2);
-    assert!(
-        h.state_mut().morph.settle(Duration::from_secs(60)),
-        "no answer"
-    );
-    h.run_steps(2);
+    settle_morphing(&mut h);
     let direct = |k: f64, w: f64| {
         Morpher::new(Target::default(), Resolution::Auto)
             .solve(
@@ -838,16 +842,9 @@ fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
 /// presets box or the export folder; seen: 8 widgets unnamed before they were labelled).
 #[test]
 fn every_input_widget_has_an_accessible_name_in_both_modes() {
-    use elastica::app::Mode;
     let mut h = harness(Settings::default());
     settle(&mut h);
     assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "self-weight");
-    h.state_mut().mode = Mode::Morphing;
-    h.run_steps(2);
-    assert!(
-        h.state_mut().morph.settle(Duration::from_secs(60)),
-        "no answer"
-    );
-    h.run_steps(2);
+    settle_morphing(&mut h);
     assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "morphing");
 }
