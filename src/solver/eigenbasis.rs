@@ -26,8 +26,33 @@ fn product(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
     c
 }
 
-/// W ≈ U⁻¹ with what the bound needs of it.
+/// A reference's eigenvectors U, inverted at the first call that needs the bound (it
+/// costs about as much as two products, and most references never need it).
+pub(super) enum Eigenbasis {
+    Vectors(Mat<f64>),
+    Inverted(Inverse),
+    /// U is too ill-conditioned for an approximate inverse to be shown good.
+    Unusable,
+}
+
+impl Eigenbasis {
+    /// An upper bound of ‖U⁻¹ (A − B) U‖₂, `None` where U cannot be inverted well
+    /// enough (or the bound is not finite).
+    pub(super) fn similar_norm_bound(&mut self, a: &Mat<f64>, b: &Mat<f64>) -> Option<f64> {
+        *self = match std::mem::replace(self, Self::Unusable) {
+            Self::Vectors(u) => Inverse::of(u).map_or(Self::Unusable, Self::Inverted),
+            kept => kept,
+        };
+        match self {
+            Self::Inverted(inverse) => inverse.similar_norm_bound(a, b),
+            _ => None,
+        }
+    }
+}
+
+/// W ≈ U⁻¹ with U and what the bound needs of them.
 pub(super) struct Inverse {
+    u: Mat<f64>,
     w: Mat<f64>,
     /// ‖U‖_F and ‖W‖_F.
     u_fro: f64,
@@ -39,7 +64,7 @@ pub(super) struct Inverse {
 impl Inverse {
     /// W from U's LU, one solve per unit vector; `None` where U is singular to working
     /// precision or ‖I − W U‖₂ is not shown below one half.
-    pub(super) fn of(u: &Mat<f64>) -> Option<Self> {
+    fn of(u: Mat<f64>) -> Option<Self> {
         let m = u.nrows();
         let mut lu = Lu::new(u.as_ref());
         if lu.is_singular() {
@@ -56,14 +81,15 @@ impl Inverse {
 
     /// Any W as U's approximate inverse, `None` unless ‖I − W U‖₂ is shown below one half
     /// (the bound holds for any such W; a better one only makes it tighter).
-    fn from_parts(u: &Mat<f64>, w: Mat<f64>) -> Option<Self> {
+    fn from_parts(u: Mat<f64>, w: Mat<f64>) -> Option<Self> {
         let m = u.nrows();
         let (u_fro, w_fro) = (u.norm_l2(), w.norm_l2());
-        let mut r = product(&w, u);
+        let mut r = product(&w, &u);
         (0..m).for_each(|i| r[(i, i)] -= 1.0);
         // 1 % for the rounding of the norm bound's own sums and the diagonal's subtraction
         let rho = 1.01 * norm2_bound(&r, None) + gamma(m) * w_fro * u_fro;
         (rho.is_finite() && rho < 0.5).then(|| Self {
+            u,
             w,
             u_fro,
             w_fro,
@@ -72,15 +98,10 @@ impl Inverse {
     }
 
     /// An upper bound of ‖U⁻¹ (A − B) U‖₂ (`None` if not finite).
-    pub(super) fn similar_norm_bound(
-        &self,
-        u: &Mat<f64>,
-        a: &Mat<f64>,
-        b: &Mat<f64>,
-    ) -> Option<f64> {
-        let m = u.nrows();
+    fn similar_norm_bound(&self, a: &Mat<f64>, b: &Mat<f64>) -> Option<f64> {
+        let m = self.u.nrows();
         let d = a - b;
-        let x = product(&d, u);
+        let x = product(&d, &self.u);
         let y = product(&self.w, &x);
         let g = gamma(m);
         // ‖W (D U) − fl(W fl(D U))‖_F, and W δ U for the subtraction's error δ (|δ| ≤ u|D|
@@ -148,8 +169,11 @@ mod tests {
     #[test]
     fn a_rank_one_perturbation_is_bounded_to_one_percent_in_the_eigenbasis() {
         let (u, _, s_ref, s, exact, plain) = rank_one_case();
-        let inverse = Inverse::of(&u).expect("well-conditioned");
-        let bound = inverse.similar_norm_bound(&u, &s, &s_ref).unwrap();
+        let mut basis = Eigenbasis::Vectors(u);
+        let bound = basis.similar_norm_bound(&s, &s_ref).unwrap();
+        assert!(matches!(basis, Eigenbasis::Inverted(_)));
+        // the inverse is kept for the next anchor, which gets the same bound
+        assert_eq!(basis.similar_norm_bound(&s, &s_ref), Some(bound));
         // an upper bound, and no looser than the 1 % the norm bound's sums are given
         // (with the swap, Uᵀ for U⁻¹ gives 9.66 against 7.85: seen failing)
         assert!(
@@ -166,14 +190,14 @@ mod tests {
         // factor 1 / (1 − ρ) must bring it back (without it: 0.707 of it); ρ itself is
         // bounded with 1 % to spare, so the bound is 1.01 · 0.7 / (1 − 0.303) of it
         let (u, u_inv, s_ref, s, exact, _) = rank_one_case();
-        let rough = Inverse::from_parts(&u, &u_inv * 0.7).expect("ρ = 0.3");
-        let bound = rough.similar_norm_bound(&u, &s, &s_ref).unwrap();
+        let rough = Inverse::from_parts(u.clone(), &u_inv * 0.7).expect("ρ = 0.3");
+        let bound = rough.similar_norm_bound(&s, &s_ref).unwrap();
         assert!(
             bound >= exact && bound <= 1.015 * exact,
             "{bound} against {exact}"
         );
         // W = 0.4 U⁻¹: ρ = 0.6, not below one half
-        assert!(Inverse::from_parts(&u, &u_inv * 0.4).is_none());
+        assert!(Inverse::from_parts(u, &u_inv * 0.4).is_none());
     }
 
     #[test]
@@ -183,6 +207,9 @@ mod tests {
         for r in 0..m {
             u[(r, 4)] = u[(r, 1)];
         }
-        assert!(Inverse::of(&u).is_none());
+        let s = Mat::<f64>::identity(m, m);
+        let mut basis = Eigenbasis::Vectors(u);
+        assert!(basis.similar_norm_bound(&s, &s).is_none());
+        assert!(matches!(basis, Eigenbasis::Unusable));
     }
 }

@@ -38,7 +38,7 @@
 //! eigenvalue that close to the axis sends the point to a full decomposition.
 
 use super::dense::Lu;
-use super::eigenbasis::{Inverse, gamma};
+use super::eigenbasis::{Eigenbasis, gamma};
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::diag::Diag;
@@ -154,11 +154,9 @@ struct Reference {
     /// `HISTORY` − 1).
     history: Vec<Mat<f64>>,
     since: usize,
-    /// The (column-normalised) eigenvectors U of S_ref = U B U⁻¹ + F.
-    vectors: Mat<f64>,
-    /// U's approximate inverse, made at the first anchor (`None` inside while U is too
-    /// ill-conditioned for it).
-    inverse: Option<Option<Inverse>>,
+    /// The (column-normalised) eigenvectors U of S_ref = U B U⁻¹ + F, inverted at the
+    /// first anchor.
+    eigenbasis: Eigenbasis,
     /// The last anchor: a point S_a with ‖U⁻¹(S_a − S_ref)U‖₂ bounded, so that for later
     /// points ‖U⁻¹(S − S_ref)U‖₂ ≤ that + κ₂(U)‖S − S_a‖₂ (the reference itself, with 0,
     /// until the plain bound runs out).
@@ -223,7 +221,7 @@ impl StabilityTracker {
         if too_far(room.base(reference.kappa), allowed) {
             // the plain bound has run out: renew it here in the eigenbasis, if that
             // leaves enough room, before giving up on the reference
-            let moved = reference.moved_bound(s)?;
+            let moved = reference.eigenbasis.similar_norm_bound(s, &reference.s)?;
             if too_far(
                 moved + reference.kappa * reference.defect,
                 ANCHOR_ROOM * allowed,
@@ -240,17 +238,14 @@ impl StabilityTracker {
             room = reference.room(s, allowed);
         }
         let reference = &*reference;
-        let room = room;
         let base = room.base(reference.kappa);
-        // the count's tolerance is also the rounding floor of an exact invariant subspace
-        let floor = count_tol(reference.radius);
+        let floor = room.floor;
         let tols = Tolerances {
             // the subspace's residual only widens the discs: a small part of the room left
             // (written so that without an anchor it is the same expression as before)
             subspace: (1e-3 * ((allowed - room.moved) / reference.kappa - room.e)).max(floor),
             lead: floor,
         };
-        let room = Room { floor, ..room };
         // the subspaces of the last points first: no factorisation where they suffice
         let mut found =
             from_history(s, reference, tols).and_then(|f| Some((judge(reference, room, &f)?, f)));
@@ -342,8 +337,7 @@ impl StabilityTracker {
             basis,
             history: Vec::new(),
             since: 0,
-            vectors,
-            inverse: None,
+            eigenbasis: Eigenbasis::Vectors(vectors),
             anchor: None,
         });
         Some(st)
@@ -370,7 +364,7 @@ impl Room {
 }
 
 impl Reference {
-    /// The radius's ingredients for `s` from the last anchor (the rounding floor left 0).
+    /// The radius's ingredients for `s` from the last anchor.
     fn room(&self, s: &Mat<f64>, allowed: f64) -> Room {
         let (from, moved) = match &self.anchor {
             Some(a) => (&a.s, a.moved),
@@ -380,18 +374,9 @@ impl Reference {
             moved,
             e: norm2_bound(s, Some(from)) + self.defect,
             allowed,
-            floor: 0.0,
+            // the count's tolerance is also the rounding floor of an exact invariant subspace
+            floor: count_tol(self.radius),
         }
-    }
-
-    /// An upper bound of ‖U⁻¹(S − S_ref)U‖₂, `None` where U is too ill-conditioned for
-    /// the approximate inverse (kept from the first call).
-    fn moved_bound(&mut self, s: &Mat<f64>) -> Option<f64> {
-        let vectors = &self.vectors;
-        let inverse = self.inverse.get_or_insert_with(|| Inverse::of(vectors));
-        inverse
-            .as_ref()?
-            .similar_norm_bound(&self.vectors, s, &self.s)
     }
 }
 
@@ -1319,6 +1304,46 @@ mod tests {
                     "{r}×{c}"
                 );
             }
+        }
+    }
+
+    /// A NaN entry makes the bound NaN (the maxima of the sums would drop it, and a
+    /// finite bound would let a NaN S be followed), wherever it stands.
+    #[test]
+    fn a_nan_entry_makes_the_norm_bound_nan() {
+        let a = Mat::from_fn(9, 9, |i, j| (i as f64 - j as f64) * 0.3);
+        for (i, j) in [(0, 0), (4, 7), (8, 8)] {
+            let mut bad = a.clone();
+            bad[(i, j)] = f64::NAN;
+            assert!(norm2_bound(&bad, None).is_nan(), "({i}, {j})");
+            assert!(norm2_bound(&bad, Some(&a)).is_nan(), "({i}, {j}) less a");
+            assert!(norm2_bound(&a, Some(&bad)).is_nan(), "a less ({i}, {j})");
+        }
+        assert!(norm2_bound(&a, None).is_finite());
+    }
+
+    /// The AVX2 copy of the Gram–Schmidt step gives the same bits as the portable one
+    /// (an identity of the two copies: no fused operations in either).
+    #[test]
+    fn the_wide_and_portable_gram_schmidt_give_the_same_bits() {
+        let m = 63;
+        let vectors: Vec<Vec<f64>> = (0..7)
+            .map(|v| {
+                (0..m)
+                    .map(|i| libm::sin(0.3 * (i * (v + 1)) as f64 + v as f64))
+                    .collect()
+            })
+            .collect();
+        let (mut wide, mut portable) = (Vec::new(), Vec::new());
+        for v in &vectors {
+            assert_eq!(
+                extend_orthonormal(&mut wide, v.clone()),
+                extend_orthonormal_impl(&mut portable, v.clone())
+            );
+        }
+        assert_eq!(wide.len(), 7);
+        for (a, b) in wide.iter().zip(&portable) {
+            assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
         }
     }
 
