@@ -42,6 +42,10 @@ pub const CHORD_RATE: f64 = 0.2;
 /// within a small factor of the truth, rarely more than 3), hence the margin of 4.
 pub const SIGN_MARGIN: f64 = 0.25;
 
+/// A new reference is placed this fraction of the old one's span ahead of the point
+/// where the old one ran out (see `System::refactor_ahead`).
+pub const AHEAD: f64 = 0.75;
+
 /// What identifies the Jacobian's structure: a kept factorisation serves another solve
 /// only on the same grid, kernels, convention, tip condition and regime.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +72,15 @@ struct Reference {
     touching: bool,
 }
 
+/// A converged state (its system's key, G, A and θ): the previous point of a path.
+#[derive(Debug, Clone)]
+struct Converged {
+    key: JacobianKey,
+    g: f64,
+    a: f64,
+    theta: Vec<f64>,
+}
+
 /// What the Newton runs of a workspace did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct NewtonCounts {
@@ -86,6 +99,12 @@ pub struct NewtonWorkspace {
     /// The columns the last references' two norm estimates ended on: where the next
     /// reference's estimates start.
     hints: [Option<usize>; 2],
+    /// The last converged state and how many chord solutions the reference proved the
+    /// sign of: where the next reference is placed ahead of the path.
+    last: Option<Converged>,
+    span: usize,
+    /// How many steps ahead of the point it was made at the reference stands.
+    ahead: usize,
     /// Counts so far (for the benchmarks' reports): Newton runs, runs on the kept
     /// factorisation alone, factorisations, linear solves, norm-estimate solves.
     pub counts: NewtonCounts,
@@ -103,6 +122,9 @@ impl NewtonWorkspace {
             lu: Lu::from_owned(Mat::identity(dim, dim)),
             reference: None,
             hints: [None; 2],
+            last: None,
+            span: 0,
+            ahead: 0,
             counts: NewtonCounts::default(),
         }
     }
@@ -127,6 +149,7 @@ pub struct NewtonRun {
 /// The discretised system for one parameter point on one operator.
 pub struct System<'a> {
     op: &'a Operator,
+    params: Params,
     lin: Arc<Mat<f64>>,
     tip_row: Vec<f64>,
     tip_value: f64,
@@ -171,6 +194,7 @@ impl<'a> System<'a> {
         let contact = ContactModel::of(p).map(|m| (m, op.contact_basis(samples_for(m.h))));
         Self {
             op,
+            params: *p,
             lin,
             tip_row,
             tip_value,
@@ -422,6 +446,7 @@ impl<'a> System<'a> {
             reference,
             hints,
             counts,
+            ..
         } = ws;
         let Some(r) = reference.as_mut() else {
             return f64::INFINITY;
@@ -465,6 +490,8 @@ impl<'a> System<'a> {
         ws.lu
             .refactor_with(|m| self.jacobian_with_diagonal(theta, &load_diag, m));
         ws.counts.factorizations += 1;
+        ws.span = 0;
+        ws.ahead = 0;
         ws.reference = Some(Reference {
             key: self.key,
             a: self.a,
@@ -511,13 +538,55 @@ impl<'a> System<'a> {
         if out.converged && run.chord_only {
             ws.counts.chord_only += 1;
             if self.relative_change(&out.theta, ws) < SIGN_MARGIN {
-                out.det_sign = ws.lu.det_sign_log().0;
-            } else {
+                ws.span += 1;
+            } else if !self.refactor_ahead(&out.theta, ws) {
                 self.factor_at(&out.theta, ws);
-                out.det_sign = ws.lu.det_sign_log().0;
             }
+            out.det_sign = ws.lu.det_sign_log().0;
         }
+        ws.last = out.converged.then(|| Converged {
+            key: self.key,
+            g: self.params.g,
+            a: self.params.a,
+            theta: out.theta.clone(),
+        });
         out
+    }
+
+    /// Where the kept factorisation no longer proves the sign at the solution `theta`:
+    /// factors the Jacobian at the state extrapolated `AHEAD` × (the old reference's
+    /// span) steps along the path (from the previous converged point through this
+    /// one), so that the new reference serves the points on both sides of it, and keeps
+    /// it when it proves the sign at `theta`. False (the reference then stands where it
+    /// may have been replaced, and the caller factors at `theta`) without a previous
+    /// point on this system, with a span too short, or where the bound fails.
+    fn refactor_ahead(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> bool {
+        // the farthest the old reference proved the sign at, in steps
+        let reach = ws.span.saturating_sub(ws.ahead);
+        let k = (AHEAD * reach as f64).floor();
+        let Some(prev) = ws.last.as_ref().filter(|l| l.key == self.key && k >= 1.0) else {
+            return false;
+        };
+        let p = Params {
+            g: self.params.g + k * (self.params.g - prev.g),
+            a: self.params.a + k * (self.params.a - prev.a),
+            ..self.params
+        };
+        let ahead = System::new(self.op, &p);
+        let theta_p: Vec<f64> = theta
+            .iter()
+            .zip(&prev.theta)
+            .map(|(t, q)| t + k * (t - q))
+            .collect();
+        if ahead.key != self.key
+            || !theta_p.iter().all(|v| v.is_finite())
+            || ahead.may_touch(&theta_p)
+        {
+            return false;
+        }
+        ahead.factor_at(&theta_p, ws);
+        ws.ahead = k as usize;
+        self.relative_change(theta, ws) < SIGN_MARGIN
     }
 
     /// The iteration itself: chord steps first when `reuse`, else Newton throughout.
@@ -716,6 +785,47 @@ mod tests {
         (0..a.ncols())
             .flat_map(|c| (0..a.nrows()).map(move |r| (r, c)))
             .find(|&(r, c)| a[(r, c)] != b[(r, c)])
+    }
+
+    /// A reference placed ahead is kept only where the bound proves the sign at the
+    /// point it was made for, and then has that point's sign: from the previous point
+    /// on the path it is kept; from a previous state that throws the extrapolation far
+    /// off the path it is refused (the caller then factors at the solution).
+    #[test]
+    fn a_reference_ahead_is_kept_only_where_it_proves_the_sign_at_the_point() {
+        let n = 32;
+        let op = Operator::new(std::sync::Arc::new(Grid::new(n)), 0.22, 0.0);
+        let at = |a: f64| Params::kernel(8.0, a, 0.22, 0.0).without_contact();
+        let opts = NewtonOptions::default();
+        let mut ws = NewtonWorkspace::new(n + 1);
+        let before = System::new(&op, &at(0.5));
+        let prev = before.newton(vec![0.0; n + 1], &opts, &mut ws);
+        assert!(prev.converged);
+        let sys = System::new(&op, &at(0.51));
+        let here = sys.newton(prev.theta.clone(), &opts, &mut ws);
+        assert!(here.converged);
+        let truth = sys.jacobian(&here.theta).as_ref().determinant().signum();
+        for (far, kept) in [(0.0, true), (1.0, false)] {
+            ws.last = Some(Converged {
+                key: before.key,
+                g: 8.0,
+                a: 0.5,
+                theta: prev.theta.iter().map(|t| t - far).collect(),
+            });
+            (ws.span, ws.ahead) = (5, 0);
+            let made = ws.counts.factorizations;
+            assert_eq!(
+                sys.refactor_ahead(&here.theta, &mut ws),
+                kept,
+                "offset {far}"
+            );
+            assert_eq!(ws.counts.factorizations, made + 1);
+            let r = ws.reference.as_ref().unwrap();
+            assert!((r.a - 0.54).abs() < 1e-12, "placed at A = {}", r.a);
+            if kept {
+                assert_eq!(ws.lu.det_sign_log().0, truth);
+            }
+        }
     }
 
     /// The AVX2 copy of S's fill gives the same bits as the portable one (no fused
