@@ -699,14 +699,26 @@ struct Iterated {
 }
 
 pub(crate) fn inf_norm(v: &[f64]) -> f64 {
-    // NaN.max(x) is x: once a NaN is seen it must stay
-    v.iter().fold(0.0f64, |m, x| {
-        if m.is_nan() || x.is_nan() {
-            f64::NAN
-        } else {
-            m.max(x.abs())
+    // four lanes of maxima (the same value as one running maximum: max is exact), and
+    // whether a NaN was seen, which `f64::max` alone would drop
+    let (mut lanes, mut nan) = ([0.0f64; 4], [false; 4]);
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            let a = c[k].abs();
+            lanes[k] = if a > lanes[k] { a } else { lanes[k] };
+            nan[k] |= a.is_nan();
         }
-    })
+    }
+    for &x in chunks.remainder() {
+        lanes[0] = lanes[0].max(x.abs());
+        nan[0] |= x.is_nan();
+    }
+    if nan.iter().any(|&b| b) {
+        f64::NAN
+    } else {
+        lanes.iter().fold(0.0f64, |m, &x| m.max(x))
+    }
 }
 
 /// S's columns from L, the tip row t (scaled by `inv` = 1/t_N) and the load's diagonal:
@@ -824,6 +836,38 @@ mod tests {
             assert!((r.a - 0.54).abs() < 1e-12, "placed at A = {}", r.a);
             if kept {
                 assert_eq!(ws.lu.det_sign_log().0, truth);
+            }
+        }
+    }
+
+    /// The ∞-norm in lanes is the running maximum of |x| (the same value: max is
+    /// exact), and NaN wherever an entry is NaN, for every length and place.
+    #[test]
+    fn the_infinity_norm_in_lanes_is_the_running_maximum_and_keeps_nan() {
+        let plain = |v: &[f64]| {
+            v.iter().fold(0.0f64, |m, x| {
+                if m.is_nan() || x.is_nan() {
+                    f64::NAN
+                } else {
+                    m.max(x.abs())
+                }
+            })
+        };
+        for len in 0..12 {
+            let v: Vec<f64> = (0..len)
+                .map(|i| ((i * 7 % 5) as f64 - 2.2) * 1.5f64.powi(i as i32))
+                .collect();
+            assert_eq!(inf_norm(&v).to_bits(), plain(&v).to_bits(), "length {len}");
+            for at in 0..len {
+                for special in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0] {
+                    let mut w = v.clone();
+                    w[at] = special;
+                    let (a, b) = (inf_norm(&w), plain(&w));
+                    assert!(
+                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                        "{w:?}: {a} against {b}"
+                    );
+                }
             }
         }
     }

@@ -23,9 +23,10 @@ pub const MAX_STEP_CHANGE: f64 = 0.02;
 /// One equilibrium on a Chebyshev grid of degree `n`.
 ///
 /// What continuation reads at every point (θ, κ0, the tip, the resolution test, the
-/// contact) is computed when the solution is made, and so are the sensed curvature and
-/// the moment wherever a kernel enters them (a solution keeps its grid, not its kernel
-/// matrices). κ, x and y are built on first use, from the same θ, and kept. A solution
+/// contact) is computed when the solution is made, and so is the moment wherever a
+/// kernel enters it (with the sensed curvature where that is the moment itself, without
+/// an actuation kernel). The sensed curvature otherwise, κ, x and y are built on first
+/// use, from the same θ and the solution's operator, and kept. A solution
 /// is a record of one converged state: its θ and `params` must not be changed after it
 /// is made (the profiles built later would not match them); the solver itself fills in
 /// only `det_sign` and `n_check` afterwards.
@@ -54,11 +55,11 @@ pub struct Solution {
     /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
     /// the resolution test instead.
     pub n_check: Option<f64>,
-    /// The grid the solution lives on.
-    grid: GridRef,
+    /// The operator (and grid) the solution was found on.
+    op: OpRef,
     profiles: OnceLock<Profiles>,
-    /// S and m_a: set when the solution is made where a kernel enters them, else on
-    /// first use from the grid alone.
+    /// S and m_a: m_a set when the solution is made where a kernel enters it (S with it
+    /// where the two are the same up to the gain), else both on first use.
     sensing: OnceLock<Vec<f64>>,
     moment: OnceLock<Vec<f64>>,
 }
@@ -73,11 +74,11 @@ struct Profiles {
 
 /// A grid held by a solution (its `Debug` names it instead of printing matrices).
 #[derive(Clone)]
-struct GridRef(Arc<Grid>);
+struct OpRef(Arc<Operator>);
 
-impl std::fmt::Debug for GridRef {
+impl std::fmt::Debug for OpRef {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Grid(N = {})", self.0.degree())
+        write!(f, "Grid(N = {})", self.0.grid.degree())
     }
 }
 
@@ -188,14 +189,16 @@ impl Solution {
             global || op.matches(n, params.ws, params.wa),
             "a solution's operator has its own parameters' widths"
         );
-        if !global && op.ws > 0.0 {
-            let _ = sensing.set(mat_vec(&op.sensing, &theta));
-        }
         if !global && (op.ws > 0.0 || op.wa > 0.0) && params.a != 0.0 {
-            let m = match sensing.get() {
-                // no actuation kernel: `Operator::moment` is the sensing matrix itself
-                Some(s) if op.wa == 0.0 => s.clone(),
-                _ => mat_vec(&op.moment, &theta),
+            let m = if op.ws > 0.0 && op.wa == 0.0 {
+                // no actuation kernel: `Operator::moment` is the sensing matrix itself,
+                // and the sensed curvature is kept too
+                let s = mat_vec(&op.sensing, &theta);
+                let m = s.clone();
+                let _ = sensing.set(s);
+                m
+            } else {
+                mat_vec(&op.moment, &theta)
             };
             let _ = moment.set(scaled(m, params.a));
         }
@@ -221,7 +224,7 @@ impl Solution {
             det_sign: 0.0,
             contact,
             n_check: None,
-            grid: GridRef(grid.clone()),
+            op: OpRef(op.clone()),
             profiles: OnceLock::new(),
             sensing,
             moment,
@@ -231,7 +234,7 @@ impl Solution {
     fn profiles(&self) -> &Profiles {
         self.profiles.get_or_init(|| {
             Profiles::of(
-                &self.grid.0,
+                &self.op.0.grid,
                 &self.theta,
                 self.kappa0,
                 self.tip_x,
@@ -242,12 +245,12 @@ impl Solution {
 
     /// Nodes s_j, clamp first.
     pub fn s(&self) -> &[f64] {
-        self.grid.0.nodes()
+        self.op.0.grid.nodes()
     }
 
     /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
     pub fn weights(&self) -> &[f64] {
-        self.grid.0.weights()
+        self.op.0.grid.weights()
     }
 
     /// ‖θ − θ_other‖ in the Clenshaw–Curtis L² norm on this solution's grid (the other θ
@@ -308,6 +311,8 @@ impl Solution {
             if self.params.regime() == Regime::Global {
                 // the σ, γ → L limit senses the total turning
                 vec![self.theta[self.n] - self.theta[0]; self.n + 1]
+            } else if self.op.0.ws > 0.0 {
+                mat_vec(&self.op.0.sensing, &self.theta)
             } else {
                 // no sensing kernel (K_0 is the identity): the curvature itself
                 self.kappa().to_vec()
@@ -327,7 +332,7 @@ impl Solution {
             } else {
                 // no kernel (else the moment was made with the solution): A θ′
                 // (`Operator::moment` is D itself here)
-                scaled(self.grid.0.derivative(&self.theta), self.params.a)
+                scaled(self.op.0.grid.derivative(&self.theta), self.params.a)
             }
         })
     }
