@@ -43,12 +43,18 @@ fn sweep(
 
 fn compare(base: Params, param: SweepParam, from: f64, to: f64, n: usize) -> (usize, usize, usize) {
     let values = elastica::continuation::grid(from, to, 161);
-    compare_on(base, param, &values, n)
+    let (plain, chord, flips) = compare_on(base, param, &values, n);
+    (plain, chord.factorizations, flips)
 }
 
-/// `compare` along the given values: (plain factorisations, chord factorisations,
+/// `compare` along the given values: (plain factorisations, what the chord solver did,
 /// determinant sign flips).
-fn compare_on(base: Params, param: SweepParam, values: &[f64], n: usize) -> (usize, usize, usize) {
+fn compare_on(
+    base: Params,
+    param: SweepParam,
+    values: &[f64],
+    n: usize,
+) -> (usize, NewtonCounts, usize) {
     let values = values.to_vec();
     let (plain, f_plain) = sweep(false, n, base, param, &values, None);
     let (chord, f_chord) = sweep(true, n, base, param, &values, None);
@@ -90,7 +96,7 @@ fn compare_on(base: Params, param: SweepParam, values: &[f64], n: usize) -> (usi
     );
     let kinds = |b: &Branch| b.events.iter().map(|e| e.kind.name()).collect::<Vec<_>>();
     assert_eq!(kinds(&plain), kinds(&chord));
-    (f_plain.factorizations, f_chord.factorizations, flips)
+    (f_plain.factorizations, f_chord, flips)
 }
 
 #[test]
@@ -127,25 +133,33 @@ fn chord_steps_give_newtons_points_on_the_benchmark_paths() {
 fn references_placed_ahead_serve_both_sides_and_a_reversal_costs_only_factorisations() {
     // Where the kept factorisation no longer proves the sign, the next one is made at
     // the state extrapolated ahead along the path, so it serves points on both sides:
-    // on the benchmark path from rest 20 factorisations for 161 points, against 28 with
-    // every one made at a solution (seen with `AHEAD` at 0)
+    // on the benchmark path from rest 20 factorisations for 161 points (12 of them
+    // ahead), against 28 with every one made at a solution (seen with `AHEAD` at 0)
     let base = Params::kernel(8.0, 0.0, 0.22, 0.0);
     let values = elastica::continuation::grid(0.0, 1.6, 161);
     let (_, chord, _) = compare_on(base, SweepParam::A, &values, 64);
-    assert!(chord <= 22, "{chord} factorisations");
+    assert!(
+        chord.factorizations <= 22 && chord.ahead_kept >= 10,
+        "{chord:?}"
+    );
     // the path turns back, and again (the extrapolation points the wrong way at each
     // turn): the same points and signs as plain Newton
     let mut turns = elastica::continuation::grid(0.0, 1.2, 121);
     turns.extend(elastica::continuation::grid(1.19, 0.4, 80));
     turns.extend(elastica::continuation::grid(0.41, 1.0, 60));
     let (plain, chord, _) = compare_on(base, SweepParam::A, &turns, 64);
-    assert!(chord * 4 < plain, "chord {chord}, plain {plain}");
-    // small steps into the hysteresis loop's fold (near A = −3.90), where the state
-    // extrapolated ahead lies past it
+    assert!(
+        chord.factorizations * 4 < plain,
+        "chord {chord:?}, plain {plain}"
+    );
+    // small steps into the hysteresis loop's fold (near A = −3.90), where the Jacobian
+    // changes fast and the state extrapolated ahead may lie past it
     let fold = Params::kernel(30.0, 0.0, 0.3, 0.0).without_contact();
     let mut into = elastica::continuation::grid(0.0, -3.8, 39);
     into.extend(elastica::continuation::grid(-3.801, -3.95, 150));
-    compare_on(fold, SweepParam::A, &into, 64);
+    let (_, chord, _) = compare_on(fold, SweepParam::A, &into, 64);
+    // there the bound refuses most of them (8 of 9), and the solution is factored
+    assert!(chord.ahead_refused >= 4, "{chord:?}");
 }
 
 #[test]

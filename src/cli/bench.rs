@@ -419,6 +419,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 "factorizations": per(after.factorizations, before.factorizations),
                 "linear_solves": per(after.linear_solves, before.linear_solves),
                 "estimate_solves": per(after.estimate_solves, before.estimate_solves),
+                "factorizations_ahead": per(after.ahead_kept, before.ahead_kept),
             });
             timed_with(
                 &name,

@@ -42,8 +42,8 @@ pub const CHORD_RATE: f64 = 0.2;
 /// within a small factor of the truth, rarely more than 3), hence the margin of 4.
 pub const SIGN_MARGIN: f64 = 0.25;
 
-/// A new reference is placed this fraction of the old one's span ahead of the point
-/// where the old one ran out (see `System::refactor_ahead`).
+/// A new reference is placed this fraction of the old one's reach (in steps like the
+/// last one) ahead of the point where the old one ran out (see `System::refactor_ahead`).
 pub const AHEAD: f64 = 0.75;
 
 /// What identifies the Jacobian's structure: a kept factorisation serves another solve
@@ -90,6 +90,10 @@ pub struct NewtonCounts {
     pub linear_solves: usize,
     /// Solves spent on the norm estimates of the determinant-sign bound.
     pub estimate_solves: usize,
+    /// Factorisations made ahead of the path and kept, and made ahead but refused (the
+    /// solution then factored as well).
+    pub ahead_kept: usize,
+    pub ahead_refused: usize,
 }
 
 /// Newton's storage between solves: the LU and where it was factored.
@@ -99,11 +103,13 @@ pub struct NewtonWorkspace {
     /// The columns the last references' two norm estimates ended on: where the next
     /// reference's estimates start.
     hints: [Option<usize>; 2],
-    /// The last converged state and how many chord solutions the reference proved the
-    /// sign of: where the next reference is placed ahead of the path.
+    /// The last converged state: with it and this one, where the next reference is
+    /// placed ahead of the path.
     last: Option<Converged>,
+    /// How many chord solutions the reference proved the sign of after the point it was
+    /// made for (that point not counted).
     span: usize,
-    /// How many steps ahead of the point it was made at the reference stands.
+    /// How many steps ahead of the point it was made for the reference stands (0: at it).
     ahead: usize,
     /// Counts so far (for the benchmarks' reports): Newton runs, runs on the kept
     /// factorisation alone, factorisations, linear solves, norm-estimate solves.
@@ -511,8 +517,9 @@ impl<'a> System<'a> {
     /// path taken without a kept factorisation, so a slow or wandering chord never picks
     /// a different root. The determinant sign
     /// reported is that of a Jacobian factored in this run, or the kept one's when the
-    /// perturbation bound (`SIGN_MARGIN`) proves the sign unchanged; otherwise the
-    /// Jacobian is factored at the solution for it.
+    /// perturbation bound (`SIGN_MARGIN`) proves the sign unchanged; otherwise that of
+    /// one factored ahead of the path where the bound proves the sign against it
+    /// (`refactor_ahead`), else of the Jacobian factored at the solution.
     pub fn newton(
         &self,
         theta0: Vec<f64>,
@@ -554,12 +561,15 @@ impl<'a> System<'a> {
     }
 
     /// Where the kept factorisation no longer proves the sign at the solution `theta`:
-    /// factors the Jacobian at the state extrapolated `AHEAD` × (the old reference's
-    /// span) steps along the path (from the previous converged point through this
-    /// one), so that the new reference serves the points on both sides of it, and keeps
-    /// it when it proves the sign at `theta`. False (the reference then stands where it
-    /// may have been replaced, and the caller factors at `theta`) without a previous
-    /// point on this system, with a span too short, or where the bound fails.
+    /// factors the Jacobian at the state (θ, G, A) extrapolated k = ⌊`AHEAD` × reach⌋
+    /// last steps further along the path (from the previous converged point through
+    /// this one; the reach is how far from where it stands the old reference proved the
+    /// sign, in points), so that the new reference serves the points on both sides of
+    /// it, and keeps it when the same bound proves the sign at `theta` against it.
+    /// False — the caller then factors at `theta` — without a previous point on this
+    /// system, with k < 1, where the extrapolated state is not finite or may touch
+    /// (the bound does not know the contact terms), and where the bound fails (the
+    /// factorisation made ahead is then replaced).
     fn refactor_ahead(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> bool {
         // the farthest the old reference proved the sign at, in steps
         let reach = ws.span.saturating_sub(ws.ahead);
@@ -572,21 +582,29 @@ impl<'a> System<'a> {
             a: self.params.a + k * (self.params.a - prev.a),
             ..self.params
         };
-        let ahead = System::new(self.op, &p);
         let theta_p: Vec<f64> = theta
             .iter()
             .zip(&prev.theta)
             .map(|(t, q)| t + k * (t - q))
             .collect();
-        if ahead.key != self.key
-            || !theta_p.iter().all(|v| v.is_finite())
-            || ahead.may_touch(&theta_p)
-        {
+        if !(p.g.is_finite() && p.a.is_finite() && theta_p.iter().all(|v| v.is_finite())) {
+            return false;
+        }
+        let ahead = System::new(self.op, &p);
+        // the same operator, tip condition and regime: the same Jacobian structure
+        debug_assert!(ahead.key == self.key);
+        if ahead.may_touch(&theta_p) {
             return false;
         }
         ahead.factor_at(&theta_p, ws);
         ws.ahead = k as usize;
-        self.relative_change(theta, ws) < SIGN_MARGIN
+        let kept = self.relative_change(theta, ws) < SIGN_MARGIN;
+        if kept {
+            ws.counts.ahead_kept += 1;
+        } else {
+            ws.counts.ahead_refused += 1;
+        }
+        kept
     }
 
     /// The iteration itself: chord steps first when `reuse`, else Newton throughout.
@@ -817,27 +835,48 @@ mod tests {
         let here = sys.newton(prev.theta.clone(), &opts, &mut ws);
         assert!(here.converged);
         let truth = sys.jacobian(&here.theta).as_ref().determinant().signum();
-        for (far, kept) in [(0.0, true), (1.0, false)] {
+        // (offset of the previous θ, previous A, kept): on the path; θ thrown off it;
+        // θ on it but A far back, so that only the gain's part of the bound refuses
+        for (far, a, kept) in [(0.0, 0.5, true), (1.0, 0.5, false), (0.0, 0.3, false)] {
             ws.last = Some(Converged {
                 key: before.key,
                 g: 8.0,
-                a: 0.5,
+                a,
                 theta: prev.theta.iter().map(|t| t - far).collect(),
             });
             (ws.span, ws.ahead) = (5, 0);
             let made = ws.counts.factorizations;
-            assert_eq!(
-                sys.refactor_ahead(&here.theta, &mut ws),
-                kept,
-                "offset {far}"
-            );
+            let got = sys.refactor_ahead(&here.theta, &mut ws);
+            assert_eq!(got, kept, "offset {far}, A {a}");
             assert_eq!(ws.counts.factorizations, made + 1);
             let r = ws.reference.as_ref().unwrap();
-            assert!((r.a - 0.54).abs() < 1e-12, "placed at A = {}", r.a);
+            let placed = 0.51 + 3.0 * (0.51 - a);
+            assert!((r.a - placed).abs() < 1e-12, "placed at A = {}", r.a);
             if kept {
                 assert_eq!(ws.lu.det_sign_log().0, truth);
             }
         }
+        // with contact on, an extrapolated state that may touch (its turning grown by
+        // 9 rad) is refused before anything is factored: the bound does not know the
+        // contact terms
+        let touching = System::new(&op, &Params::kernel(8.0, 0.51, 0.22, 0.0));
+        assert!(!touching.may_touch(&here.theta));
+        let nodes = op.grid.nodes();
+        ws.last = Some(Converged {
+            key: touching.key,
+            g: 8.0,
+            a: 0.5,
+            theta: here
+                .theta
+                .iter()
+                .zip(nodes)
+                .map(|(t, s)| t - 3.0 * s)
+                .collect(),
+        });
+        (ws.span, ws.ahead) = (5, 0);
+        let made = ws.counts.factorizations;
+        assert!(!touching.refactor_ahead(&here.theta, &mut ws));
+        assert_eq!(ws.counts.factorizations, made);
     }
 
     /// The ∞-norm in lanes is the running maximum of |x| (the same value: max is
@@ -853,7 +892,7 @@ mod tests {
                 }
             })
         };
-        for len in 0..12 {
+        for len in 0..20 {
             let v: Vec<f64> = (0..len)
                 .map(|i| ((i * 7 % 5) as f64 - 2.2) * 1.5f64.powi(i as i32))
                 .collect();

@@ -16,7 +16,7 @@ pub struct Operator {
     /// Kernel strength convention (every kernel of width w scaled by `convention.scale(w)`).
     pub convention: Convention,
     /// S = K_s D θ, the sensed curvature.
-    pub sensing: Mat<f64>,
+    pub sensing: Arc<Mat<f64>>,
     /// m_a / A = K_a K_s D θ, the actuation moment per unit gain.
     pub moment: Mat<f64>,
     /// D K_a K_s D, the derivative of the actuation moment per unit gain.
@@ -72,7 +72,7 @@ impl Operator {
             ws,
             wa,
             convention,
-            sensing,
+            sensing: Arc::new(sensing),
             moment,
             feedback,
             kernel_error,

@@ -24,9 +24,10 @@ pub const MAX_STEP_CHANGE: f64 = 0.02;
 ///
 /// What continuation reads at every point (θ, κ0, the tip, the resolution test, the
 /// contact) is computed when the solution is made, and so is the moment wherever a
-/// kernel enters it (with the sensed curvature where that is the moment itself, without
-/// an actuation kernel). The sensed curvature otherwise, κ, x and y are built on first
-/// use, from the same θ and the solution's operator, and kept. A solution
+/// kernel enters it and A ≠ 0 (with the sensed curvature where the moment is A times
+/// it, without an actuation kernel). Otherwise the sensed curvature and the moment, and
+/// always κ, x and y, are built on first use from the same θ (a solution keeps its grid
+/// and, where W_s > 0, the sensing matrix), and kept. A solution
 /// is a record of one converged state: its θ and `params` must not be changed after it
 /// is made (the profiles built later would not match them); the solver itself fills in
 /// only `det_sign` and `n_check` afterwards.
@@ -55,11 +56,12 @@ pub struct Solution {
     /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
     /// the resolution test instead.
     pub n_check: Option<f64>,
-    /// The operator (and grid) the solution was found on.
-    op: OpRef,
+    /// The grid the solution lives on, and the sensing matrix K_s D where W_s > 0 (for
+    /// the sensed curvature on first use; the rest of the operator is not kept).
+    grid: GridRef,
     profiles: OnceLock<Profiles>,
-    /// S and m_a: m_a set when the solution is made where a kernel enters it (S with it
-    /// where the two are the same up to the gain), else both on first use.
+    /// S and m_a: m_a set when the solution is made where a kernel enters it and A ≠ 0
+    /// (S with it where m_a = A·S), else both on first use.
     sensing: OnceLock<Vec<f64>>,
     moment: OnceLock<Vec<f64>>,
 }
@@ -72,13 +74,14 @@ struct Profiles {
     y: Vec<f64>,
 }
 
-/// A grid held by a solution (its `Debug` names it instead of printing matrices).
+/// The grid held by a solution, with the sensing matrix where W_s > 0 (its `Debug` names
+/// the grid instead of printing matrices).
 #[derive(Clone)]
-struct OpRef(Arc<Operator>);
+struct GridRef(Arc<Grid>, Option<Arc<faer::Mat<f64>>>);
 
-impl std::fmt::Debug for OpRef {
+impl std::fmt::Debug for GridRef {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Grid(N = {})", self.0.grid.degree())
+        write!(f, "Grid(N = {})", self.0.degree())
     }
 }
 
@@ -224,7 +227,10 @@ impl Solution {
             det_sign: 0.0,
             contact,
             n_check: None,
-            op: OpRef(op.clone()),
+            grid: GridRef(
+                grid.clone(),
+                (!global && op.ws > 0.0).then(|| op.sensing.clone()),
+            ),
             profiles: OnceLock::new(),
             sensing,
             moment,
@@ -234,7 +240,7 @@ impl Solution {
     fn profiles(&self) -> &Profiles {
         self.profiles.get_or_init(|| {
             Profiles::of(
-                &self.op.0.grid,
+                &self.grid.0,
                 &self.theta,
                 self.kappa0,
                 self.tip_x,
@@ -245,12 +251,12 @@ impl Solution {
 
     /// Nodes s_j, clamp first.
     pub fn s(&self) -> &[f64] {
-        self.op.0.grid.nodes()
+        self.grid.0.nodes()
     }
 
     /// Clenshaw–Curtis weights of the nodes (for integrals and norms).
     pub fn weights(&self) -> &[f64] {
-        self.op.0.grid.weights()
+        self.grid.0.weights()
     }
 
     /// ‖θ − θ_other‖ in the Clenshaw–Curtis L² norm on this solution's grid (the other θ
@@ -311,8 +317,8 @@ impl Solution {
             if self.params.regime() == Regime::Global {
                 // the σ, γ → L limit senses the total turning
                 vec![self.theta[self.n] - self.theta[0]; self.n + 1]
-            } else if self.op.0.ws > 0.0 {
-                mat_vec(&self.op.0.sensing, &self.theta)
+            } else if let Some(sensing) = &self.grid.1 {
+                mat_vec(sensing, &self.theta)
             } else {
                 // no sensing kernel (K_0 is the identity): the curvature itself
                 self.kappa().to_vec()
@@ -332,7 +338,7 @@ impl Solution {
             } else {
                 // no kernel (else the moment was made with the solution): A θ′
                 // (`Operator::moment` is D itself here)
-                scaled(self.op.0.grid.derivative(&self.theta), self.params.a)
+                scaled(self.grid.0.derivative(&self.theta), self.params.a)
             }
         })
     }
