@@ -74,9 +74,13 @@ const HISTORY_MIN: usize = 3;
 /// route's: its Ritz vectors go into the next points' spaces, and the extrapolation
 /// carries their errors forward, so an acceptance at the Krylov route's own tolerance
 /// settles just below it and its leading values drift to 1.8e-8 relative of a full
-/// decomposition's on the bench path (a quarter: 4.2e-9, the other routes' worst in the
-/// tests being 5.7e-9).
-const HISTORY_LEAD: f64 = 0.25;
+/// decomposition's on the bench path. At a quarter the worst was 4.3e-9 (N = 128,
+/// 1601 points, two sweeps); at 0.35, 6.3e-9, about the other routes' worst in the tests
+/// (5.7e-9), with 86 % of points served instead of 78 % (N = 64); at 0.5, 8.9e-9. The
+/// misses are not the subspace's: most lie within 1.5 × of a quarter, and neither a
+/// step of inverse iteration added to the space nor S v in twice the working precision
+/// lowered them (the residual of any floating-point vector is about ε‖S‖).
+const HISTORY_LEAD: f64 = 0.35;
 /// Inverse iteration steps on a small Rayleigh quotient (`nearest_real`): the shift is
 /// the last point's value, so each step gains the ratio of its distance to the sought
 /// eigenvalue and to the next one, typically 10⁻³ or less.
