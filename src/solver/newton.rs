@@ -819,8 +819,9 @@ mod tests {
 
     /// A reference placed ahead is kept only where the bound proves the sign at the
     /// point it was made for, and then has that point's sign: from the previous point
-    /// on the path it is kept; from a previous state that throws the extrapolation far
-    /// off the path it is refused (the caller then factors at the solution).
+    /// on the path it is kept; from a previous state that throws θ far off the path, or
+    /// A far back, it is refused (the caller then factors at the solution); an
+    /// extrapolated state that may touch is refused before anything is factored.
     #[test]
     fn a_reference_ahead_is_kept_only_where_it_proves_the_sign_at_the_point() {
         let n = 32;
