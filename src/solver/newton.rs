@@ -106,11 +106,10 @@ pub struct NewtonWorkspace {
     /// The last converged state: with it and this one, where the next reference is
     /// placed ahead of the path.
     last: Option<Converged>,
-    /// How many chord solutions the reference proved the sign of after the point it was
-    /// made for (that point not counted).
-    span: usize,
-    /// How many steps ahead of the point it was made for the reference stands (0: at it).
-    ahead: usize,
+    /// How many points past where the reference stands the last one it proved the sign
+    /// of lies: 0 where it was made at a solution, −k where it was placed k steps ahead,
+    /// and one more for each chord solution it proves the sign of.
+    past: isize,
     /// Counts so far (for the benchmarks' reports): Newton runs, runs on the kept
     /// factorisation alone, factorisations, linear solves, norm-estimate solves.
     pub counts: NewtonCounts,
@@ -129,8 +128,7 @@ impl NewtonWorkspace {
             reference: None,
             hints: [None; 2],
             last: None,
-            span: 0,
-            ahead: 0,
+            past: 0,
             counts: NewtonCounts::default(),
         }
     }
@@ -496,8 +494,7 @@ impl<'a> System<'a> {
         ws.lu
             .refactor_with(|m| self.jacobian_with_diagonal(theta, &load_diag, m));
         ws.counts.factorizations += 1;
-        ws.span = 0;
-        ws.ahead = 0;
+        ws.past = 0;
         ws.reference = Some(Reference {
             key: self.key,
             a: self.a,
@@ -545,18 +542,28 @@ impl<'a> System<'a> {
         if out.converged && run.chord_only {
             ws.counts.chord_only += 1;
             if self.relative_change(&out.theta, ws) < SIGN_MARGIN {
-                ws.span += 1;
+                ws.past += 1;
             } else if !self.refactor_ahead(&out.theta, ws) {
                 self.factor_at(&out.theta, ws);
             }
             out.det_sign = ws.lu.det_sign_log().0;
         }
-        ws.last = out.converged.then(|| Converged {
-            key: self.key,
-            g: self.params.g,
-            a: self.params.a,
-            theta: out.theta.clone(),
-        });
+        // the last converged state, in the storage of the one before (no allocation per
+        // solve along a path)
+        match (&mut ws.last, out.converged) {
+            (Some(last), true) => {
+                (last.key, last.g, last.a) = (self.key, self.params.g, self.params.a);
+                last.theta.clone_from(&out.theta);
+            }
+            (slot, converged) => {
+                *slot = converged.then(|| Converged {
+                    key: self.key,
+                    g: self.params.g,
+                    a: self.params.a,
+                    theta: out.theta.clone(),
+                });
+            }
+        }
         out
     }
 
@@ -572,7 +579,7 @@ impl<'a> System<'a> {
     /// factorisation made ahead is then replaced).
     fn refactor_ahead(&self, theta: &[f64], ws: &mut NewtonWorkspace) -> bool {
         // the farthest the old reference proved the sign at, in steps
-        let reach = ws.span.saturating_sub(ws.ahead);
+        let reach = ws.past.max(0);
         let k = (AHEAD * reach as f64).floor();
         let Some(prev) = ws.last.as_ref().filter(|l| l.key == self.key && k >= 1.0) else {
             return false;
@@ -597,7 +604,7 @@ impl<'a> System<'a> {
             return false;
         }
         ahead.factor_at(&theta_p, ws);
-        ws.ahead = k as usize;
+        ws.past = -(k as isize);
         let kept = self.relative_change(theta, ws) < SIGN_MARGIN;
         if kept {
             ws.counts.ahead_kept += 1;
@@ -845,7 +852,7 @@ mod tests {
                 a,
                 theta: prev.theta.iter().map(|t| t - far).collect(),
             });
-            (ws.span, ws.ahead) = (5, 0);
+            ws.past = 5;
             let made = ws.counts.factorizations;
             let got = sys.refactor_ahead(&here.theta, &mut ws);
             assert_eq!(got, kept, "offset {far}, A {a}");
@@ -874,7 +881,7 @@ mod tests {
                 .map(|(t, s)| t - 3.0 * s)
                 .collect(),
         });
-        (ws.span, ws.ahead) = (5, 0);
+        ws.past = 5;
         let made = ws.counts.factorizations;
         assert!(!touching.refactor_ahead(&here.theta, &mut ws));
         assert_eq!(ws.counts.factorizations, made);
