@@ -112,9 +112,10 @@ fn references_that_last_hundreds_of_points_still_agree_at_every_point() {
     // periodic refresh), through several anchors; every point against a full decomposition
     let (mut solver, b, counts) = mixed_a_sweep(64, 1.2, 1000);
     let (full, anchors) = (counts.full, counts.anchors);
-    // 4 full decompositions in 1001 points (seen; a refresh every 200 points alone would
-    // make at least 6 with the first), 13 anchors
-    assert!(anchors > 0 && full <= 4, "{full} full, {anchors} anchors");
+    // 2 full decompositions in 1001 points, the fewest the periodic check allows (seen,
+    // with 29 anchors; one disc for all made 4 with 13 anchors, a refresh every 200
+    // points alone at least 6)
+    assert!(anchors > 0 && full <= 2, "{full} full, {anchors} anchors");
     assert_eq!(agrees_with_full(&mut solver, &b, "fine mixed A"), 0);
 }
 
@@ -269,8 +270,9 @@ fn known_spectra(fixed: &[f64]) {
         );
     }
     let c = tracker.counts;
-    // anchors: 9 and 26 full decompositions with them, 37 and 74 without (seen)
-    let most_full = if fixed.is_empty() { 15 } else { 40 };
+    // 7 and 16 full decompositions with anchors and their blocks' bounds, 9 and 26 with
+    // one disc for all, 37 and 74 without anchors (seen)
+    let most_full = if fixed.is_empty() { 8 } else { 18 };
     assert!(c.anchors > 0 && c.full <= most_full, "{fixed:?}: {c:?}");
     assert_eq!(c.full + c.followed, steps + 1);
     assert!(c.followed >= steps / 2, "{fixed:?}: {c:?}");

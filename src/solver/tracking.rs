@@ -20,6 +20,19 @@
 //! their side of the axis, and the watched ones are the Ritz values of an invariant
 //! subspace whose residual is folded into r.
 //!
+//! Where one radius for all would be too large, the blocks of Y = U⁻¹EU serve instead,
+//! split into the watched coordinates I and the others J (`separated`): an eigenvalue λ
+//! of B + Y more than ‖Y_JJ‖ from the others' σ(B_J) is one of the Schur complement
+//! B_I + Y_II + Y_IJ (λ − B_J − Y_JJ)⁻¹ Y_JI, so it lies within
+//! ‖Y_II‖ + ‖Y_IJ‖‖Y_JI‖ / (d_J(λ) − ‖Y_JJ‖) of σ(B_I) (d_J the distance to σ(B_J); B_I
+//! and B_J are normal). Where the two discs' radii r* < r** of that inequality exist
+//! (r the distance to σ(B_I), g − r the least distance to σ(B_J)), no eigenvalue lies
+//! between them, so exactly as many as were watched lie within r* of the watched ones,
+//! and every other one lies within ‖Y_JJ‖ + ‖Y_IJ‖‖Y_JI‖ / (r** − ‖Y_II‖) of σ(B_J); both
+//! hold along tY for t ∈ [0, 1], whose bounds are smaller. Along the bench path Y_IJ
+//! carries most of ‖Y‖₂ and Y_JI little, so the watched discs are about a third of the
+//! plain radius, and a reference lasts about 600 points instead of 370.
+//!
 //! The radius at most points is κ₂(U)·‖E‖₂, with ‖E‖₂ bounded from above by the smaller
 //! of ‖E‖_F and √(‖E‖₁‖E‖∞) and κ₂(U) from U's singular values with 1 % to spare. Where
 //! that runs out, the point becomes an anchor S_a: ‖U⁻¹(S_a − S_ref)U‖₂ is bounded
@@ -38,7 +51,7 @@
 //! eigenvalue that close to the axis sends the point to a full decomposition.
 
 use super::dense::Lu;
-use super::eigenbasis::{Eigenbasis, gamma};
+use super::eigenbasis::{Eigenbasis, Split, gamma};
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::diag::Diag;
@@ -53,9 +66,10 @@ const EXTRA_WATCHED: usize = 2;
 /// reference that does not wait for the bound to run out.
 pub const FULL_EVERY: usize = 1000;
 /// A new anchor (the bound renewed in the reference's eigenbasis) is set only where its
-/// own bound, with the reference's defect, uses at most this fraction of the allowed
-/// radius; otherwise the point is decomposed in full (measured: 0.95 cost the fewest
-/// instructions on the bench path, 0.6 the most).
+/// own bounds, with the reference's defect, leave at least 1 − this of the room a fresh
+/// reference has; otherwise the point is decomposed in full (measured with one disc for
+/// all: 0.95 cost the fewest instructions on the bench path, 0.6 the most; with the
+/// split bounds the cost per point is flat, within 4 %, from 0.8 on).
 const ANCHOR_ROOM: f64 = 0.95;
 /// The disc radius may use at most this fraction of what the argument allows (the
 /// bound is already an upper bound; this leaves room for rounding).
@@ -136,9 +150,11 @@ struct Reference {
     kappa: f64,
     /// ‖F‖₂ bound for S_ref = U B U⁻¹ + F: the computed decomposition's own error.
     defect: f64,
-    /// The largest disc radius the argument allows: min(smallest |Re λ| of the others,
-    /// half their separation from the watched ones).
-    limit: f64,
+    /// Where the others are: their smallest |Re λ| and their least distance from the
+    /// watched ones.
+    apart: Apart,
+    /// The watched eigenvalues' columns of U (the index set I of the split bound).
+    watched_cols: Vec<usize>,
     /// Unstable eigenvalues among the others (they cannot change side within the limit).
     others_unstable: usize,
     /// The largest real part among the others.
@@ -170,8 +186,8 @@ struct Reference {
 /// A point where the perturbation was bounded in the reference's eigenbasis.
 struct Anchor {
     s: Mat<f64>,
-    /// Upper bound of ‖U⁻¹(S_a − S_ref)U‖₂.
-    moved: f64,
+    /// Upper bounds of ‖U⁻¹(S_a − S_ref)U‖₂ and of its blocks.
+    moved: Split,
 }
 
 impl StabilityTracker {
@@ -220,18 +236,20 @@ impl StabilityTracker {
         if reference.s.nrows() != m || reference.since + 1 >= FULL_EVERY {
             return None;
         }
-        let allowed = MARGIN * reference.limit;
-        let mut room = reference.room(s, allowed);
-        if too_far(room.base(reference.kappa), allowed) {
-            // the plain bound has run out: renew it here in the eigenbasis, if that
-            // leaves enough room, before giving up on the reference
-            let moved = reference.eigenbasis.similar_norm_bound(s, &reference.s)?;
-            if too_far(
-                moved + reference.kappa * reference.defect,
-                ANCHOR_ROOM * allowed,
-            ) {
-                return None;
-            }
+        let mut room = reference.room(s);
+        if reference
+            .radii(room.moved, reference.kappa * room.e)
+            .is_none()
+        {
+            // the bound has run out: renew it here in the eigenbasis, if that leaves
+            // enough room, before giving up on the reference
+            let moved =
+                reference
+                    .eigenbasis
+                    .similar_split(s, &reference.s, &reference.watched_cols)?;
+            let spare = (1.0 - ANCHOR_ROOM) * reference.room_for(Split::default());
+            // (no radii: the anchor would leave too little room)
+            reference.radii(moved, reference.kappa * reference.defect + spare)?;
             let mut at = match reference.anchor.take() {
                 Some(old) => old.s,
                 None => Mat::zeros(m, m),
@@ -239,15 +257,14 @@ impl StabilityTracker {
             at.copy_from(s);
             reference.anchor = Some(Anchor { s: at, moved });
             self.counts.anchors += 1;
-            room = reference.room(s, allowed);
+            room = reference.room(s);
         }
         let reference = &*reference;
-        let base = room.base(reference.kappa);
         let floor = room.floor;
         let tols = Tolerances {
             // the subspace's residual only widens the discs: a small part of the room left
-            // (written so that without an anchor it is the same expression as before)
-            subspace: (1e-3 * ((allowed - room.moved) / reference.kappa - room.e)).max(floor),
+            subspace: (1e-3 * (reference.room_for(room.moved) / reference.kappa - room.e))
+                .max(floor),
             lead: floor,
         };
         // the subspaces of the last points first: no factorisation where they suffice
@@ -259,11 +276,13 @@ impl StabilityTracker {
                 _ => Lu::from_owned(Mat::identity(m, m)),
             };
             // every other eigenvalue of S is within this of one of the reference's others
-            let moved = Others {
+            let others = Others {
                 values: &reference.others,
-                radius: base,
+                radius: reference
+                    .radii(room.moved, reference.kappa * room.e)
+                    .map_or(f64::INFINITY, |r| r.others),
             };
-            let followed = follow(s, &reference.basis, &reference.ritz, tols, moved, &mut lu);
+            let followed = follow(s, &reference.basis, &reference.ritz, tols, others, &mut lu);
             self.lu = Some(lu);
             let f = followed?;
             found = Some((judge(reference, room, &f)?, f));
@@ -292,7 +311,7 @@ impl StabilityTracker {
         let radius = all.iter().map(|z| z.0.hypot(z.1)).fold(0.0, f64::max);
         let st = summarize(&all, radius);
         self.reference = None;
-        let Some((set, limit)) = choose_watched(&blocks) else {
+        let Some((set, apart)) = choose_watched(&blocks) else {
             return Some(st);
         };
         let (vectors, kappa, smin) = match conditioning(&u, &blocks) {
@@ -312,8 +331,8 @@ impl StabilityTracker {
         if !defect.is_finite() {
             return Some(st);
         }
-        let cols: Vec<usize> = set.iter().flat_map(|&i| blocks[i].columns()).collect();
-        let mut basis = Mat::from_fn(m, cols.len(), |r, c| vectors[(r, cols[c])]);
+        let watched_cols: Vec<usize> = set.iter().flat_map(|&i| blocks[i].columns()).collect();
+        let mut basis = Mat::from_fn(m, watched_cols.len(), |r, c| vectors[(r, watched_cols[c])]);
         if !orthonormalize(&mut basis) {
             return Some(st);
         }
@@ -331,7 +350,8 @@ impl StabilityTracker {
             s,
             kappa,
             defect,
-            limit,
+            apart,
+            watched_cols,
             others_unstable,
             others_right,
             others,
@@ -348,40 +368,124 @@ impl StabilityTracker {
     }
 }
 
-/// A disc radius's ingredients at one point: the anchor's bound of ‖U⁻¹(S_a − S_ref)U‖₂
-/// (0 without one), the bound of ‖S − S_a‖₂ with the reference's own defect (the
-/// radius being `moved` + κ₂(U)·`e`), the largest radius allowed, and the rounding
-/// floor.
+/// The disc radii's ingredients at one point: the anchor's bounds of U⁻¹(S_a − S_ref)U
+/// and its blocks (0 without one), the bound of ‖S − S_a‖₂ with the reference's own
+/// defect (every bound growing by κ₂(U)·`e`), and the rounding floor.
 #[derive(Clone, Copy)]
 struct Room {
-    moved: f64,
+    moved: Split,
     e: f64,
-    allowed: f64,
     floor: f64,
 }
 
-impl Room {
-    /// The disc radius before the followed subspace's residual.
-    fn base(&self, kappa: f64) -> f64 {
-        self.moved + kappa * self.e
+/// Where the others lie at the reference: their smallest |Re λ| (`off_axis`) and their
+/// least distance from the watched ones (`gap`).
+#[derive(Debug, Clone, Copy)]
+struct Apart {
+    off_axis: f64,
+    gap: f64,
+}
+
+impl Apart {
+    /// The largest radius one disc for all may have: off the axis, and at most half the
+    /// gap so that the watched discs and the others' stay apart.
+    fn limit(&self) -> f64 {
+        self.off_axis.min(0.5 * self.gap)
     }
 }
 
+/// Proven disc radii: every eigenvalue lies within `watched` of a watched eigenvalue of
+/// the reference (as many as were watched) or within `others` of one of the others.
+#[derive(Debug, Clone, Copy)]
+struct Radii {
+    watched: f64,
+    others: f64,
+}
+
 impl Reference {
-    /// The radius's ingredients for `s` from the last anchor.
-    fn room(&self, s: &Mat<f64>, allowed: f64) -> Room {
+    /// The radii's ingredients for `s` from the last anchor.
+    fn room(&self, s: &Mat<f64>) -> Room {
         let (from, moved) = match &self.anchor {
             Some(a) => (&a.s, a.moved),
-            None => (&self.s, 0.0),
+            None => (&self.s, Split::default()),
         };
         Room {
             moved,
             e: norm2_bound(s, Some(from)) + self.defect,
-            allowed,
             // the count's tolerance is also the rounding floor of an exact invariant subspace
             floor: count_tol(self.radius),
         }
     }
+
+    /// The radii proven for S with U⁻¹(S − S_ref)U bounded by `moved` grown by `x` (in
+    /// every block), each argument being used only where its bounds taken 1 / `MARGIN`
+    /// larger still hold; the smaller radii of the two where both hold, `None` where
+    /// neither does.
+    fn radii(&self, moved: Split, x: f64) -> Option<Radii> {
+        let y = moved.grown(x);
+        let plain = (!too_far(y.whole, MARGIN * self.apart.limit())).then_some(Radii {
+            watched: y.whole,
+            others: y.whole,
+        });
+        let blocks =
+            separated(y.scaled(1.0 / MARGIN), self.apart).and_then(|_| separated(y, self.apart));
+        match (plain, blocks) {
+            (Some(p), Some(b)) => Some(Radii {
+                watched: p.watched.min(b.watched),
+                others: p.others.min(b.others),
+            }),
+            (p, b) => p.or(b),
+        }
+    }
+
+    /// About the largest x for which `radii(moved, x)` holds (0 where none does): how
+    /// much room the followed subspace's residual and later points have.
+    fn room_for(&self, moved: Split) -> f64 {
+        let plain = MARGIN * self.apart.limit() - moved.whole;
+        let holds = |x: f64| separated(moved.grown(x).scaled(1.0 / MARGIN), self.apart).is_some();
+        if !holds(plain.max(0.0)) {
+            return plain.max(0.0);
+        }
+        // the blocks hold beyond the plain bound: double, then bisect (each condition
+        // grows with x; a tolerance's share of the room needs no more than a few digits)
+        let start = 1e-3 * self.apart.limit();
+        let (mut lo, mut hi) = (plain.max(0.0), plain.max(start));
+        for _ in 0..64 {
+            if !holds(hi) {
+                break;
+            }
+            (lo, hi) = (hi, 2.0 * hi);
+        }
+        for _ in 0..16 {
+            let mid = 0.5 * (lo + hi);
+            if holds(mid) { lo = mid } else { hi = mid }
+        }
+        lo
+    }
+}
+
+/// The radii the split bound `y` proves (module doc), `None` where the two watched radii
+/// r* < r** do not exist or the others' discs would reach the axis: with
+/// ρ_I = ‖Y_II‖, ρ_J = ‖Y_JJ‖, c = ‖Y_IJ‖‖Y_JI‖ and g the gap, r* and r** are the roots
+/// of r = ρ_I + c / (g − ρ_J − r), and the others' radius is ρ_J + c / (r** − ρ_I).
+fn separated(y: Split, apart: Apart) -> Option<Radii> {
+    let (ri, rj, c, g) = (y.ii, y.jj, y.ij * y.ji, apart.gap);
+    // r² − (g − ρ_J + ρ_I) r + ρ_I (g − ρ_J) + c = 0, discriminant (g − ρ_J − ρ_I)² − 4c
+    let h = g - rj - ri;
+    let disc = h * h - 4.0 * c;
+    // (written so that a NaN fails)
+    if !(h > 0.0 && disc > 0.0 && g.is_finite()) {
+        return None;
+    }
+    let (sum, root) = (g - rj + ri, disc.sqrt());
+    let far = 0.5 * (sum + root);
+    // the smaller root from the product of the two (no cancellation)
+    let near = (ri * (g - rj) + c) / far;
+    let others = rj + c / (far - ri);
+    (others < apart.off_axis).then_some(Radii {
+        watched: near,
+        others,
+    })
 }
 
 /// How a followed point's subspace was found.
@@ -401,16 +505,13 @@ fn too_far(r: f64, allowed: f64) -> bool {
 /// values must continue the watched eigenvalues, each on a certain side of the axis,
 /// and the leading one must be the rightmost of all.
 fn judge(reference: &Reference, room: Room, f: &Followed) -> Option<Stability> {
-    let r = room.moved + reference.kappa * (room.e + f.residual);
-    if too_far(r, room.allowed) {
-        return None;
-    }
+    let r = reference.radii(room.moved, reference.kappa * (room.e + f.residual))?;
     // each Ritz value continues a watched eigenvalue (within its disc)
     let near = |z: &(f64, f64)| {
         reference
             .watched
             .iter()
-            .any(|w| (z.0 - w.0).hypot(z.1 - w.1) <= r)
+            .any(|w| (z.0 - w.0).hypot(z.1 - w.1) <= r.watched)
     };
     if f.ritz.len() != reference.watched.len() || !f.ritz.iter().all(near) {
         return None;
@@ -431,7 +532,7 @@ fn judge(reference: &Reference, room: Room, f: &Followed) -> Option<Stability> {
         .iter()
         .filter(|z| z.0.is_nan() || z.0 >= leading - sure)
         .count();
-    let rightmost = leading > reference.others_right + r
+    let rightmost = leading > reference.others_right + r.others
         && (leading - lead_ritz).abs() <= sure
         && close_to_lead <= f.lead.len();
     rightmost.then(|| Stability {
@@ -528,14 +629,14 @@ fn blocks_of(re: &[f64], im: &[f64]) -> Vec<Block> {
     out
 }
 
-/// Which blocks to follow and the disc radius that allows: the rightmost block and up to
+/// Which blocks to follow and where the rest lie: the rightmost block and up to
 /// two more of those nearest the axis. The rest must stay off the axis (radius below
 /// their smallest |Re λ|) and apart from the watched ones (below half the separation);
-/// the smallest set allowing at least half the best radius is taken.
-fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, f64)> {
+/// the smallest set allowing at least half the best plain radius is taken.
+fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, Apart)> {
     let mut by_axis: Vec<usize> = (1..blocks.len()).collect();
     by_axis.sort_by(|&a, &b| blocks[a].re.abs().total_cmp(&blocks[b].re.abs()));
-    let mut options: Vec<(Vec<usize>, f64)> = Vec::new();
+    let mut options: Vec<(Vec<usize>, Apart)> = Vec::new();
     for extra in 0..(EXTRA_WATCHED + 1).min(by_axis.len()) {
         let mut set = vec![0];
         set.extend(&by_axis[..extra]);
@@ -550,10 +651,12 @@ fn choose_watched(blocks: &[Block]) -> Option<(Vec<usize>, f64)> {
                 }
             }
         }
-        options.push((set, off_axis.min(0.5 * sep)));
+        options.push((set, Apart { off_axis, gap: sep }));
     }
-    let best = options.iter().map(|o| o.1).fold(0.0, f64::max);
-    options.into_iter().find(|o| o.1 >= 0.5 * best && o.1 > 0.0)
+    let best = options.iter().map(|o| o.1.limit()).fold(0.0, f64::max);
+    options
+        .into_iter()
+        .find(|o| o.1.limit() >= 0.5 * best && o.1.limit() > 0.0)
 }
 
 /// The eigenvector matrix with unit columns (a pair's two columns scaled together), its
@@ -1202,6 +1305,158 @@ fn eigenvalues_small(h: Mat<f64>) -> Option<Vec<(f64, f64)>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// B = diag(0, g) with the first watched and Y = [[0, a], [b, 0]]: the eigenvalues
+    /// g/2 ± √(g²/4 + ab). With ab < 0 each moves by exactly g/2 − √(g²/4 − |ab|) towards
+    /// the other, which is what both radii are (the roots' sum is g and their product
+    /// |ab|), until they meet at 4|ab| = g², where the argument must stop; with ab > 0 they
+    /// move apart by less.
+    #[test]
+    fn the_split_radii_are_exact_for_two_eigenvalues_pulled_together() {
+        let g = 10.0;
+        let apart = Apart {
+            off_axis: 1e9,
+            gap: g,
+        };
+        let split = |a: f64, b: f64| Split {
+            whole: a.abs().max(b.abs()),
+            ii: 0.0,
+            ij: a.abs(),
+            ji: b.abs(),
+            jj: 0.0,
+        };
+        for (a, b) in [(4.0, -2.0), (-1.0, 20.0), (0.5, -0.5), (5.0, -4.99)] {
+            let r = separated(split(a, b), apart).unwrap();
+            let exact = 0.5 * g - (0.25 * g * g + a * b).sqrt();
+            assert!((r.watched - exact).abs() <= 1e-13 * g, "{a} {b}: {r:?}");
+            assert!((r.others - exact).abs() <= 1e-13 * g, "{a} {b}: {r:?}");
+            // apart: the true moves are smaller than the radii
+            let moved = (0.25 * g * g + a.abs() * b.abs()).sqrt() - 0.5 * g;
+            let r = separated(split(a.abs(), b.abs()), apart).unwrap();
+            assert!(moved <= r.watched && moved <= r.others, "{a} {b}: {r:?}");
+        }
+        // where the two would meet, and past it, nothing is proven
+        assert!(separated(split(5.0, -5.0), apart).is_none());
+        assert!(separated(split(6.0, -5.0), apart).is_none());
+        // nor where the others' discs would reach the axis
+        let near_axis = Apart {
+            off_axis: 0.5,
+            gap: g,
+        };
+        assert!(separated(split(4.0, -2.0), near_axis).is_none());
+    }
+
+    /// Deterministic numbers in [−1, 1).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// B block diagonal (two watched: a real eigenvalue and a pair; the others real and
+    /// one pair) plus a random Y whose blocks have chosen sizes, Y_IJ large and Y_JI small
+    /// as along the bench path; the eigenvalues of B + Y from faer against the radii
+    /// `separated` proves from the blocks' exact 2-norms: as many within the watched
+    /// radius of the watched eigenvalues as were watched, every other one within the
+    /// others' radius of the others. Most cases are beyond one disc for all (‖Y‖₂ above
+    /// half the gap), so the split argument is what proves them.
+    #[test]
+    fn the_split_radii_contain_the_eigenvalues_of_random_perturbations() {
+        let watched = [(-1.0, 0.0), (-2.0, 1.5), (-2.0, -1.5)];
+        let others = [-20.0, -24.0, -31.0, -40.0, -55.0, -70.0, -90.0];
+        let pair = (-45.0, 6.0);
+        let (p, m) = (3, 3 + others.len() + 2);
+        let mut b = Mat::<f64>::zeros(m, m);
+        b[(0, 0)] = watched[0].0;
+        for (k, (re, im)) in [(1, watched[1]), (p + others.len(), pair)] {
+            b[(k, k)] = re;
+            b[(k + 1, k + 1)] = re;
+            b[(k, k + 1)] = im;
+            b[(k + 1, k)] = -im;
+        }
+        for (k, &v) in others.iter().enumerate() {
+            b[(p + k, p + k)] = v;
+        }
+        let mut all_others: Vec<(f64, f64)> = others.iter().map(|&v| (v, 0.0)).collect();
+        all_others.extend([pair, (pair.0, -pair.1)]);
+        let gap = watched
+            .iter()
+            .flat_map(|w| all_others.iter().map(move |z| (z.0 - w.0).hypot(z.1 - w.1)))
+            .fold(f64::INFINITY, f64::min);
+        let apart = Apart {
+            off_axis: 20.0,
+            gap,
+        };
+        let norm = |y: &Mat<f64>, r: usize, c: usize, nr: usize, nc: usize| {
+            y.submatrix(r, c, nr, nc).singular_values().unwrap()[0]
+        };
+        let mut rng = Lcg(7);
+        let (mut proven, mut beyond_plain) = (0, 0);
+        for case in 0..300 {
+            let size = [
+                2.0 * (rng.next() + 1.0),
+                15.0 * (rng.next() + 1.0),
+                0.1 * (rng.next() + 1.0),
+                3.0 * (rng.next() + 1.0),
+            ];
+            let mut y = Mat::from_fn(m, m, |_, _| rng.next());
+            let blocks = [
+                (0, 0, p, p, 2),
+                (0, p, p, m - p, 0),
+                (p, 0, m - p, p, 1),
+                (p, p, m - p, m - p, 3),
+            ];
+            for &(r, c, nr, nc, k) in &blocks {
+                let scale = size[k] / norm(&y, r, c, nr, nc);
+                for i in r..r + nr {
+                    for j in c..c + nc {
+                        y[(i, j)] *= scale;
+                    }
+                }
+            }
+            let split = Split {
+                whole: y.singular_values().unwrap()[0],
+                ii: norm(&y, 0, 0, p, p),
+                ij: norm(&y, 0, p, p, m - p),
+                ji: norm(&y, p, 0, m - p, p),
+                jj: norm(&y, p, p, m - p, m - p),
+            };
+            let Some(r) = separated(split, apart) else {
+                continue;
+            };
+            proven += 1;
+            beyond_plain += usize::from(split.whole > apart.limit());
+            let eig = (&b + &y).eigenvalues().unwrap();
+            let dist = |z: &faer::c64, set: &[(f64, f64)]| {
+                set.iter()
+                    .map(|w| (z.re - w.0).hypot(z.im - w.1))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let slack = 1e-9;
+            let near = eig
+                .iter()
+                .filter(|z| dist(z, &watched) <= r.watched + slack)
+                .count();
+            assert_eq!(near, p, "case {case}: {split:?} {r:?}");
+            for z in eig.iter().filter(|z| dist(z, &watched) > r.watched + slack) {
+                assert!(
+                    dist(z, &all_others) <= r.others + slack,
+                    "case {case}: {z:?}, {r:?}"
+                );
+            }
+        }
+        // (seen: 249 proven, 154 of them beyond one disc for all)
+        assert!(
+            proven >= 150 && beyond_plain >= 100,
+            "{proven} proven, {beyond_plain} beyond"
+        );
+    }
 
     /// ‖H Y − Y B‖ for the layout `eigen_real` and `eigen_small` share.
     fn eigen_defect(h: &Mat<f64>, re: &[f64], im: &[f64], y: &Mat<f64>) -> f64 {
