@@ -69,7 +69,7 @@ pub const FULL_EVERY: usize = 1000;
 /// own bounds, with the reference's defect, leave at least 1 − this of the room a fresh
 /// reference has; otherwise the point is decomposed in full (measured with one disc for
 /// all: 0.95 cost the fewest instructions on the bench path, 0.6 the most; with the
-/// split bounds the cost per point is flat, within 4 %, from 0.8 on).
+/// split bounds 0.85 cost 4 % more than 0.95, 816 M against 782 M instructions).
 const ANCHOR_ROOM: f64 = 0.95;
 /// The disc radius may use at most this fraction of what the argument allows (the
 /// bound is already an upper bound; this leaves room for rounding).
