@@ -316,7 +316,7 @@ fn the_reference_is_refreshed_every_thousand_points() {
     }
     assert_eq!(elastica::solver::FULL_EVERY, 1000);
     assert_eq!((tracker.counts.full, tracker.counts.followed), (3, 2097));
-    // a constant S never runs the plain bound out
+    // a constant S never runs the bounds out
     assert_eq!(tracker.counts.anchors, 0);
 }
 

@@ -1,6 +1,7 @@
 //! The nonlinear boundary-value solver: cached operators, Newton on a fixed grid,
 //! automatic resolution, and the homotopy that reaches hard points from the straight rod.
 
+mod affine;
 pub mod contact;
 mod dense;
 mod eigenbasis;

@@ -1,6 +1,7 @@
 //! Newton's method with the exact Jacobian on one grid: collocation rows
 //! L θ − G(1 − s) cos θ = 0, with the clamp row θ(0) = 0 and the tip row replacing the ends.
 
+use super::affine::AffinePoint;
 use super::contact::{ContactBasis, ContactModel, Touch, samples_for};
 use super::dense::Lu;
 use super::operator::Operator;
@@ -339,6 +340,17 @@ impl<'a> System<'a> {
     /// sign aside). Where the contact penalty may act (the shape could reach itself or
     /// the wall), the general elimination of the full Jacobian runs.
     pub fn interior_operator_into(&self, theta: &[f64], s: &mut Mat<f64>) -> bool {
+        self.interior_operator_and_point(theta, s).0
+    }
+
+    /// `interior_operator_into`, and the written S's affine form (`AffinePoint`) where it
+    /// has one: with the paper's tip condition (or in the global regime, where the gain is
+    /// 0) and no contact acting.
+    pub fn interior_operator_and_point(
+        &self,
+        theta: &[f64],
+        s: &mut Mat<f64>,
+    ) -> (bool, Option<AffinePoint>) {
         let n = theta.len() - 1;
         assert!(
             n >= 3 && s.nrows() == n - 1 && s.ncols() == n - 1,
@@ -347,18 +359,19 @@ impl<'a> System<'a> {
             s.ncols()
         );
         if self.touch_at(theta).is_some() {
-            return match super::stability::constrained(&self.jacobian(theta)) {
+            let written = match super::stability::constrained(&self.jacobian(theta)) {
                 Some(c) => {
                     s.copy_from(c.as_ref());
                     true
                 }
                 None => false,
             };
+            return (written, None);
         }
         // J_BB = [[1, 0], [t_0, t_N]]: its determinant, as the general elimination forms it
         let det = self.tip_row[n] - 0.0 * self.tip_row[0];
         if det == 0.0 || !det.is_finite() {
-            return false;
+            return (false, None);
         }
         let inv = 1.0 / det;
         let diag = self.load_diagonal(theta);
@@ -368,7 +381,12 @@ impl<'a> System<'a> {
             inv,
             diag: &diag,
         };
-        fill_interior(&fill, s) == 0.0
+        let written = fill_interior(&fill, s) == 0.0;
+        let global = self.params.regime() == Regime::Global;
+        let affine = global || self.params.bc == TipBc::Paper;
+        let point = (written && affine)
+            .then(|| AffinePoint::new(self.op.affine_shape(), global, self.a, &diag));
+        (written, point)
     }
 
     /// Derivative of the residual with respect to G (zero in the boundary rows).

@@ -1,6 +1,7 @@
 //! The linear part of the discretised equation for one (N, W_s, W_a), cached so that a
 //! change of G or A costs no kernel rebuild: L(A) = D² + A·D·K_a·K_s·D.
 
+use super::affine::AffineShape;
 use super::contact::ContactBasis;
 use crate::model::{Convention, kernel_matrix, kernel_matrix_dw};
 use crate::spectral::Grid;
@@ -31,6 +32,8 @@ pub struct Operator {
     last_linear: Mutex<Option<(u64, Arc<Mat<f64>>)>>,
     /// The contact samples of the last thickness asked for.
     contact_basis: Mutex<Option<Arc<ContactBasis>>>,
+    /// S's point-independent parts with the paper's tip row, built on first use.
+    affine: OnceLock<Arc<AffineShape>>,
 }
 
 impl Operator {
@@ -81,6 +84,7 @@ impl Operator {
             actuation_dw: OnceLock::new(),
             last_linear: Mutex::new(None),
             contact_basis: Mutex::new(None),
+            affine: OnceLock::new(),
         }
     }
 
@@ -124,6 +128,19 @@ impl Operator {
         let b = Arc::new(ContactBasis::new(self.grid.clone(), m));
         *last = Some(b.clone());
         b
+    }
+
+    /// The interior operator's point-independent parts with the paper's tip row θ′(1) = 0
+    /// (the last row of D), built on first use.
+    pub fn affine_shape(&self) -> Arc<AffineShape> {
+        self.affine
+            .get_or_init(|| {
+                let d = self.grid.d1();
+                let n = self.grid.degree();
+                let tip: Vec<f64> = (0..=n).map(|j| d[(n, j)]).collect();
+                Arc::new(AffineShape::of(self, &tip))
+            })
+            .clone()
     }
 
     pub fn matches(&self, n: usize, ws: f64, wa: f64) -> bool {

@@ -359,8 +359,9 @@ impl Solver {
         }
         let op = self.operator(sol.n, &sol.params);
         let system = System::new(&op, &sol.params);
-        self.tracker
-            .classify_with(sol.n - 1, |s| system.interior_operator_into(&sol.theta, s))
+        self.tracker.classify_with(sol.n - 1, |s| {
+            system.interior_operator_and_point(&sol.theta, s)
+        })
     }
 
     /// Stability of a state unrelated to the last one classified (a full decomposition,

@@ -26,7 +26,8 @@
 //! B_I + Y_II + Y_IJ (λ − B_J − Y_JJ)⁻¹ Y_JI, so it lies within
 //! ‖Y_II‖ + ‖Y_IJ‖‖Y_JI‖ / (d_J(λ) − ‖Y_JJ‖) of σ(B_I) (d_J the distance to σ(B_J); B_I
 //! and B_J are normal). Where the two discs' radii r* < r** of that inequality exist
-//! (r the distance to σ(B_I), g − r the least distance to σ(B_J)), no eigenvalue lies
+//! (r the distance to σ(B_I), g − r a lower bound of the distance to σ(B_J), g the
+//! least distance between the two groups), no eigenvalue lies
 //! between them, so exactly as many as were watched lie within r* of the watched ones,
 //! and every other one lies within ‖Y_JJ‖ + ‖Y_IJ‖‖Y_JI‖ / (r** − ‖Y_II‖) of σ(B_J); both
 //! hold along tY for t ∈ [0, 1], whose bounds are smaller. Along the bench path Y_IJ
@@ -34,22 +35,25 @@
 //! plain radius, and a reference lasts about 600 points instead of 370.
 //!
 //! The radius at most points is κ₂(U)·‖E‖₂, with ‖E‖₂ bounded from above by the smaller
-//! of ‖E‖_F and √(‖E‖₁‖E‖∞) and κ₂(U) from U's singular values with 1 % to spare. Where
-//! that runs out, the point becomes an anchor S_a: ‖U⁻¹(S_a − S_ref)U‖₂ is bounded
-//! through an approximate inverse of U with every rounding error counted
-//! (`eigenbasis`), and later points use that bound plus κ₂(U)·‖S − S_a‖₂. Along the
-//! bench path it is 2.2 times tighter than κ₂(U)·‖E‖₂, so a reference lasts about twice
-//! as long for a few products per anchor. The radius may use 90 % of what the argument
-//! allows; an anchor is set only where its own bound (with the defect) uses at most
-//! `ANCHOR_ROOM` of that, leaving the rest for the points after it. A full
-//! decomposition also comes at least every `FULL_EVERY` points.
+//! of ‖E‖_F and √(‖E‖₁‖E‖∞) (from the two points' affine forms where S has one,
+//! `affine`, else from the matrices) and κ₂(U) from U's singular values with 1 % to
+//! spare. Where neither argument holds, the point becomes an anchor S_a:
+//! ‖U⁻¹(S_a − S_ref)U‖₂ and its blocks are bounded through an approximate inverse of U
+//! with every rounding error counted (`eigenbasis`), and later points use those bounds
+//! plus κ₂(U)·‖S − S_a‖₂ in each. Along the bench path the whole is 2.2 times tighter
+//! than κ₂(U)·‖E‖₂, so a reference lasts about twice as long for a few products per
+//! anchor. Each argument is used only where it still holds with every bound taken
+//! 1 / `MARGIN` larger; an anchor is set only where its own bounds (with the defect)
+//! leave at least 1 − `ANCHOR_ROOM` of a fresh reference's room for the points after
+//! it. A full decomposition also comes at least every `FULL_EVERY` points.
 //!
-//! Proven by that bound: the count of the unfollowed eigenvalues and that none of them
+//! Proven by those bounds: the count of the unfollowed eigenvalues and that none of them
 //! passes the followed lead. Judged, not proven: the side of the axis of each followed
 //! eigenvalue, from its Ritz value and twice the rounding floor plus the conditioning
 //! times the Ritz residual (the Ritz values are exact for S − R Vᵀ, not for S); an
 //! eigenvalue that close to the axis sends the point to a full decomposition.
 
+use super::affine::AffinePoint;
 use super::dense::Lu;
 use super::eigenbasis::{Eigenbasis, Split, gamma};
 use super::stability::{Stability, constrained, count_tol, summarize};
@@ -71,8 +75,9 @@ pub const FULL_EVERY: usize = 1000;
 /// all: 0.95 cost the fewest instructions on the bench path, 0.6 the most; with the
 /// split bounds 0.85 cost 4 % more than 0.95, 816 M against 782 M instructions).
 const ANCHOR_ROOM: f64 = 0.95;
-/// The disc radius may use at most this fraction of what the argument allows (the
-/// bound is already an upper bound; this leaves room for rounding).
+/// Each argument must still hold with its bounds taken 1 / this larger (the bounds are
+/// already upper bounds; this leaves room for rounding): for one disc for all, its
+/// radius may use at most this fraction of what the argument allows.
 const MARGIN: f64 = 0.9;
 /// Largest Krylov space built at one point.
 const MAX_KRYLOV: usize = 32;
@@ -117,7 +122,7 @@ pub struct TrackingCounts {
     /// Followed points whose subspace came from Rayleigh–Ritz on the last points'
     /// watched subspaces, with no factorisation.
     pub by_history: usize,
-    /// Points where the plain bound had run out and was renewed in the reference's
+    /// Points where the bounds had run out (neither argument held) and were renewed in the reference's
     /// eigenbasis (‖U⁻¹(S − S_ref)U‖₂) rather than the reference dropped (the point
     /// itself may still go to a full decomposition if following it fails).
     pub anchors: usize,
@@ -155,7 +160,7 @@ struct Reference {
     apart: Apart,
     /// The watched eigenvalues' columns of U (the index set I of the split bound).
     watched_cols: Vec<usize>,
-    /// Unstable eigenvalues among the others (they cannot change side within the limit).
+    /// Unstable eigenvalues among the others (they cannot change side while the radii hold).
     others_unstable: usize,
     /// The largest real part among the others.
     others_right: f64,
@@ -177,10 +182,12 @@ struct Reference {
     /// The (column-normalised) eigenvectors U of S_ref = U B U⁻¹ + F, inverted at the
     /// first anchor.
     eigenbasis: Eigenbasis,
-    /// The last anchor: a point S_a with ‖U⁻¹(S_a − S_ref)U‖₂ bounded, so that for later
-    /// points ‖U⁻¹(S − S_ref)U‖₂ ≤ that + κ₂(U)‖S − S_a‖₂ (the reference itself, with 0,
-    /// until the plain bound runs out).
+    /// The last anchor: a point S_a with ‖U⁻¹(S_a − S_ref)U‖₂ and its blocks bounded, so
+    /// that for later points each is at most that + κ₂(U)‖S − S_a‖₂ (the reference itself, with 0,
+    /// until the bounds run out).
     anchor: Option<Anchor>,
+    /// S_ref's affine form, where it has one.
+    point: Option<AffinePoint>,
 }
 
 /// A point where the perturbation was bounded in the reference's eigenbasis.
@@ -188,6 +195,8 @@ struct Anchor {
     s: Mat<f64>,
     /// Upper bounds of ‖U⁻¹(S_a − S_ref)U‖₂ and of its blocks.
     moved: Split,
+    /// S_a's affine form, where it has one.
+    point: Option<AffinePoint>,
 }
 
 impl StabilityTracker {
@@ -195,30 +204,33 @@ impl StabilityTracker {
     /// `j`; `None` when the eigen solver fails or the constraints are degenerate.
     pub fn classify(&mut self, j: &Mat<f64>) -> Option<Stability> {
         let s = constrained(j)?;
-        self.classify_interior(s)
+        self.classify_interior(s, None)
     }
 
     /// `classify` for an interior operator S ((N − 1) × (N − 1)) that `fill` writes into
     /// storage the tracker keeps between points, returning false when S cannot be formed
-    /// (then `None`).
+    /// (then `None`), and S's affine form where it has one (`System::
+    /// interior_operator_and_point`): between two points of one such form ‖S − S′‖₂ is
+    /// bounded without a pass over the two matrices.
     pub fn classify_with(
         &mut self,
         m: usize,
-        fill: impl FnOnce(&mut Mat<f64>) -> bool,
+        fill: impl FnOnce(&mut Mat<f64>) -> (bool, Option<AffinePoint>),
     ) -> Option<Stability> {
         let mut s = match self.spare.take() {
             Some(s) if s.nrows() == m && s.ncols() == m => s,
             _ => Mat::zeros(m, m),
         };
-        if !fill(&mut s) {
+        let (written, point) = fill(&mut s);
+        if !written {
             self.spare = Some(s);
             return None;
         }
-        self.classify_interior(s)
+        self.classify_interior(s, point)
     }
 
-    fn classify_interior(&mut self, s: Mat<f64>) -> Option<Stability> {
-        if let Some(st) = self.try_follow(&s) {
+    fn classify_interior(&mut self, s: Mat<f64>, point: Option<AffinePoint>) -> Option<Stability> {
+        if let Some(st) = self.try_follow(&s, point.as_ref()) {
             self.counts.followed += 1;
             self.spare = Some(s);
             return Some(st);
@@ -227,16 +239,16 @@ impl StabilityTracker {
         if let Some(old) = self.reference.take() {
             self.spare = Some(old.s);
         }
-        self.full(s)
+        self.full(s, point)
     }
 
-    fn try_follow(&mut self, s: &Mat<f64>) -> Option<Stability> {
+    fn try_follow(&mut self, s: &Mat<f64>, point: Option<&AffinePoint>) -> Option<Stability> {
         let m = s.nrows();
         let reference = self.reference.as_mut()?;
         if reference.s.nrows() != m || reference.since + 1 >= FULL_EVERY {
             return None;
         }
-        let mut room = reference.room(s);
+        let mut room = reference.room(s, point);
         if reference
             .radii(room.moved, reference.kappa * room.e)
             .is_none()
@@ -255,9 +267,13 @@ impl StabilityTracker {
                 None => Mat::zeros(m, m),
             };
             at.copy_from(s);
-            reference.anchor = Some(Anchor { s: at, moved });
+            reference.anchor = Some(Anchor {
+                s: at,
+                moved,
+                point: point.cloned(),
+            });
             self.counts.anchors += 1;
-            room = reference.room(s);
+            room = reference.room(s, point);
         }
         let reference = &*reference;
         let floor = room.floor;
@@ -303,7 +319,7 @@ impl StabilityTracker {
     }
 
     /// The full decomposition; sets the reference when a small watched set separates.
-    fn full(&mut self, s: Mat<f64>) -> Option<Stability> {
+    fn full(&mut self, s: Mat<f64>, point: Option<AffinePoint>) -> Option<Stability> {
         let m = s.nrows();
         let (re, im, u) = eigen_real(&s)?;
         let blocks = blocks_of(&re, &im);
@@ -363,6 +379,7 @@ impl StabilityTracker {
             since: 0,
             eigenbasis: Eigenbasis::Vectors(vectors),
             anchor: None,
+            point,
         });
         Some(st)
     }
@@ -403,15 +420,20 @@ struct Radii {
 }
 
 impl Reference {
-    /// The radii's ingredients for `s` from the last anchor.
-    fn room(&self, s: &Mat<f64>) -> Room {
-        let (from, moved) = match &self.anchor {
-            Some(a) => (&a.s, a.moved),
-            None => (&self.s, Split::default()),
+    /// The radii's ingredients for `s` (affine form `point`) from the last anchor:
+    /// ‖S − S_a‖₂ from the two affine forms where both have one, else from the matrices.
+    fn room(&self, s: &Mat<f64>, point: Option<&AffinePoint>) -> Room {
+        let (from, from_point, moved) = match &self.anchor {
+            Some(a) => (&a.s, &a.point, a.moved),
+            None => (&self.s, &self.point, Split::default()),
         };
+        let apart = point
+            .zip(from_point.as_ref())
+            .and_then(|(p, q)| p.distance_bound(q))
+            .unwrap_or_else(|| norm2_bound(s, Some(from)));
         Room {
             moved,
-            e: norm2_bound(s, Some(from)) + self.defect,
+            e: apart + self.defect,
             // the count's tolerance is also the rounding floor of an exact invariant subspace
             floor: count_tol(self.radius),
         }
@@ -481,7 +503,8 @@ fn separated(y: Split, apart: Apart) -> Option<Radii> {
     let far = 0.5 * (sum + root);
     // the smaller root from the product of the two (no cancellation)
     let near = (ri * (g - rj) + c) / far;
-    let others = rj + c / (far - ri);
+    // (a relative 1e-12 covers the rounding of these few operations)
+    let (near, others) = (near * (1.0 + 1e-12), (rj + c / (far - ri)) * (1.0 + 1e-12));
     (others < apart.off_axis).then_some(Radii {
         watched: near,
         others,
@@ -1328,8 +1351,8 @@ mod tests {
         for (a, b) in [(4.0, -2.0), (-1.0, 20.0), (0.5, -0.5), (5.0, -4.99)] {
             let r = separated(split(a, b), apart).unwrap();
             let exact = 0.5 * g - (0.25 * g * g + a * b).sqrt();
-            assert!((r.watched - exact).abs() <= 1e-13 * g, "{a} {b}: {r:?}");
-            assert!((r.others - exact).abs() <= 1e-13 * g, "{a} {b}: {r:?}");
+            let close = |x: f64| (x - exact).abs() <= 2e-12 * exact + 1e-14 * g;
+            assert!(close(r.watched) && close(r.others), "{a} {b}: {r:?}");
             // apart: the true moves are smaller than the radii
             let moved = (0.25 * g * g + a.abs() * b.abs()).sqrt() - 0.5 * g;
             let r = separated(split(a.abs(), b.abs()), apart).unwrap();
@@ -1344,6 +1367,70 @@ mod tests {
             gap: g,
         };
         assert!(separated(split(4.0, -2.0), near_axis).is_none());
+    }
+
+    /// B = diag(0, g) and Y = [[ρ_I, a], [b, −ρ_J]] with ab = −c: the characteristic
+    /// polynomial of B + Y is the quadratic `separated` solves, so its eigenvalues are
+    /// r* and r** themselves, the watched one moved by exactly the watched radius and the
+    /// other by exactly the others' radius, g − r** (each block in its place: swapping
+    /// ρ_I and ρ_J, or the roots, is off here). Past the guards nothing is proven: the
+    /// groups' discs overlapping (g ≤ ρ_I + ρ_J), the two roots meeting, a NaN anywhere.
+    #[test]
+    fn the_split_radii_are_met_by_a_two_by_two_with_every_block() {
+        let g = 10.0;
+        let apart = Apart {
+            off_axis: 1e9,
+            gap: g,
+        };
+        for (ri, rj, a, b) in [
+            (1.0, 2.5, 4.0, -0.5),
+            (2.5, 1.0, -0.3, 6.0),
+            (0.2, 3.0, 2.0, -2.0),
+        ] {
+            let y = Split {
+                whole: f64::INFINITY,
+                ii: ri,
+                ij: f64::abs(a),
+                ji: f64::abs(b),
+                jj: rj,
+            };
+            let r = separated(y, apart).unwrap();
+            // the eigenvalues of [[ρ_I, a], [b, g − ρ_J]] from its trace and determinant
+            let (tr, det) = (ri + g - rj, ri * (g - rj) - a * b);
+            let root = (tr * tr - 4.0 * det).sqrt();
+            let (low, high) = ((tr - root) / 2.0, (tr + root) / 2.0);
+            let close = |x: f64, e: f64| (x - e).abs() <= 1e-11 * g;
+            assert!(close(r.watched, low), "{ri} {rj}: {r:?} against {low}");
+            assert!(
+                close(r.others, g - high),
+                "{ri} {rj}: {r:?} against {}",
+                g - high
+            );
+        }
+        let y = |ii: f64, jj: f64, ij: f64, ji: f64| Split {
+            whole: f64::INFINITY,
+            ii,
+            ij,
+            ji,
+            jj,
+        };
+        // g − ρ_I − ρ_J < 0 while the discriminant is positive: the roots are not radii
+        assert!(separated(y(6.0, 6.0, 0.1, 0.1), apart).is_none());
+        // the two roots meeting: (g − ρ_I − ρ_J)² = 4c
+        assert!(separated(y(3.0, 5.0, 1.0, 1.0), apart).is_none());
+        for k in 0..4 {
+            let mut v = [1.0, 1.0, 1.0, 1.0];
+            v[k] = f64::NAN;
+            assert!(
+                separated(y(v[0], v[1], v[2], v[3]), apart).is_none(),
+                "NaN at {k}"
+            );
+        }
+        let nan_gap = Apart {
+            off_axis: 1e9,
+            gap: f64::NAN,
+        };
+        assert!(separated(y(1.0, 1.0, 1.0, 1.0), nan_gap).is_none());
     }
 
     /// Deterministic numbers in [−1, 1).
