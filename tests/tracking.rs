@@ -340,3 +340,30 @@ fn the_leading_value_passes_to_an_unfollowed_pair() {
     }
     assert!(tracker.counts.followed > 0, "{:?}", tracker.counts);
 }
+
+/// The tracker fed S with its affine form (‖S − S_a‖₂ in O(N)) and without it (the two
+/// matrices compared) along the bench path: the same counts, leading values and routes
+/// at every point, since the two bounds agree to rounding; storing the wrong point at
+/// an anchor or the reference moves the anchors and the routes (seen failing, on a
+/// leading value, with the reference's point kept at every anchor).
+#[test]
+fn the_affine_bound_classifies_as_the_matrices_do() {
+    use elastica::solver::{Operator, System};
+    use elastica::spectral::Grid;
+    let (_, b, _) = mixed_a_sweep(64, 1.2, 1000);
+    let op = Operator::new(std::sync::Arc::new(Grid::new(64)), 0.22, 0.0);
+    let (mut with, mut without) = (StabilityTracker::default(), StabilityTracker::default());
+    for sol in b.solutions.iter().map(|s| s.as_ref().unwrap()) {
+        let system = System::new(&op, &sol.params);
+        let a = with
+            .classify_with(63, |s| system.interior_operator_and_point(&sol.theta, s))
+            .unwrap();
+        let c = without
+            .classify_with(63, |s| (system.interior_operator_into(&sol.theta, s), None))
+            .unwrap();
+        assert_eq!(a.unstable, c.unstable);
+        assert!((a.leading - c.leading).abs() <= 1e-12 * c.leading.abs());
+    }
+    assert_eq!(with.counts, without.counts);
+    assert!(with.counts.anchors > 10, "{:?}", with.counts);
+}

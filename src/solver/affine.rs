@@ -7,8 +7,10 @@
 //! The bound is for the matrices `System::interior_operator_into` writes, rounding
 //! included: each entry of those is within 8u of the exact affine form's terms' moduli
 //! (u the unit roundoff; L's entries carry at most two roundings, the quotient t_c / t_N
-//! two, the product and the subtraction one each), and C₁ as computed here is within as
-//! much of the exact one, so Frobenius norms of the moduli bound both errors.
+//! two, the product and the subtraction one each, the diagonal's addition of the load
+//! one more), and C₁ as computed here is within as much of the exact one, so Frobenius
+//! norms of the moduli bound both errors. The norms' own sums are given γ of their
+//! length to spare (at least 1e-12).
 
 use super::operator::Operator;
 use faer::Mat;
@@ -17,11 +19,11 @@ use std::sync::Arc;
 /// What the bound needs of C₁ = F_II − F_I,N t_Iᵀ / t_N, and the rounding allowances.
 #[derive(Debug)]
 pub struct AffineShape {
-    /// ‖C̃₁‖_F² of the computed C̃₁ (with 1e-12 to spare for the sum's rounding).
+    /// ‖C̃₁‖_F² of the computed C̃₁ (with its sum's rounding to spare).
     c1_fro2: f64,
     /// C̃₁'s diagonal.
     c1_diag: Vec<f64>,
-    /// ‖C̃₁‖₁ and ‖C̃₁‖∞ (with 1e-12 to spare).
+    /// ‖C̃₁‖₁ and ‖C̃₁‖∞ (likewise).
     c1_one: f64,
     c1_inf: f64,
     /// ‖C₁ − C̃₁‖_F bound.
@@ -43,6 +45,12 @@ pub struct AffinePoint {
 }
 
 const U: f64 = f64::EPSILON / 2.0;
+
+/// γ_k = k u / (1 − k u): the relative rounding bound of a k-term sum.
+fn gamma(k: usize) -> f64 {
+    let ku = k as f64 * U;
+    ku / (1.0 - ku)
+}
 
 impl AffineShape {
     /// The shape for `op` with the tip row `tip` (length N + 1, t_N ≠ 0).
@@ -66,7 +74,7 @@ impl AffineShape {
         };
         let col_norm = |x: &Mat<f64>| (1..n).map(|r| x[(r, n)] * x[(r, n)]).sum::<f64>().sqrt();
         let t_ratio = (1..n).map(|c| tip[c] * tip[c]).sum::<f64>().sqrt() * inv.abs();
-        let spare = 1.0 + 1e-12;
+        let spare = 1.0 + gamma(m * m + 2).max(1e-12);
         let (mut one, mut inf) = (0.0f64, vec![0.0; m]);
         for c in 0..m {
             let mut sum = 0.0;
@@ -129,10 +137,14 @@ impl AffinePoint {
             dd_max = dd_max.max(dd.abs());
         }
         // ‖ΔA C̃₁ + diag(Δd)‖_F² written out, with the rounding of its sums
-        let gamma = (m + 4) as f64 * U / (1.0 - (m + 4) as f64 * U);
         let squares = da * da * s.c1_fro2 + 2.0 * da * cross + dd2;
-        let rounding = gamma * (da * da * s.c1_fro2 + 2.0 * da.abs() * cross_abs + dd2);
-        let frobenius = (squares + rounding).max(0.0).sqrt() * (1.0 + 1e-12);
+        let rounding = gamma(m + 4) * (da * da * s.c1_fro2 + 2.0 * da.abs() * cross_abs + dd2);
+        let f2 = squares + rounding;
+        // ∞ − ∞ where the terms overflow: no bound (a NaN must not become 0 below)
+        if f2.is_nan() {
+            return None;
+        }
+        let frobenius = f2.max(0.0).sqrt() * (1.0 + 1e-12);
         let product = ((da.abs() * s.c1_one + dd_max) * (da.abs() * s.c1_inf + dd_max)).sqrt()
             * (1.0 + 1e-12);
         // C₁'s own rounding, ΔA's and Δd's (one each), and each written S's
@@ -209,6 +221,22 @@ mod tests {
                     "{ws} {wa}: {fro} against ‖·‖_F {frobenius}"
                 );
                 assert!(rest < 1e-9 * frobenius, "{ws} {wa}: rounding {rest}");
+                // sharp: the Frobenius part with its roundings is never below the
+                // difference's own Frobenius norm, summed with compensation
+                let (mut sum, mut carry) = (0.0f64, 0.0f64);
+                for c in 0..diff.ncols() {
+                    for &v in diff.col_as_slice(c) {
+                        let y = v * v - carry;
+                        let t = sum + y;
+                        carry = (t - sum) - y;
+                        sum = t;
+                    }
+                }
+                assert!(
+                    fro + rest >= sum.sqrt(),
+                    "{ws} {wa}: {fro} + {rest} against {}",
+                    sum.sqrt()
+                );
             }
             let theta = shape(n, 0.5, 0.3);
             let (s, p) = written(&op, &at(8.0, 0.4), &theta);
@@ -219,7 +247,8 @@ mod tests {
             let other = Operator::new(grid.clone(), ws, wa);
             let (_, q) = written(&other, &at(8.0, 0.4), &theta);
             assert!(p.distance_bound(&q.unwrap()).is_none());
-            // the moment tip condition: no affine form (unless the gain is 0 anyway)
+            // the moment tip condition: no affine form outside the global regime (the
+            // gating is on the condition, not on the gain's value)
             let moment = at(8.0, 0.4).with_bc(TipBc::Moment);
             assert!(written(&op, &moment, &theta).1.is_none());
         }
@@ -237,5 +266,48 @@ mod tests {
         let local = Params::kernel(2.0, 0.0, 0.0, 0.0).without_contact();
         let (_, q) = written(&op, &local, &shape(n, 0.5, 0.3));
         assert!(p1.distance_bound(&q.unwrap()).is_none());
+        // the global regime keeps its form under the moment tip condition (its gain is 0)
+        let moment = Params::global(2.0, 0.3)
+            .without_contact()
+            .with_bc(TipBc::Moment);
+        assert!(written(&op, &moment, &shape(n, 0.5, 0.3)).1.is_some());
+    }
+
+    /// With contact: a shape that cannot touch keeps its form; a coil that touches
+    /// itself (1.5 turns on one circle) has the penalty in S and none.
+    #[test]
+    fn contact_acting_gives_no_affine_form() {
+        let n = 48;
+        let op = Operator::new(Arc::new(Grid::new(n)), 0.22, 0.0);
+        let p = Params::kernel(8.0, 0.4, 0.22, 0.0).with_thickness(0.05);
+        assert!(written(&op, &p, &shape(n, 0.3, 0.1)).1.is_some());
+        let coil: Vec<f64> = (0..=n)
+            .map(|i| 3.0 * std::f64::consts::PI * i as f64 / n as f64)
+            .collect();
+        assert!(System::new(&op, &p).touch(&coil).is_some());
+        assert!(written(&op, &p, &coil).1.is_none());
+    }
+
+    /// Gains so large that ΔA²‖C₁‖_F² and the cross term overflow with opposite signs
+    /// (∞ − ∞) give no bound rather than one from a NaN taken as 0; either sign of the
+    /// load's difference is tried (seen failing without the guard).
+    #[test]
+    fn an_overflowing_difference_gives_no_bound() {
+        let n = 24;
+        let op = Operator::new(Arc::new(Grid::new(n)), 0.22, 0.0);
+        let at = |a: f64| Params::kernel(1e150, a, 0.22, 0.0).without_contact();
+        let (x, y) = (shape(n, 0.4, 0.0), shape(n, -0.4, 0.0));
+        for (t1, t2) in [(&x, &y), (&y, &x)] {
+            let (s1, p1) = written(&op, &at(1e158), t1);
+            let (s2, p2) = written(&op, &at(-1e158), t2);
+            let largest = (0..s1.ncols())
+                .flat_map(|c| (0..s1.nrows()).map(move |r| (r, c)))
+                .map(|(r, c)| (s1[(r, c)] - s2[(r, c)]).abs())
+                .fold(0.0, f64::max);
+            match p1.unwrap().distance_bound(&p2.unwrap()) {
+                None => {}
+                Some(b) => assert!(b >= largest, "{b} against an entry of {largest}"),
+            }
+        }
     }
 }

@@ -784,9 +784,12 @@ fn norm2_bound_impl(a: &Mat<f64>, b: Option<&Mat<f64>>, rows: &mut [f64]) -> f64
         return f64::NAN;
     }
     let row_max = rows.iter().copied().fold(0.0, f64::max);
-    // rounding of the sums: a relative 1e-12 is far above it for any size used here
-    let frobenius = squares.sqrt() * (1.0 + 1e-12);
-    let product = (col_max * row_max).sqrt();
+    // rounding of the subtractions and the sums: the squares' sum has at most every
+    // entry in one chain (at least 1e-12 to spare, as before), the sums of moduli a row
+    // or a column
+    let (r, c) = (a.nrows(), a.ncols());
+    let frobenius = squares.sqrt() * (1.0 + gamma(r * c + 2).max(1e-12));
+    let product = (col_max * row_max).sqrt() * (1.0 + gamma(r + c + 4));
     frobenius.min(product)
 }
 
