@@ -1337,20 +1337,27 @@ mod tests {
     /// the other, which is what both radii are (the roots' sum is g and their product
     /// |ab|), until they meet at 4|ab| = g², where the argument must stop; with ab > 0 they
     /// move apart by less.
+    /// Groups `gap` apart, the others far from the axis.
+    fn far_off_axis(gap: f64) -> Apart {
+        Apart { off_axis: 1e9, gap }
+    }
+
+    /// Block bounds ‖Y_II‖, ‖Y_IJ‖, ‖Y_JI‖, ‖Y_JJ‖ (the whole not used by `separated`).
+    fn blocks(ii: f64, ij: f64, ji: f64, jj: f64) -> Split {
+        Split {
+            whole: f64::INFINITY,
+            ii,
+            ij,
+            ji,
+            jj,
+        }
+    }
+
     #[test]
     fn the_split_radii_are_exact_for_two_eigenvalues_pulled_together() {
         let g = 10.0;
-        let apart = Apart {
-            off_axis: 1e9,
-            gap: g,
-        };
-        let split = |a: f64, b: f64| Split {
-            whole: a.abs().max(b.abs()),
-            ii: 0.0,
-            ij: a.abs(),
-            ji: b.abs(),
-            jj: 0.0,
-        };
+        let apart = far_off_axis(g);
+        let split = |a: f64, b: f64| blocks(0.0, a.abs(), b.abs(), 0.0);
         for (a, b) in [(4.0, -2.0), (-1.0, 20.0), (0.5, -0.5), (5.0, -4.99)] {
             let r = separated(split(a, b), apart).unwrap();
             let exact = 0.5 * g - (0.25 * g * g + a * b).sqrt();
@@ -1381,23 +1388,13 @@ mod tests {
     #[test]
     fn the_split_radii_are_met_by_a_two_by_two_with_every_block() {
         let g = 10.0;
-        let apart = Apart {
-            off_axis: 1e9,
-            gap: g,
-        };
+        let apart = far_off_axis(g);
         for (ri, rj, a, b) in [
             (1.0, 2.5, 4.0, -0.5),
             (2.5, 1.0, -0.3, 6.0),
             (0.2, 3.0, 2.0, -2.0),
         ] {
-            let y = Split {
-                whole: f64::INFINITY,
-                ii: ri,
-                ij: f64::abs(a),
-                ji: f64::abs(b),
-                jj: rj,
-            };
-            let r = separated(y, apart).unwrap();
+            let r = separated(blocks(ri, f64::abs(a), f64::abs(b), rj), apart).unwrap();
             // the eigenvalues of [[ρ_I, a], [b, g − ρ_J]] from its trace and determinant
             let (tr, det) = (ri + g - rj, ri * (g - rj) - a * b);
             let root = (tr * tr - 4.0 * det).sqrt();
@@ -1410,13 +1407,7 @@ mod tests {
                 g - high
             );
         }
-        let y = |ii: f64, jj: f64, ij: f64, ji: f64| Split {
-            whole: f64::INFINITY,
-            ii,
-            ij,
-            ji,
-            jj,
-        };
+        let y = |ii: f64, jj: f64, ij: f64, ji: f64| blocks(ii, ij, ji, jj);
         // g − ρ_I − ρ_J < 0 while the discriminant is positive: the roots are not radii
         assert!(separated(y(6.0, 6.0, 0.1, 0.1), apart).is_none());
         // the two roots meeting: (g − ρ_I − ρ_J)² = 4c
