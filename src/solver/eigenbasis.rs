@@ -313,6 +313,59 @@ mod tests {
         assert!(Inverse::from_parts(u, &u_inv * 0.4).is_none());
     }
 
+    /// W = (I + N) U⁻¹ with N coupling the others' coordinates into the followed ones so
+    /// that Z = W E U has a zero followed block while U⁻¹ E U's is not: only the whole's
+    /// spill, ρ/(1 − ρ)·‖Z‖₂, can bring that block's bound back up to its true norm (seen
+    /// failing with the spill taken from the block's own ‖Z_II‖, which leaves it at
+    /// rounding; the scalar W of the test above passes that too).
+    #[test]
+    fn a_block_the_rough_inverse_cancels_is_bounded_through_the_whole() {
+        let (u, u_inv, s_ref, s, xy, _) = rank_one_case();
+        let m = u.nrows();
+        // the pair of coordinates with the largest ‖x_I‖‖y_I‖ among those with
+        // ‖x_I‖ ≤ 0.4 ‖x_J‖ (so that ρ = ‖N‖₂ stays below one half)
+        let (x, y) = (&xy[0], &xy[1]);
+        let total: f64 = x.iter().map(|v| v * v).sum();
+        let mut best = (0.0, [0, 1]);
+        for i in 0..m {
+            for j in i + 1..m {
+                let xi2 = x[i] * x[i] + x[j] * x[j];
+                let size = xi2.sqrt() * (y[i] * y[i] + y[j] * y[j]).sqrt();
+                if xi2 <= 0.16 * (total - xi2) && size > best.0 {
+                    best = (size, [i, j]);
+                }
+            }
+        }
+        let watched = best.1;
+        let others: Vec<usize> = (0..m).filter(|i| !watched.contains(i)).collect();
+        // N x = −x on the followed rows: (x + N x)_I = 0, so Z_II = 0 exactly in exact
+        // arithmetic, and ‖N‖₂ = ‖x_I‖ / ‖x_J‖
+        let xj2: f64 = others.iter().map(|&j| x[j] * x[j]).sum();
+        let mut n = Mat::<f64>::zeros(m, m);
+        for &i in &watched {
+            for &j in &others {
+                n[(i, j)] = -x[i] * x[j] / xj2;
+            }
+        }
+        let w = &(Mat::<f64>::identity(m, m) + &n) * &u_inv;
+        let rough = Inverse::from_parts(u.clone(), w).expect("‖N‖₂ below one half");
+        let split = rough.similar_split(&s, &s_ref, &watched).unwrap();
+        let want = block_norm(&xy, &watched, &watched);
+        assert!(
+            want > 0.05 * norm(x) * norm(y),
+            "{want} of {}",
+            norm(x) * norm(y)
+        );
+        assert!(split.ii >= want, "{} against {want}", split.ii);
+        for (got, rows, cols) in [
+            (split.ij, &watched[..], &others[..]),
+            (split.ji, &others[..], &watched[..]),
+            (split.jj, &others[..], &others[..]),
+        ] {
+            assert!(got >= block_norm(&xy, rows, cols), "{got}");
+        }
+    }
+
     #[test]
     fn a_singular_basis_gives_no_inverse() {
         let m = 6;
