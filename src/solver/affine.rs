@@ -12,6 +12,7 @@
 //! norms of the moduli bound both errors. The norms' own sums are given γ of their
 //! length to spare (at least 1e-12).
 
+use super::eigenbasis::gamma;
 use super::operator::Operator;
 use faer::Mat;
 use std::sync::Arc;
@@ -26,11 +27,11 @@ pub struct AffineShape {
     /// ‖C̃₁‖₁ and ‖C̃₁‖∞ (likewise).
     c1_one: f64,
     c1_inf: f64,
-    /// ‖C₁ − C̃₁‖_F bound.
-    c1_err: f64,
-    /// ‖S̃ − S‖_F ≤ `err0` + |A|·`err1` + 8u‖d‖₂ for the written S̃ and the exact S.
-    err0: f64,
-    err1: f64,
+    /// 8u of the moduli of C₁'s terms in Frobenius norm: a bound of ‖C₁ − C̃₁‖_F, and
+    /// of what F's part of a written S̃ adds to its rounding per unit of |A|.
+    f_err: f64,
+    /// ‖S̃ − S‖_F ≤ `d2_err` + |A|·`f_err` + 8u‖d‖₂ for the written S̃ and the exact S.
+    d2_err: f64,
 }
 
 /// One point's S in the affine form: the shape it shares with every point of its
@@ -45,12 +46,6 @@ pub struct AffinePoint {
 }
 
 const U: f64 = f64::EPSILON / 2.0;
-
-/// γ_k = k u / (1 − k u): the relative rounding bound of a k-term sum.
-fn gamma(k: usize) -> f64 {
-    let ku = k as f64 * U;
-    ku / (1.0 - ku)
-}
 
 impl AffineShape {
     /// The shape for `op` with the tip row `tip` (length N + 1, t_N ≠ 0).
@@ -91,24 +86,27 @@ impl AffineShape {
             c1_diag: (0..m).map(|i| c1[(i, i)]).collect(),
             c1_one: one * spare,
             c1_inf: inf.iter().copied().fold(0.0, f64::max) * spare,
-            c1_err: 8.0 * U * (f_sub + col_norm(f) * t_ratio) * spare,
-            err0: 8.0 * U * (d2_sub + col_norm(d2) * t_ratio) * spare,
-            err1: 8.0 * U * (f_sub + col_norm(f) * t_ratio) * spare,
+            f_err: 8.0 * U * (f_sub + col_norm(f) * t_ratio) * spare,
+            d2_err: 8.0 * U * (d2_sub + col_norm(d2) * t_ratio) * spare,
         }
     }
 }
 
 impl AffinePoint {
     /// The point with gain `a` (0 in the global regime) and load diagonal `diag` (all N + 1
-    /// nodes; the interior ones are kept).
-    pub fn new(shape: Arc<AffineShape>, global: bool, a: f64, diag: &[f64]) -> Self {
-        let n = diag.len() - 1;
+    /// nodes, taken over: the interior ones are read).
+    pub fn new(shape: Arc<AffineShape>, global: bool, a: f64, diag: Vec<f64>) -> Self {
         Self {
             shape,
             global,
             a,
-            diag: diag[1..n].to_vec(),
+            diag,
         }
+    }
+
+    /// The load diagonal at the interior nodes (S's diagonal part).
+    fn interior(&self) -> &[f64] {
+        &self.diag[1..self.diag.len() - 1]
     }
 
     /// An upper bound of ‖S̃ − S̃′‖₂ for the two points' written matrices, `None` unless
@@ -127,9 +125,9 @@ impl AffinePoint {
             return None;
         }
         let da = self.a - other.a;
-        let m = self.diag.len();
+        let m = s.c1_diag.len();
         let (mut cross, mut cross_abs, mut dd2, mut dd_max) = (0.0, 0.0, 0.0, 0.0f64);
-        for ((&x, &y), &c) in self.diag.iter().zip(&other.diag).zip(&s.c1_diag) {
+        for ((&x, &y), &c) in self.interior().iter().zip(other.interior()).zip(&s.c1_diag) {
             let dd = x - y;
             cross += c * dd;
             cross_abs += (c * dd).abs();
@@ -149,8 +147,9 @@ impl AffinePoint {
             * (1.0 + 1e-12);
         // C₁'s own rounding, ΔA's and Δd's (one each), and each written S's
         let norm = |d: &[f64]| d.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let written = |p: &AffinePoint| s.err0 + p.a.abs() * s.err1 + 8.0 * U * norm(&p.diag);
-        let rest = da.abs() * s.c1_err
+        let written =
+            |p: &AffinePoint| s.d2_err + p.a.abs() * s.f_err + 8.0 * U * norm(p.interior());
+        let rest = da.abs() * s.f_err
             + U * (da.abs() * s.c1_fro2.sqrt() + dd2.sqrt()) * (1.0 + 1e-12)
             + written(self)
             + written(other);

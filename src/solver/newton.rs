@@ -382,10 +382,10 @@ impl<'a> System<'a> {
             diag: &diag,
         };
         let written = fill_interior(&fill, s) == 0.0;
-        let global = self.params.regime() == Regime::Global;
-        let affine = global || self.params.bc == TipBc::Paper;
+        let global = self.key.global;
+        let affine = global || self.key.bc == TipBc::Paper;
         let point = (written && affine)
-            .then(|| AffinePoint::new(self.op.affine_shape(), global, self.a, &diag));
+            .then(|| AffinePoint::new(self.op.affine_shape(), global, self.a, diag));
         (written, point)
     }
 

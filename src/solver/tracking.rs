@@ -249,10 +249,9 @@ impl StabilityTracker {
             return None;
         }
         let mut room = reference.room(s, point);
-        if reference
-            .radii(room.moved, reference.kappa * room.e)
-            .is_none()
-        {
+        // the radii before the followed subspace's residual
+        let mut base = reference.radii(room.moved, reference.kappa * room.e);
+        if base.is_none() {
             // the bound has run out: renew it here in the eigenbasis, if that leaves
             // enough room, before giving up on the reference
             let moved =
@@ -274,6 +273,7 @@ impl StabilityTracker {
             });
             self.counts.anchors += 1;
             room = reference.room(s, point);
+            base = reference.radii(room.moved, reference.kappa * room.e);
         }
         let reference = &*reference;
         let floor = room.floor;
@@ -294,9 +294,7 @@ impl StabilityTracker {
             // every other eigenvalue of S is within this of one of the reference's others
             let others = Others {
                 values: &reference.others,
-                radius: reference
-                    .radii(room.moved, reference.kappa * room.e)
-                    .map_or(f64::INFINITY, |r| r.others),
+                radius: base.map_or(f64::INFINITY, |r| r.others),
             };
             let followed = follow(s, &reference.basis, &reference.ritz, tols, others, &mut lu);
             self.lu = Some(lu);
