@@ -68,6 +68,7 @@ fn mixed_a_sweep(n: usize, to: f64, steps: usize) -> (Solver, Branch, TrackingCo
         by_subspace_iteration: c.by_subspace_iteration - before.by_subspace_iteration,
         by_history: c.by_history - before.by_history,
         anchors: c.anchors - before.anchors,
+        by_correction: c.by_correction - before.by_correction,
     };
     (solver, b, counts)
 }
@@ -94,9 +95,17 @@ fn a_smooth_sweep_is_followed_and_agrees_at_every_point() {
         // points' subspaces without a factorisation, or plain subspace iteration (each
         // seen failing with its path switched off); every one of them is checked below
         let (plain, history) = (counts.by_subspace_iteration, counts.by_history);
+        // nearly all from the last points' subspaces, about a third of them after one
+        // Davidson step with the last factorisation kept (392 and 386 of 398 and 397
+        // seen, 135 and 153 of them corrected; without the step 249 of 398 at N = 64)
         assert!(
-            history * 2 >= followed,
+            history * 100 >= 95 * followed,
             "N = {n}: {history} of {followed} from the last points' subspaces"
+        );
+        assert!(
+            counts.by_correction > 0 && counts.by_correction < history,
+            "N = {n}: {} corrected of {history}",
+            counts.by_correction
         );
         assert!(
             (plain + history) * 10 >= 8 * followed,

@@ -241,6 +241,7 @@ fn stability_sweep(args: &BenchArgs, repeats: usize) -> Result<()> {
                            "followed": per(after.followed, before.followed),
                            "by_subspace_iteration": per(after.by_subspace_iteration, before.by_subspace_iteration),
                            "by_history": per(after.by_history, before.by_history),
+                           "by_correction": per(after.by_correction, before.by_correction),
                            "anchors": per(after.anchors, before.anchors) },
         });
         say!("{line}");

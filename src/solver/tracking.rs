@@ -6,7 +6,8 @@
 //! and passes the checks below being taken (the argument holds for any orthonormal
 //! subspace, whichever route found it): Rayleigh–Ritz on the sum of the last few
 //! points' subspaces (no factorisation: along a smooth branch their extrapolation lies
-//! in that sum);
+//! in that sum), where that falls short with one Davidson step added, its residuals
+//! preconditioned by the last factorisation kept (`corrected`);
 //! shift-and-invert subspace iteration from the last point's subspace with Rayleigh–Ritz
 //! in closed form when at most two are followed; a block Krylov space of the same
 //! operator and Rayleigh–Ritz on it.
@@ -98,7 +99,9 @@ const HISTORY_MIN: usize = 3;
 /// (5.7e-9), with 86 % of points served instead of 78 % (N = 64); at 0.5, 8.9e-9. The
 /// misses are not the subspace's: most lie within 1.5 × of a quarter, and neither a
 /// step of inverse iteration added to the space nor S v in twice the working precision
-/// lowered them (the residual of any floating-point vector is about ε‖S‖).
+/// lowered them (the residual of any floating-point vector is about ε‖S‖). Since the
+/// Davidson step (`corrected`) serves where this route falls short, at 0.35 the worst
+/// is 6.6e-9 over the same sweeps (4.5e-10 at N = 64).
 const HISTORY_LEAD: f64 = 0.35;
 /// Inverse iteration steps on a small Rayleigh quotient (`nearest_real`): the shift is
 /// the last point's value, so each step gains the ratio of its distance to the sought
@@ -110,6 +113,16 @@ const SETTLED: f64 = 1e-12;
 /// The leading value is judged from subspace iteration only where it converges at least
 /// this fast.
 const MAX_RATE: f64 = 0.5;
+/// Matrices from this size up are reduced to Schur form by faer's multishift QR with
+/// aggressive early deflation, smaller ones by its double-shift QR (faer's default
+/// switch is at 75): at N = 64 (63 × 63) the full decompositions on the bench path cost
+/// 32.5 M instructions less (58.3 M against 90.8 M for six); the Rayleigh quotients,
+/// at most 32 × 32, stay with the double-shift QR.
+const SCHUR_BLOCKING: usize = 40;
+/// S V is formed from S K by the Ritz vectors' own column operations unless
+/// orthonormalising them divides a column by more than this (which would grow S K's
+/// rounding by as much); then it is formed anew.
+const MAX_GROWTH: f64 = 4.0;
 
 /// How many classifications were full decompositions and how many were followed.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -126,6 +139,10 @@ pub struct TrackingCounts {
     /// eigenbasis (‖U⁻¹(S − S_ref)U‖₂) rather than the reference dropped (the point
     /// itself may still go to a full decomposition if following it fails).
     pub anchors: usize,
+    /// Of the `by_history` points, those where Rayleigh–Ritz on the last points'
+    /// subspaces fell short and one Davidson step (preconditioned by the last
+    /// factorisation kept) brought it within its tolerances.
+    pub by_correction: usize,
 }
 
 /// Classifies the equilibria of one branch in order, reusing what the last one learnt.
@@ -283,9 +300,19 @@ impl StabilityTracker {
                 .max(floor),
             lead: floor,
         };
-        // the subspaces of the last points first: no factorisation where they suffice
-        let mut found =
-            from_history(s, reference, tols).and_then(|f| Some((judge(reference, room, &f)?, f)));
+        // the subspaces of the last points first, corrected once where they fall short:
+        // no new factorisation where that suffices
+        let mut found = None;
+        if let Some(space) = history_space(s, reference) {
+            if passes_history(&space.found, tols) {
+                found = judge(reference, room, &space.found).map(|st| (st, space.found));
+            } else if let Some(lu) = self.lu.as_mut().filter(|lu| lu.dim() == m) {
+                found = corrected(s, &reference.ritz, space, lu)
+                    .filter(|f| passes_history(f, tols))
+                    .and_then(|f| Some((judge(reference, room, &f)?, f)));
+                self.counts.by_correction += usize::from(found.is_some());
+            }
+        }
         if found.is_none() {
             let mut lu = match self.lu.take() {
                 Some(lu) if lu.dim() == m => lu,
@@ -598,12 +625,15 @@ fn eigen_real(s: &Mat<f64>) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
     let mut re = Diag::<f64>::zeros(m);
     let mut im = Diag::<f64>::zeros(m);
     let mut u = Mat::<f64>::zeros(m, m);
+    let mut p: evd::EvdParams = faer::Auto::<f64>::auto();
+    p.schur.blocking_threshold = SCHUR_BLOCKING;
+    let params: faer::Spec<evd::EvdParams, f64> = p.into();
     let req = evd::evd_scratch::<f64>(
         m,
         ComputeEigenvectors::No,
         ComputeEigenvectors::Yes,
         Par::Seq,
-        Default::default(),
+        params,
     );
     let mut buf = MemBuffer::new(req);
     evd::evd_real(
@@ -614,7 +644,7 @@ fn eigen_real(s: &Mat<f64>) -> Option<(Vec<f64>, Vec<f64>, Mat<f64>)> {
         Some(u.as_mut()),
         Par::Seq,
         MemStack::new(&mut buf),
-        Default::default(),
+        params,
     )
     .ok()?;
     let re: Vec<f64> = re.column_vector().iter().copied().collect();
@@ -816,6 +846,40 @@ fn orthonormalize(v: &mut Mat<f64>) -> bool {
     true
 }
 
+/// Gram–Schmidt (twice) of the columns `v` with the same column operations applied to
+/// `w` (so that w = S v stays so, up to rounding); the largest factor by which a column's
+/// norm was divided (how much `w`'s rounding can have grown), `None` where the columns
+/// are (nearly) dependent.
+fn orthonormalize_alongside(v: &mut [Vec<f64>], w: &mut [Vec<f64>]) -> Option<f64> {
+    let mut grown = 1.0f64;
+    for c in 0..v.len() {
+        let (done, rest) = v.split_at_mut(c);
+        let (w_done, w_rest) = w.split_at_mut(c);
+        let (vc, wc) = (&mut rest[0], &mut w_rest[0]);
+        let before = dot(vc, vc).sqrt();
+        for _ in 0..2 {
+            for (vk, wk) in done.iter().zip(w_done.iter()) {
+                let d = dot(vk, vc);
+                axpy(vc, -d, vk);
+                axpy(wc, -d, wk);
+            }
+        }
+        let norm = dot(vc, vc).sqrt();
+        if norm < 1e-10 || !norm.is_finite() {
+            return None;
+        }
+        grown = grown.max(before / norm);
+        vc.iter_mut().for_each(|x| *x /= norm);
+        wc.iter_mut().for_each(|x| *x /= norm);
+    }
+    Some(grown)
+}
+
+/// y ← y + a x.
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    y.iter_mut().zip(x).for_each(|(o, x)| *o += a * x);
+}
+
 /// `orthonormalize` for a set of vectors.
 fn orthonormalize_vecs(w: &mut [Vec<f64>]) -> bool {
     let m = w[0].len();
@@ -848,6 +912,8 @@ struct Others<'a> {
 struct Followed {
     /// Orthonormal, m × p; its first columns span the leading block's Ritz vectors.
     basis: Mat<f64>,
+    /// S times `basis`.
+    products: Mat<f64>,
     /// The Ritz values of the whole subspace.
     ritz: Vec<(f64, f64)>,
     /// ‖S V − V H‖_F.
@@ -1006,28 +1072,88 @@ fn extend_orthonormal_impl(k: &mut Vec<Vec<f64>>, mut v: Vec<f64>) -> bool {
     true
 }
 
+/// Rayleigh–Ritz on the sum of the last points' watched subspaces: the orthonormal
+/// space, its products with S and what Rayleigh–Ritz found on it.
+struct HistorySpace {
+    k: Vec<Vec<f64>>,
+    sk: Mat<f64>,
+    found: Followed,
+}
+
 /// The watched subspace of `s` from Rayleigh–Ritz on the sum of the last points'
-/// watched subspaces, accepted on the Krylov route's residual tests with the leading
-/// block's at `HISTORY_LEAD` of that route's tolerance; `None` when there are too few of
-/// them or the residuals are too large.
-fn from_history(s: &Mat<f64>, reference: &Reference, tols: Tolerances) -> Option<Followed> {
+/// watched subspaces (`None` when there are too few of them or Rayleigh–Ritz fails); it
+/// is taken where it passes `passes_history`.
+fn history_space(s: &Mat<f64>, reference: &Reference) -> Option<HistorySpace> {
     if reference.history.len() + 1 < HISTORY_MIN {
         return None;
     }
     let p = reference.basis.ncols();
-    let mut k: Vec<Vec<f64>> = Vec::with_capacity(HISTORY * p);
+    let mut k: Vec<Vec<f64>> = Vec::with_capacity((HISTORY + 1) * p);
     for b in std::iter::once(&reference.basis).chain(&reference.history) {
         for c in 0..b.ncols() {
             extend_orthonormal(&mut k, b.col_as_slice(c).to_vec());
         }
     }
-    let found = ritz_select(s, &k, &reference.ritz)?;
+    let sk = products(s, k.iter().map(|c| &c[..]));
     let found = Followed {
         route: Route::History,
-        ..found
+        ..ritz_on(s, &k, &sk, &reference.ritz)?
     };
-    let passed = found.residual <= tols.subspace && found.lead_residual <= HISTORY_LEAD * tols.lead;
-    passed.then_some(found)
+    Some(HistorySpace { k, sk, found })
+}
+
+/// The Krylov route's residual tests, with the leading block's at `HISTORY_LEAD` of that
+/// route's tolerance (these subspaces seed the next points').
+fn passes_history(found: &Followed, tols: Tolerances) -> bool {
+    found.residual <= tols.subspace && found.lead_residual <= HISTORY_LEAD * tols.lead
+}
+
+/// One Davidson step on the last points' space: each Ritz vector's residual, through the
+/// factorisation `lu` kept from the last shift-and-invert (of an earlier point's S − σI,
+/// here only a preconditioner), is added to the space, and Rayleigh–Ritz runs again (the
+/// Ritz values nearest `last`).
+/// Along the bench path the lead's residual from the last points' subspaces grows by a
+/// few per cent of the tolerance a point (each point's error is carried into the next
+/// ones' spaces); the step takes it from about 0.35 of the tolerance to below 0.01, so
+/// that about one point in nine needs it and the factorisation is renewed at under
+/// 1 % of points.
+fn corrected(
+    s: &Mat<f64>,
+    last: &[(f64, f64)],
+    space: HistorySpace,
+    lu: &mut Lu,
+) -> Option<Followed> {
+    let HistorySpace { mut k, sk, found } = space;
+    let (v, sv) = (&found.basis, &found.products);
+    let (m, p, d) = (v.nrows(), v.ncols(), k.len());
+    for j in 0..p {
+        // r = S v_j − V (Vᵀ S v_j)
+        let mut r = sv.col_as_slice(j).to_vec();
+        for i in 0..p {
+            axpy(
+                &mut r,
+                -dot(v.col_as_slice(i), sv.col_as_slice(j)),
+                v.col_as_slice(i),
+            );
+        }
+        lu.solve_in_place(&mut r);
+        // (unit length first, so that what Gram–Schmidt leaves of it is relative)
+        let norm = dot(&r, &r).sqrt();
+        r.iter_mut().for_each(|x| *x /= norm);
+        extend_orthonormal(&mut k, r);
+    }
+    let mut all = Mat::<f64>::zeros(m, k.len());
+    for (j, kj) in k.iter().enumerate() {
+        if j < d {
+            all.col_as_slice_mut(j).copy_from_slice(sk.col_as_slice(j));
+        } else {
+            mat_vec_into(s, kj, all.col_as_slice_mut(j));
+        }
+    }
+    Some(Followed {
+        route: Route::History,
+        ..ritz_on(s, &k, &all, last)?
+    })
 }
 
 /// S x for each x of `xs`, the columns of one matrix (one allocation: these come at
@@ -1048,15 +1174,20 @@ fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> M
 /// fails, or its vectors do not give an independent basis, from the general
 /// decomposition.
 fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
-    let d = k.len();
     // the products through the crate's mat-vec kernel: at one to a few dozen columns
     // faer's general products cost more in set-up and allocation than in arithmetic
     let sk = products(s, k.iter().map(|c| &c[..]));
+    ritz_on(s, k, &sk, last)
+}
+
+/// `ritz_select` with the products S K already formed (`sk`, column j being S k_j).
+fn ritz_on(s: &Mat<f64>, k: &[Vec<f64>], sk: &Mat<f64>, last: &[(f64, f64)]) -> Option<Followed> {
+    let d = k.len();
     let h = Mat::from_fn(d, d, |i, j| dot(&k[i], sk.col_as_slice(j)));
     let real = last.iter().all(|z| z.1 == 0.0);
     if d > 2 && real {
         let shifts: Vec<f64> = last.iter().map(|z| z.0).collect();
-        let found = nearest_real(&h, &shifts).and_then(|e| ritz_from(s, k, last, e));
+        let found = nearest_real(&h, &shifts).and_then(|e| ritz_from(s, k, sk, last, e));
         if found.is_some() {
             return found;
         }
@@ -1066,7 +1197,7 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
     } else {
         eigen_real(&h)?
     };
-    ritz_from(s, k, last, eigen)
+    ritz_from(s, k, sk, last, eigen)
 }
 
 /// `ritz_select`'s second half, from the eigenpairs (re, im, y) of the Rayleigh
@@ -1074,6 +1205,7 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
 fn ritz_from(
     s: &Mat<f64>,
     k: &[Vec<f64>],
+    sk: &Mat<f64>,
     last: &[(f64, f64)],
     (re, im, y): (Vec<f64>, Vec<f64>, Mat<f64>),
 ) -> Option<Followed> {
@@ -1102,34 +1234,47 @@ fn ritz_from(
     chosen.sort_by(|a, b| b.re.total_cmp(&a.re));
     let lead = chosen[0].values();
     let cols: Vec<usize> = chosen.iter().flat_map(|b| b.columns()).collect();
-    // the Ritz vectors K y, one column at a time
-    let mut v = Mat::<f64>::zeros(m, cols.len());
+    // the Ritz vectors K y and their products S K y, one column at a time
+    let mut v = vec![vec![0.0; m]; cols.len()];
+    let mut sv = vec![vec![0.0; m]; cols.len()];
     for (c, &col) in cols.iter().enumerate() {
-        let out = v.col_as_slice_mut(c);
         for (i, ki) in k.iter().enumerate() {
             let w = y[(i, col)];
-            out.iter_mut().zip(ki).for_each(|(o, x)| *o += w * x);
+            axpy(&mut v[c], w, ki);
+            axpy(&mut sv[c], w, sk.col_as_slice(i));
         }
     }
-    if !orthonormalize(&mut v) {
-        return None;
-    }
+    // S V from S K by the same column operations, unless they amplify S K's rounding
+    let (v, sv) = if orthonormalize_alongside(&mut v, &mut sv).is_some_and(|g| g <= MAX_GROWTH) {
+        let p = v.len();
+        (
+            Mat::from_fn(m, p, |r, c| v[c][r]),
+            Mat::from_fn(m, p, |r, c| sv[c][r]),
+        )
+    } else {
+        let mut v = Mat::from_fn(m, v.len(), |r, c| v[c][r]);
+        if !orthonormalize(&mut v) {
+            return None;
+        }
+        let sv = products(s, (0..v.ncols()).map(|c| v.col_as_slice(c)));
+        (v, sv)
+    };
     let p = v.ncols();
-    let sv = products(s, (0..p).map(|c| v.col_as_slice(c)));
     let hp = Mat::from_fn(p, p, |i, j| dot(v.col_as_slice(i), sv.col_as_slice(j)));
     // ‖S V − V H‖_F, and ‖S V₁ − V₁ H₁₁‖_F for the leading block's q columns V₁ (its
     // own Rayleigh quotient H₁₁, the top left of H)
     let q = lead.len();
     let (mut squares, mut lead_squares) = (0.0, 0.0);
+    let mut e = vec![0.0; m];
     for j in 0..p {
-        for (r, &x) in sv.col_as_slice(j).iter().enumerate() {
-            let e = x - (0..p).map(|i| v[(r, i)] * hp[(i, j)]).sum::<f64>();
-            squares += e * e;
-            if j < q {
-                let e = x - (0..q).map(|i| v[(r, i)] * hp[(i, j)]).sum::<f64>();
-                lead_squares += e * e;
+        e.copy_from_slice(sv.col_as_slice(j));
+        for i in 0..p {
+            axpy(&mut e, -hp[(i, j)], v.col_as_slice(i));
+            if j < q && i + 1 == q {
+                lead_squares += dot(&e, &e);
             }
         }
+        squares += dot(&e, &e);
     }
     let residual = squares.sqrt();
     let lead = eigenvalues_small(hp.submatrix(0, 0, q, q).to_owned())?;
@@ -1145,6 +1290,7 @@ fn ritz_from(
     };
     Some(Followed {
         basis: v,
+        products: sv,
         ritz,
         residual,
         lead_residual: lead_squares.sqrt(),
@@ -1727,6 +1873,131 @@ mod tests {
         });
         let mixed = &q * &rotation * &qinv;
         assert!(nearest_real(&mixed, &[0.01]).is_none());
+    }
+
+    /// S = X diag(λ) X⁻¹ (m × m, X a non-orthogonal perturbation of I): eigenvalues
+    /// known exactly, eigenvectors the columns of X.
+    fn known_spectrum(m: usize, lambda: impl Fn(usize) -> f64) -> (Mat<f64>, Mat<f64>) {
+        use faer::linalg::solvers::DenseSolveCore;
+        let x = Mat::from_fn(m, m, |i, j| {
+            f64::from(u8::from(i == j)) + 0.1 * libm::sin((1 + 2 * i + 5 * j) as f64)
+        });
+        let d = Mat::from_fn(m, m, |i, j| if i == j { lambda(i) } else { 0.0 });
+        let s = &x * &d * x.as_ref().partial_piv_lu().inverse();
+        (s, x)
+    }
+
+    #[test]
+    fn gram_schmidt_alongside_keeps_the_products_and_reports_the_growth() {
+        let (s, _) = known_spectrum(12, |i| -(i as f64) - 0.5);
+        let mut rng = Lcg(7);
+        let base: Vec<Vec<f64>> = (0..3)
+            .map(|_| (0..12).map(|_| rng.next()).collect())
+            .collect();
+        // the third column within 1e-3 of the first: dividing it by about 1e3
+        let mut v = base.clone();
+        v[2] = v[0]
+            .iter()
+            .zip(&base[2])
+            .map(|(a, b)| a + 1e-3 * b)
+            .collect();
+        let mut w: Vec<Vec<f64>> = v
+            .iter()
+            .map(|c| {
+                let mut out = vec![0.0; 12];
+                mat_vec_into(&s, c, &mut out);
+                out
+            })
+            .collect();
+        let grown = orthonormalize_alongside(&mut v, &mut w).unwrap();
+        assert!(grown > 1e2 * 1.0 && grown < 1e4, "grown {grown}");
+        for (i, vi) in v.iter().enumerate() {
+            for (j, vj) in v.iter().enumerate() {
+                let want = f64::from(u8::from(i == j));
+                assert!((dot(vi, vj) - want).abs() < 1e-14, "({i}, {j})");
+            }
+            // w is still S v, to S's rounding grown by at most `grown`
+            let mut direct = vec![0.0; 12];
+            mat_vec_into(&s, vi, &mut direct);
+            let err = direct
+                .iter()
+                .zip(&w[i])
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>();
+            assert!(err.sqrt() < grown * 1e-13, "column {i}: {:e}", err.sqrt());
+        }
+        // well-separated columns: no growth beyond their own lengths'
+        let mut v = base.clone();
+        let mut w = base.clone();
+        let grown = orthonormalize_alongside(&mut v, &mut w).unwrap();
+        assert!(grown < 3.0, "grown {grown}");
+        // dependent columns: refused
+        let mut v = vec![base[0].clone(), base[0].clone()];
+        let mut w = v.clone();
+        assert!(orthonormalize_alongside(&mut v, &mut w).is_none());
+    }
+
+    #[test]
+    fn one_davidson_step_with_an_earlier_factorisation_cuts_the_residual() {
+        // lead −0.5, the rest spread to −60 as a discretised operator's are
+        let m = 40;
+        let (s, x) = known_spectrum(m, |i| if i == 0 { -0.5 } else { -1.5 * i as f64 });
+        let mut rng = Lcg(3);
+        // the lead eigenvector with a 1e-6 error: what the last points' space gives
+        let mut v: Vec<f64> = (0..m).map(|r| x[(r, 0)] + 1e-6 * rng.next()).collect();
+        let norm = dot(&v, &v).sqrt();
+        v.iter_mut().for_each(|a| *a /= norm);
+        let space = |v: &Vec<f64>| {
+            let k = vec![v.clone()];
+            let sk = products(&s, k.iter().map(|c| &c[..]));
+            let found = ritz_on(&s, &k, &sk, &[(-0.5, 0.0)]).unwrap();
+            HistorySpace { k, sk, found }
+        };
+        let first = space(&v).found;
+        let (before, off_before) = (first.lead_residual, (first.lead[0].0 + 0.5).abs());
+        // the factorisation of an earlier point's S − σI: S moved by 1e-3 in each entry
+        // since, and the lead by 0.1 from the shift (where the shift lies within S's move
+        // of the lead, the factor is nearly singular in another direction than the lead's
+        // and the step gains nothing: 9.4e-5 → 9.4e-5 at a shift 1e-3 off; the tracker
+        // then factorises anew)
+        let moved = Mat::from_fn(m, m, |i, j| {
+            s[(i, j)] + 1e-3 * libm::cos((i * m + j) as f64)
+        });
+        let mut lu = Lu::from_owned(Mat::identity(m, m));
+        let sigma = -0.5 + 0.1;
+        lu.refactor_with(|a| {
+            a.copy_from(&moved);
+            for i in 0..m {
+                a[(i, i)] -= sigma;
+            }
+        });
+        let after = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut lu).unwrap();
+        assert!(
+            after.lead_residual < 1e-2 * before,
+            "residual {before:e} → {:e}",
+            after.lead_residual
+        );
+        // and the lead's value with it
+        let off_after = (after.lead[0].0 + 0.5).abs();
+        assert!(
+            off_after < 1e-2 * off_before,
+            "{off_before:e} → {off_after:e}"
+        );
+        // no preconditioner (the identity: one step of a plain Krylov space) gains
+        // little, so the factorisation is what does it
+        let mut plain = Lu::from_owned(Mat::identity(m, m));
+        plain.refactor_with(|a| a.copy_from(&Mat::<f64>::identity(m, m)));
+        let unpreconditioned = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut plain).unwrap();
+        assert!(
+            unpreconditioned.lead_residual > 0.1 * before,
+            "plain step {before:e} → {:e}",
+            unpreconditioned.lead_residual
+        );
+        // a preconditioner that gives NaN leaves the space as it was
+        let mut broken = Lu::from_owned(Mat::identity(m, m));
+        broken.refactor_with(|a| a.copy_from(&Mat::<f64>::from_fn(m, m, |_, _| f64::NAN)));
+        let same = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut broken).unwrap();
+        assert_eq!(same.lead_residual, before);
     }
 
     #[test]
