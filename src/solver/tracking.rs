@@ -875,6 +875,15 @@ fn orthonormalize_alongside(v: &mut [Vec<f64>], w: &mut [Vec<f64>]) -> Option<f6
     Some(grown)
 }
 
+/// The matrix whose columns are `cols` (all of one length).
+fn columns(cols: &[Vec<f64>]) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(cols[0].len(), cols.len());
+    for (j, c) in cols.iter().enumerate() {
+        out.col_as_slice_mut(j).copy_from_slice(c);
+    }
+    out
+}
+
 /// y ← y + a x.
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(o, x)| *o += a * x);
@@ -1183,7 +1192,15 @@ fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Foll
 /// `ritz_select` with the products S K already formed (`sk`, column j being S k_j).
 fn ritz_on(s: &Mat<f64>, k: &[Vec<f64>], sk: &Mat<f64>, last: &[(f64, f64)]) -> Option<Followed> {
     let d = k.len();
-    let h = Mat::from_fn(d, d, |i, j| dot(&k[i], sk.col_as_slice(j)));
+    // (eight partial sums per dot product: at these sizes H's rounding is a sizeable
+    // part of the lead's tolerance, and four dot products per pass with four partial
+    // sums each, 0.4 % fewer instructions, made the corrections 36 % more frequent)
+    let mut h = Mat::<f64>::zeros(d, d);
+    for j in 0..d {
+        for (i, ki) in k.iter().enumerate() {
+            h[(i, j)] = dot(ki, sk.col_as_slice(j));
+        }
+    }
     let real = last.iter().all(|z| z.1 == 0.0);
     if d > 2 && real {
         let shifts: Vec<f64> = last.iter().map(|z| z.0).collect();
@@ -1246,13 +1263,9 @@ fn ritz_from(
     }
     // S V from S K by the same column operations, unless they amplify S K's rounding
     let (v, sv) = if orthonormalize_alongside(&mut v, &mut sv).is_some_and(|g| g <= MAX_GROWTH) {
-        let p = v.len();
-        (
-            Mat::from_fn(m, p, |r, c| v[c][r]),
-            Mat::from_fn(m, p, |r, c| sv[c][r]),
-        )
+        (columns(&v), columns(&sv))
     } else {
-        let mut v = Mat::from_fn(m, v.len(), |r, c| v[c][r]);
+        let mut v = columns(&v);
         if !orthonormalize(&mut v) {
             return None;
         }
