@@ -362,9 +362,36 @@ mod wide {
         super::add_scaled_columns_impl::<true>(out, base, a, v)
     }
 
+    /// `dot_impl::<true>` with its two groups of four partial sums held in two
+    /// registers (the same operations in the same order, so the same bits): the
+    /// compiler vectorised the generic copy at half width with shuffles, about three
+    /// times the instructions.
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn dot(x: &[f64], y: &[f64]) -> f64 {
-        super::dot_impl::<true>(x, y)
+        use std::arch::x86_64::{
+            _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_setzero_pd, _mm256_storeu_pd,
+        };
+        let n = x.len().min(y.len());
+        let (x, y) = (&x[..n], &y[..n]);
+        let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
+        let mut rest = 0.0f64;
+        for (a, b) in xc.remainder().iter().zip(yc.remainder()) {
+            rest = a.mul_add(*b, rest);
+        }
+        // lanes k of `lo` and `hi`: the partial sums k and k + 4
+        let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        for (a, b) in xc.zip(yc) {
+            // SAFETY: a and b are eight f64 each, read as two unaligned groups of four.
+            unsafe {
+                let (a, b) = (a.as_ptr(), b.as_ptr());
+                lo = _mm256_fmadd_pd(_mm256_loadu_pd(a), _mm256_loadu_pd(b), lo);
+                hi = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(4)), _mm256_loadu_pd(b.add(4)), hi);
+            }
+        }
+        let mut s = [0.0f64; 4];
+        // SAFETY: s holds four f64.
+        unsafe { _mm256_storeu_pd(s.as_mut_ptr(), _mm256_add_pd(lo, hi)) };
+        ((s[0] + s[1]) + (s[2] + s[3])) + rest
     }
 
     #[target_feature(enable = "avx2,fma")]
@@ -536,6 +563,38 @@ pub fn mat_t_vec_into(m: &Mat<f64>, x: &[f64], y: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The AVX2 dot product's two registers of partial sums give the generic copy's
+    /// bits, at every length around the groups of eight and with mixed magnitudes
+    /// (where a different order of additions would show).
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_wide_dot_product_has_the_generic_ones_bits() {
+        if !wide() {
+            return;
+        }
+        let mut state = 0x2545f4914f6cdd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let unit = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            // magnitudes from 1e-8 to 1e8
+            unit * 10f64.powi((state % 17) as i32 - 8)
+        };
+        for n in 0..70 {
+            let x: Vec<f64> = (0..n).map(|_| next()).collect();
+            let y: Vec<f64> = (0..n + 3).map(|_| next()).collect();
+            // SAFETY: the CPU was just found to support AVX2 and FMA.
+            let got = unsafe { wide::dot(&x, &y) };
+            let want = dot_impl::<true>(&x, &y);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "n = {n}: {got:e} against {want:e}"
+            );
+        }
+    }
 
     /// The reciprocal where it is finite, the division where it is not.
     #[test]
