@@ -1194,7 +1194,7 @@ fn ritz_on(s: &Mat<f64>, k: &[Vec<f64>], sk: &Mat<f64>, last: &[(f64, f64)]) -> 
     let d = k.len();
     // (eight partial sums per dot product: at these sizes H's rounding is a sizeable
     // part of the lead's tolerance, and four dot products per pass with four partial
-    // sums each, 0.4 % fewer instructions, made the corrections 36 % more frequent)
+    // sums each made the corrections 36 % more frequent, 0.152 a point against 0.112)
     let mut h = Mat::<f64>::zeros(d, d);
     for j in 0..d {
         for (i, ki) in k.iter().enumerate() {
