@@ -62,7 +62,8 @@ use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
-use faer::{Mat, Par};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
 
 /// Besides the rightmost block, at most this many blocks nearest the axis are followed
 /// (at most six eigenvalues in all).
@@ -113,6 +114,8 @@ const SETTLED: f64 = 1e-12;
 /// The leading value is judged from subspace iteration only where it converges at least
 /// this fast.
 const MAX_RATE: f64 = 0.5;
+/// From this many columns, S X is one general product (`products`).
+const PRODUCT_BLOCK: usize = 4;
 /// Matrices from this size up are reduced to Schur form by faer's multishift QR with
 /// aggressive early deflation, smaller ones by its double-shift QR (faer's default
 /// switch is at 75): at N = 64 (63 × 63) the full decompositions on the bench path cost
@@ -1169,8 +1172,21 @@ fn corrected(
 /// every try, and glibc serves zeroed blocks off its fast path).
 fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> Mat<f64> {
     let mut out = Mat::<f64>::zeros(s.nrows(), xs.len());
-    for (j, x) in xs.enumerate() {
-        mat_vec_into(s, x, out.col_as_slice_mut(j));
+    if xs.len() >= PRODUCT_BLOCK {
+        // one general product: S's columns are loaded once for all the x, not once each
+        // (the last points' subspaces, 6 to 8 columns on the bench path: 25 M of the
+        // classification's 527 M instructions less than one mat-vec a column)
+        let mut x = Mat::<f64>::zeros(s.ncols(), xs.len());
+        for (j, c) in xs.enumerate() {
+            x.col_as_slice_mut(j).copy_from_slice(c);
+        }
+        matmul(out.as_mut(), Accum::Replace, s, &x, 1.0, Par::Seq);
+    } else {
+        // (one or two columns: the crate's mat-vec kernel, which faer's general product
+        // does not beat at that width for its set-up)
+        for (j, x) in xs.enumerate() {
+            mat_vec_into(s, x, out.col_as_slice_mut(j));
+        }
     }
     out
 }
@@ -1183,8 +1199,6 @@ fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> M
 /// fails, or its vectors do not give an independent basis, from the general
 /// decomposition.
 fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
-    // the products through the crate's mat-vec kernel: at one to a few dozen columns
-    // faer's general products cost more in set-up and allocation than in arithmetic
     let sk = products(s, k.iter().map(|c| &c[..]));
     ritz_on(s, k, &sk, last)
 }
