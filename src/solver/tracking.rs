@@ -95,14 +95,13 @@ const HISTORY_MIN: usize = 3;
 /// route's: its Ritz vectors go into the next points' spaces, and the extrapolation
 /// carries their errors forward, so an acceptance at the Krylov route's own tolerance
 /// settles just below it and its leading values drift to 1.8e-8 relative of a full
-/// decomposition's on the bench path. At a quarter the worst was 4.3e-9 (N = 128,
-/// 1601 points, two sweeps); at 0.35, 6.3e-9, about the other routes' worst in the tests
-/// (5.7e-9), with 86 % of points served instead of 78 % (N = 64); at 0.5, 8.9e-9. The
-/// misses are not the subspace's: most lie within 1.5 × of a quarter, and neither a
-/// step of inverse iteration added to the space nor S v in twice the working precision
-/// lowered them (the residual of any floating-point vector is about ε‖S‖). Since the
-/// Davidson step (`corrected`) serves where this route falls short, at 0.35 the worst
-/// is 6.6e-9 over the same sweeps (4.5e-10 at N = 64).
+/// decomposition's on the bench path. (Session 21 measured 4.3e-9 at a quarter, 6.3e-9
+/// at 0.35 and 8.9e-9 at 0.5, N = 128, 1601 points, two sweeps.) Point by point the
+/// lead's residual from this route grows smoothly after each refresh, from about 0.01
+/// of the tolerance to 0.35 in ten points or so: the errors carried forward, which one
+/// Davidson step (`corrected`) removes. Over 1601 points in both directions the worst
+/// leading deviation from a full decomposition is 6.6e-9 with the step and 8.9e-9
+/// without it (N = 128; 4.5e-10 and 4.8e-10 at N = 64).
 const HISTORY_LEAD: f64 = 0.35;
 /// Inverse iteration steps on a small Rayleigh quotient (`nearest_real`): the shift is
 /// the last point's value, so each step gains the ratio of its distance to the sought
@@ -123,8 +122,8 @@ const PRODUCT_BLOCK: usize = 4;
 /// at most 32 × 32, stay with the double-shift QR.
 const SCHUR_BLOCKING: usize = 40;
 /// S V is formed from S K by the Ritz vectors' own column operations unless
-/// orthonormalising them divides a column by more than this (which would grow S K's
-/// rounding by as much); then it is formed anew.
+/// orthonormalising them divides the columns by more than this in all (which would grow
+/// S K's rounding by up to as much); then it is formed anew.
 const MAX_GROWTH: f64 = 4.0;
 
 /// How many classifications were full decompositions and how many were followed.
@@ -136,7 +135,8 @@ pub struct TrackingCounts {
     /// Rayleigh–Ritz on one or two vectors) without building the Krylov space.
     pub by_subspace_iteration: usize,
     /// Followed points whose subspace came from Rayleigh–Ritz on the last points'
-    /// watched subspaces, with no factorisation.
+    /// watched subspaces, with no new factorisation (`by_correction` of them with one
+    /// step through the factorisation kept).
     pub by_history: usize,
     /// Points where the bounds had run out (neither argument held) and were renewed in the reference's
     /// eigenbasis (‖U⁻¹(S − S_ref)U‖₂) rather than the reference dropped (the point
@@ -850,9 +850,10 @@ fn orthonormalize(v: &mut Mat<f64>) -> bool {
 }
 
 /// Gram–Schmidt (twice) of the columns `v` with the same column operations applied to
-/// `w` (so that w = S v stays so, up to rounding); the largest factor by which a column's
-/// norm was divided (how much `w`'s rounding can have grown), `None` where the columns
-/// are (nearly) dependent.
+/// `w` (so that w = S v stays so, up to rounding); the product of the factors by which
+/// the columns' norms were divided (a later column takes up the earlier ones' grown
+/// rounding, so this rather than the largest factor measures, roughly, how far `w`'s
+/// rounding can have grown), `None` where the columns are (nearly) dependent.
 fn orthonormalize_alongside(v: &mut [Vec<f64>], w: &mut [Vec<f64>]) -> Option<f64> {
     let mut grown = 1.0f64;
     for c in 0..v.len() {
@@ -871,7 +872,7 @@ fn orthonormalize_alongside(v: &mut [Vec<f64>], w: &mut [Vec<f64>]) -> Option<f6
         if norm < 1e-10 || !norm.is_finite() {
             return None;
         }
-        grown = grown.max(before / norm);
+        grown *= (before / norm).max(1.0);
         vc.iter_mut().for_each(|x| *x /= norm);
         wc.iter_mut().for_each(|x| *x /= norm);
     }
@@ -1174,16 +1175,16 @@ fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> M
     let mut out = Mat::<f64>::zeros(s.nrows(), xs.len());
     if xs.len() >= PRODUCT_BLOCK {
         // one general product: S's columns are loaded once for all the x, not once each
-        // (the last points' subspaces, 6 to 8 columns on the bench path: 25 M of the
-        // classification's 527 M instructions less than one mat-vec a column)
+        // (the last points' subspaces, 6 to 8 columns on the bench path: 26.8 M of the
+        // classification's 526.7 M instructions less than one mat-vec a column)
         let mut x = Mat::<f64>::zeros(s.ncols(), xs.len());
         for (j, c) in xs.enumerate() {
             x.col_as_slice_mut(j).copy_from_slice(c);
         }
         matmul(out.as_mut(), Accum::Replace, s, &x, 1.0, Par::Seq);
     } else {
-        // (one or two columns: the crate's mat-vec kernel, which faer's general product
-        // does not beat at that width for its set-up)
+        // (up to three columns: the crate's mat-vec kernel, which faer's general
+        // product does not beat at that width for its set-up)
         for (j, x) in xs.enumerate() {
             mat_vec_into(s, x, out.col_as_slice_mut(j));
         }
@@ -1914,6 +1915,27 @@ mod tests {
         (s, x)
     }
 
+    /// S x for each x.
+    fn times(s: &Mat<f64>, xs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        xs.iter()
+            .map(|x| {
+                let mut out = vec![0.0; s.nrows()];
+                mat_vec_into(s, x, &mut out);
+                out
+            })
+            .collect()
+    }
+
+    /// ‖a − b‖₂ over columns.
+    fn distance(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+        a.iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
     #[test]
     fn gram_schmidt_alongside_keeps_the_products_and_reports_the_growth() {
         let (s, _) = known_spectrum(12, |i| -(i as f64) - 0.5);
@@ -1921,47 +1943,88 @@ mod tests {
         let base: Vec<Vec<f64>> = (0..3)
             .map(|_| (0..12).map(|_| rng.next()).collect())
             .collect();
-        // the third column within 1e-3 of the first: dividing it by about 1e3
+        let near = |a: &[f64], b: &[f64]| -> Vec<f64> {
+            a.iter().zip(b).map(|(x, y)| x + 1e-3 * y).collect()
+        };
+        // well-separated columns: w = S v kept to rounding, no growth beyond the
+        // columns' own lengths
         let mut v = base.clone();
-        v[2] = v[0]
-            .iter()
-            .zip(&base[2])
-            .map(|(a, b)| a + 1e-3 * b)
-            .collect();
-        let mut w: Vec<Vec<f64>> = v
-            .iter()
-            .map(|c| {
-                let mut out = vec![0.0; 12];
-                mat_vec_into(&s, c, &mut out);
-                out
-            })
-            .collect();
+        let mut w = times(&s, &v);
         let grown = orthonormalize_alongside(&mut v, &mut w).unwrap();
-        assert!(grown > 1e2 * 1.0 && grown < 1e4, "grown {grown}");
+        assert!(grown < 3.0, "grown {grown}");
+        assert!(
+            distance(&w, &times(&s, &v)) < 1e-13,
+            "{:e}",
+            distance(&w, &times(&s, &v))
+        );
+        // the second column within 1e-3 of the first and the third within 1e-3 of
+        // their span: each divided by about 1e3, so the growth is about 1e6 (the
+        // largest factor alone would say 1e3)
+        let mut v = base.clone();
+        v[1] = near(&base[0], &base[1]);
+        v[2] = near(&v[1], &base[2]);
+        let mut w = times(&s, &v);
+        let grown = orthonormalize_alongside(&mut v, &mut w).unwrap();
+        assert!(grown > 1e5 && grown < 1e8, "grown {grown}");
         for (i, vi) in v.iter().enumerate() {
             for (j, vj) in v.iter().enumerate() {
                 let want = f64::from(u8::from(i == j));
                 assert!((dot(vi, vj) - want).abs() < 1e-14, "({i}, {j})");
             }
-            // w is still S v, to S's rounding grown by at most `grown`
-            let mut direct = vec![0.0; 12];
-            mat_vec_into(&s, vi, &mut direct);
-            let err = direct
-                .iter()
-                .zip(&w[i])
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>();
-            assert!(err.sqrt() < grown * 1e-13, "column {i}: {:e}", err.sqrt());
         }
-        // well-separated columns: no growth beyond their own lengths'
-        let mut v = base.clone();
-        let mut w = base.clone();
-        let grown = orthonormalize_alongside(&mut v, &mut w).unwrap();
-        assert!(grown < 3.0, "grown {grown}");
+        // w is still S v, to S's rounding grown by at most `grown`
+        let err = distance(&w, &times(&s, &v));
+        assert!(err < grown * 1e-14, "{err:e} with growth {grown:e}");
         // dependent columns: refused
         let mut v = vec![base[0].clone(), base[0].clone()];
         let mut w = v.clone();
         assert!(orthonormalize_alongside(&mut v, &mut w).is_none());
+    }
+
+    #[test]
+    fn nearly_parallel_ritz_vectors_get_fresh_products() {
+        // two eigenvectors 1e-5 apart (S non-normal, entries up to 1e4): the Ritz
+        // vectors of their exact invariant plane are divided by about 1e5 when
+        // orthonormalised, so S V is formed anew rather than from S K (whose rounding,
+        // about 1e-12, would grow to about 1e-7)
+        let m = 10;
+        let x = Mat::from_fn(m, m, |i, j| match (i, j) {
+            (1, 1) => 1e-5,
+            (0, 1) => 1.0,
+            _ => f64::from(u8::from(i == j)),
+        });
+        use faer::linalg::solvers::DenseSolveCore;
+        let d = Mat::from_fn(m, m, |i, j| match (i, j) {
+            (0, 0) => -1.0,
+            (1, 1) => -1.1,
+            _ if i == j => -3.0 - i as f64,
+            _ => 0.0,
+        });
+        let s = &x * &d * x.as_ref().partial_piv_lu().inverse();
+        // (the plane's basis turned by 45°, so that S K carries rounding: S times a unit
+        // vector would be one of its columns, exact)
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let k: Vec<Vec<f64>> = [[h, h], [h, -h]]
+            .iter()
+            .map(|c| (0..m).map(|r| if r < 2 { c[r] } else { 0.0 }).collect())
+            .collect();
+        let sk = products(&s, k.iter().map(|c| &c[..]));
+        let found = ritz_on(&s, &k, &sk, &[(-1.0, 0.0), (-1.1, 0.0)]).unwrap();
+        let v: Vec<Vec<f64>> = (0..2)
+            .map(|c| found.basis.col_as_slice(c).to_vec())
+            .collect();
+        let sv: Vec<Vec<f64>> = (0..2)
+            .map(|c| found.products.col_as_slice(c).to_vec())
+            .collect();
+        let err = distance(&sv, &times(&s, &v));
+        assert!(err < 1e-10, "S V off by {err:e}");
+        // the exact plane: residual at rounding, both Ritz values exact
+        let mut values: Vec<f64> = found.ritz.iter().map(|z| z.0).collect();
+        values.sort_by(f64::total_cmp);
+        assert!(
+            (values[0] + 1.1).abs() < 1e-6 && (values[1] + 1.0).abs() < 1e-6,
+            "{values:?}"
+        );
     }
 
     #[test]
@@ -2025,6 +2088,83 @@ mod tests {
         broken.refactor_with(|a| a.copy_from(&Mat::<f64>::from_fn(m, m, |_, _| f64::NAN)));
         let same = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut broken).unwrap();
         assert_eq!(same.lead_residual, before);
+    }
+
+    #[test]
+    fn one_davidson_step_corrects_every_followed_vector() {
+        // two followed eigenvalues, −0.5 and −2, each vector 1e-6 off; the space the
+        // last points give is their span and one more direction near them
+        let m = 40;
+        let (s, x) = known_spectrum(m, |i| match i {
+            0 => -0.5,
+            1 => -2.0,
+            _ => -1.5 * (i + 1) as f64,
+        });
+        let mut rng = Lcg(11);
+        let mut k: Vec<Vec<f64>> = Vec::new();
+        for c in [0, 1, 2] {
+            let v: Vec<f64> = (0..m).map(|r| x[(r, c)] + 1e-6 * rng.next()).collect();
+            assert!(extend_orthonormal(&mut k, v));
+        }
+        let last = [(-0.5, 0.0), (-2.0, 0.0)];
+        let space = || {
+            let sk = products(&s, k.iter().map(|c| &c[..]));
+            let found = ritz_on(&s, &k, &sk, &last).unwrap();
+            HistorySpace {
+                k: k.clone(),
+                sk,
+                found,
+            }
+        };
+        let before = space().found;
+        let moved = Mat::from_fn(m, m, |i, j| {
+            s[(i, j)] + 1e-3 * libm::cos((i * m + j) as f64)
+        });
+        let mut lu = Lu::from_owned(Mat::identity(m, m));
+        lu.refactor_with(|a| {
+            a.copy_from(&moved);
+            for i in 0..m {
+                a[(i, i)] -= -0.4;
+            }
+        });
+        let after = corrected(&s, &last, space(), &mut lu).unwrap();
+        // the whole subspace's residual, not only the lead's, falls (1.7e-4 → 2.3e-6
+        // and 1.2e-4 → 8.7e-7 seen: the factorisation's shift lies nearer the lead)
+        assert!(
+            after.residual < 0.05 * before.residual
+                && after.lead_residual < 0.05 * before.lead_residual,
+            "residuals {:e}, {:e} → {:e}, {:e}",
+            before.residual,
+            before.lead_residual,
+            after.residual,
+            after.lead_residual
+        );
+        // an orthonormal basis with its products
+        let v: Vec<Vec<f64>> = (0..2)
+            .map(|c| after.basis.col_as_slice(c).to_vec())
+            .collect();
+        let sv: Vec<Vec<f64>> = (0..2)
+            .map(|c| after.products.col_as_slice(c).to_vec())
+            .collect();
+        for (i, vi) in v.iter().enumerate() {
+            for (j, vj) in v.iter().enumerate() {
+                let want = f64::from(u8::from(i == j));
+                assert!((dot(vi, vj) - want).abs() < 1e-14, "({i}, {j})");
+            }
+        }
+        assert!(distance(&sv, &times(&s, &v)) < 1e-12);
+        // and both Ritz values' errors with them
+        let off = |f: &Followed| {
+            let mut values: Vec<f64> = f.ritz.iter().map(|z| z.0).collect();
+            values.sort_by(f64::total_cmp);
+            (values[0] + 2.0).abs().max((values[1] + 0.5).abs())
+        };
+        assert!(
+            off(&after) < 0.05 * off(&before),
+            "{:e} → {:e}",
+            off(&before),
+            off(&after)
+        );
     }
 
     #[test]
