@@ -1926,6 +1926,12 @@ mod tests {
             .collect()
     }
 
+    /// A followed subspace's basis and its products with S, as columns.
+    fn basis_and_products(f: &Followed) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let cols = |m: &Mat<f64>| (0..m.ncols()).map(|c| m.col_as_slice(c).to_vec()).collect();
+        (cols(&f.basis), cols(&f.products))
+    }
+
     /// ‖a − b‖₂ over columns.
     fn distance(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
         a.iter()
@@ -2010,12 +2016,7 @@ mod tests {
             .collect();
         let sk = products(&s, k.iter().map(|c| &c[..]));
         let found = ritz_on(&s, &k, &sk, &[(-1.0, 0.0), (-1.1, 0.0)]).unwrap();
-        let v: Vec<Vec<f64>> = (0..2)
-            .map(|c| found.basis.col_as_slice(c).to_vec())
-            .collect();
-        let sv: Vec<Vec<f64>> = (0..2)
-            .map(|c| found.products.col_as_slice(c).to_vec())
-            .collect();
+        let (v, sv) = basis_and_products(&found);
         let err = distance(&sv, &times(&s, &v));
         assert!(err < 1e-10, "S V off by {err:e}");
         // the exact plane: residual at rounding, both Ritz values exact
@@ -2140,12 +2141,7 @@ mod tests {
             after.lead_residual
         );
         // an orthonormal basis with its products
-        let v: Vec<Vec<f64>> = (0..2)
-            .map(|c| after.basis.col_as_slice(c).to_vec())
-            .collect();
-        let sv: Vec<Vec<f64>> = (0..2)
-            .map(|c| after.products.col_as_slice(c).to_vec())
-            .collect();
+        let (v, sv) = basis_and_products(&after);
         for (i, vi) in v.iter().enumerate() {
             for (j, vj) in v.iter().enumerate() {
                 let want = f64::from(u8::from(i == j));
