@@ -881,8 +881,13 @@ fn orthonormalize_alongside(v: &mut [Vec<f64>], w: &mut [Vec<f64>]) -> Option<f6
 
 /// The matrix whose columns are `cols` (all of one length).
 fn columns(cols: &[Vec<f64>]) -> Mat<f64> {
-    let mut out = Mat::<f64>::zeros(cols[0].len(), cols.len());
-    for (j, c) in cols.iter().enumerate() {
+    matrix_of(cols[0].len(), cols.iter().map(|c| &c[..]))
+}
+
+/// The `rows` × (number of `cols`) matrix whose columns are `cols`.
+fn matrix_of<'a>(rows: usize, cols: impl ExactSizeIterator<Item = &'a [f64]>) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(rows, cols.len());
+    for (j, c) in cols.enumerate() {
         out.col_as_slice_mut(j).copy_from_slice(c);
     }
     out
@@ -895,8 +900,7 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
 
 /// `orthonormalize` for a set of vectors.
 fn orthonormalize_vecs(w: &mut [Vec<f64>]) -> bool {
-    let m = w[0].len();
-    let mut v = Mat::from_fn(m, w.len(), |r, c| w[c][r]);
+    let mut v = columns(w);
     if !orthonormalize(&mut v) {
         return false;
     }
@@ -1169,18 +1173,14 @@ fn corrected(
     })
 }
 
-/// S x for each x of `xs`, the columns of one matrix (one allocation: these come at
-/// every try, and glibc serves zeroed blocks off its fast path).
+/// S x for each x of `xs`, the columns of one matrix.
 fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> Mat<f64> {
     let mut out = Mat::<f64>::zeros(s.nrows(), xs.len());
     if xs.len() >= PRODUCT_BLOCK {
         // one general product: S's columns are loaded once for all the x, not once each
         // (the last points' subspaces, 6 to 8 columns on the bench path: 26.8 M of the
         // classification's 526.7 M instructions less than one mat-vec a column)
-        let mut x = Mat::<f64>::zeros(s.ncols(), xs.len());
-        for (j, c) in xs.enumerate() {
-            x.col_as_slice_mut(j).copy_from_slice(c);
-        }
+        let x = matrix_of(s.ncols(), xs);
         matmul(out.as_mut(), Accum::Replace, s, &x, 1.0, Par::Seq);
     } else {
         // (up to three columns: the crate's mat-vec kernel, which faer's general

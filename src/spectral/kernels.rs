@@ -588,15 +588,15 @@ mod tests {
             // SAFETY: the CPU was just found to support AVX2 and FMA.
             let got = unsafe { wide::dot(&x, &y) };
             let want = dot_impl::<true>(&x, &y);
-            // over the shorter of the two, whichever it is
-            // SAFETY: as above.
-            let swapped = unsafe { wide::dot(&y, &x) };
-            assert_eq!(swapped.to_bits(), want.to_bits(), "n = {n}, swapped");
             assert_eq!(
                 got.to_bits(),
                 want.to_bits(),
                 "n = {n}: {got:e} against {want:e}"
             );
+            // over the shorter of the two, whichever it is
+            // SAFETY: as above.
+            let swapped = unsafe { wide::dot(&y, &x) };
+            assert_eq!(swapped.to_bits(), want.to_bits(), "n = {n}, swapped");
         }
     }
 
