@@ -69,6 +69,7 @@ fn mixed_a_sweep(n: usize, to: f64, steps: usize) -> (Solver, Branch, TrackingCo
         by_history: c.by_history - before.by_history,
         anchors: c.anchors - before.anchors,
         by_correction: c.by_correction - before.by_correction,
+        written: c.written - before.written,
     };
     (solver, b, counts)
 }
@@ -375,4 +376,41 @@ fn the_affine_bound_classifies_as_the_matrices_do() {
     }
     assert_eq!(with.counts, without.counts);
     assert!(with.counts.anchors > 10, "{:?}", with.counts);
+}
+
+/// The tracker fed S in factored form (`classify_factored`: products from L, the tip row
+/// and the load, the matrix written only where it is needed) and written out at every
+/// point, along the bench path: the same counts of unstable eigenvalues at every point
+/// and leading values within 1e-9 relative (the products' rounding differs, so the
+/// routes may differ at a few points), with the matrix written at under 5 % of the
+/// points, each full decomposition and anchor among them (35 of 1001 seen, 2.4e-10
+/// apart at worst). Seen failing with the load's diagonal left out of the general
+/// product from the factors: the last points' subspaces then fail their tests, and the
+/// matrix is written at 923 points for subspace iteration.
+#[test]
+fn the_factored_form_classifies_as_the_written_matrices_do() {
+    use elastica::solver::{Operator, System};
+    use elastica::spectral::Grid;
+    let (_, b, _) = mixed_a_sweep(64, 1.2, 1000);
+    let op = Operator::new(std::sync::Arc::new(Grid::new(64)), 0.22, 0.0);
+    let (mut lazy, mut eager) = (StabilityTracker::default(), StabilityTracker::default());
+    let mut worst = 0.0f64;
+    for sol in b.solutions.iter().map(|s| s.as_ref().unwrap()) {
+        let system = System::new(&op, &sol.params);
+        let (form, point) = system.interior_factored(&sol.theta).unwrap();
+        let a = lazy.classify_factored(form, point).unwrap();
+        let c = eager
+            .classify_with(63, |s| system.interior_operator_and_point(&sol.theta, s))
+            .unwrap();
+        assert_eq!(a.unstable, c.unstable, "A = {}", sol.params.a);
+        worst = worst.max((a.leading - c.leading).abs() / c.leading.abs());
+    }
+    let (l, e) = (lazy.counts, eager.counts);
+    assert!(worst <= 1e-9, "leading values {worst:e} apart");
+    assert_eq!(e.written, 0, "{e:?}");
+    assert!(
+        l.written >= l.full.max(l.anchors) && l.written * 20 <= b.points.len(),
+        "{l:?} of {} points",
+        b.points.len()
+    );
 }

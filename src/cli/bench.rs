@@ -242,7 +242,8 @@ fn stability_sweep(args: &BenchArgs, repeats: usize) -> Result<()> {
                            "by_subspace_iteration": per(after.by_subspace_iteration, before.by_subspace_iteration),
                            "by_history": per(after.by_history, before.by_history),
                            "by_correction": per(after.by_correction, before.by_correction),
-                           "anchors": per(after.anchors, before.anchors) },
+                           "anchors": per(after.anchors, before.anchors),
+                           "written": per(after.written, before.written) },
         });
         say!("{line}");
     }

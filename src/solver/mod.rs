@@ -8,6 +8,7 @@ mod eigenbasis;
 mod error;
 mod geometry;
 mod homotopy;
+mod interior;
 mod newton;
 mod operator;
 mod solution;
@@ -19,6 +20,7 @@ pub use dense::Lu;
 pub use error::SolveError;
 pub use geometry::{Crossing, GAP_SEPARATION, SAMPLES, SelfCheck, can_cross, crossing, self_check};
 pub use homotopy::HomotopyReport;
+pub use interior::Factored;
 pub(crate) use newton::inf_norm;
 pub use newton::{
     CHORD_RATE, NewtonCounts, NewtonOptions, NewtonRun, NewtonWorkspace, SIGN_MARGIN, System,

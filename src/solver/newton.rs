@@ -4,6 +4,7 @@
 use super::affine::AffinePoint;
 use super::contact::{ContactBasis, ContactModel, Touch, samples_for};
 use super::dense::Lu;
+use super::interior::Factored;
 use super::operator::Operator;
 use crate::model::{Params, Regime, TipBc};
 use crate::spectral::trig;
@@ -368,25 +369,50 @@ impl<'a> System<'a> {
             };
             return (written, None);
         }
-        // J_BB = [[1, 0], [t_0, t_N]]: its determinant, as the general elimination forms it
+        let Some(form) = self.factors(theta) else {
+            return (false, None);
+        };
+        let written = form.write_into(s);
+        let point = (written && self.affine())
+            .then(|| AffinePoint::new(self.op.affine_shape(), self.key.global, self.a, form.diag));
+        (written, point)
+    }
+
+    /// S at `theta` in factored form (`Factored`, products without the matrix) with its
+    /// affine form, where it has both: the paper's tip condition or the global regime, no
+    /// contact acting and J_BB regular. `None` otherwise, and then
+    /// `interior_operator_and_point` writes S (or finds that it cannot).
+    pub fn interior_factored(&self, theta: &[f64]) -> Option<(Factored<'_>, AffinePoint)> {
+        if theta.len() < 4 || !self.affine() || self.touch_at(theta).is_some() {
+            return None;
+        }
+        let form = self.factors(theta)?;
+        let shape = self.op.affine_shape();
+        let point = AffinePoint::new(shape, self.key.global, self.a, form.diag.clone());
+        Some((form, point))
+    }
+
+    /// Whether S has an affine form (`AffinePoint`): with the paper's tip condition, or in
+    /// the global regime, where the gain is 0.
+    fn affine(&self) -> bool {
+        self.key.global || self.key.bc == TipBc::Paper
+    }
+
+    /// S's factors without contact: L, the tip row, 1/t_N and the load's diagonal;
+    /// `None` where J_BB = [[1, 0], [t_0, t_N]] is singular or its determinant (as the
+    /// general elimination forms it) is not finite.
+    fn factors(&self, theta: &[f64]) -> Option<Factored<'_>> {
+        let n = theta.len() - 1;
         let det = self.tip_row[n] - 0.0 * self.tip_row[0];
         if det == 0.0 || !det.is_finite() {
-            return (false, None);
+            return None;
         }
-        let inv = 1.0 / det;
-        let diag = self.load_diagonal(theta);
-        let fill = Fill {
+        Some(Factored {
             lin: &self.lin,
             tip_row: &self.tip_row,
-            inv,
-            diag: &diag,
-        };
-        let written = fill_interior(&fill, s) == 0.0;
-        let global = self.key.global;
-        let affine = global || self.key.bc == TipBc::Paper;
-        let point = (written && affine)
-            .then(|| AffinePoint::new(self.op.affine_shape(), global, self.a, diag));
-        (written, point)
+            inv: 1.0 / det,
+            diag: self.load_diagonal(theta),
+        })
     }
 
     /// Derivative of the residual with respect to G (zero in the boundary rows).
@@ -764,72 +790,6 @@ pub(crate) fn inf_norm(v: &[f64]) -> f64 {
     }
 }
 
-/// S's columns from L, the tip row t (scaled by `inv` = 1/t_N) and the load's diagonal:
-/// S[:, c] = L[1..N, c+1] − (t_{c+1}/t_N)·L[1..N, N], with the load on the diagonal.
-struct Fill<'a> {
-    lin: &'a Mat<f64>,
-    tip_row: &'a [f64],
-    inv: f64,
-    diag: &'a [f64],
-}
-
-/// Writes `f` into `s`; returns 0 when every entry (and L's clamp column) is finite, NaN
-/// otherwise. Compiled twice like the kernels, with no fused operations, so both copies
-/// give the same bits.
-fn fill_interior(f: &Fill<'_>, s: &mut Mat<f64>) -> f64 {
-    crate::spectral::kernels::wide_or_portable!(fill_interior_wide, fill_interior_impl, f, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn fill_interior_wide(f: &Fill<'_>, s: &mut Mat<f64>) -> f64 {
-    fill_interior_impl(f, s)
-}
-
-#[inline(always)]
-fn fill_interior_impl(f: &Fill<'_>, s: &mut Mat<f64>) -> f64 {
-    let Fill {
-        lin,
-        tip_row,
-        inv,
-        diag,
-    } = *f;
-    let n = tip_row.len() - 1;
-    let last = &lin.col_as_slice(n)[1..n];
-    // v · 0 is NaN exactly when v is not finite: one product per entry checks them
-    // all (the clamp column too, which the general elimination multiplies by zero)
-    let mut check = zero_unless_not_finite(&lin.col_as_slice(0)[1..n]);
-    for c in 0..n - 1 {
-        let x1 = inv * tip_row[c + 1];
-        let out = s.col_as_slice_mut(c);
-        for ((o, &v), &l) in out.iter_mut().zip(&lin.col_as_slice(c + 1)[1..n]).zip(last) {
-            *o = v - l * x1;
-        }
-        let i = c + 1;
-        out[c] = (lin[(i, i)] + diag[i]) - last[c] * x1;
-        check += zero_unless_not_finite(out);
-    }
-    check
-}
-
-/// Σ v·0 over `x`: 0 when every entry is finite, NaN otherwise, summed in four
-/// independent lanes so that the loop vectorises (a single running sum is a chain of
-/// dependent additions).
-#[inline(always)]
-fn zero_unless_not_finite(x: &[f64]) -> f64 {
-    let mut lanes = [0.0f64; 4];
-    let mut chunks = x.chunks_exact(4);
-    for c in &mut chunks {
-        for k in 0..4 {
-            lanes[k] += c[k] * 0.0;
-        }
-    }
-    for &v in chunks.remainder() {
-        lanes[0] += v * 0.0;
-    }
-    lanes.iter().sum()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -932,54 +892,6 @@ mod tests {
                         a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
                         "{w:?}: {a} against {b}"
                     );
-                }
-            }
-        }
-    }
-
-    /// The AVX2 copy of S's fill gives the same bits as the portable one (no fused
-    /// operations in either), and both see a NaN.
-    #[test]
-    fn the_wide_and_portable_fills_of_s_give_the_same_bits() {
-        let n = 37;
-        let lin = Mat::from_fn(n + 1, n + 1, |r, c| {
-            ((r * 7 + c * 13) % 17) as f64 / 3.0 - 2.5
-        });
-        let tip_row: Vec<f64> = (0..=n).map(|j| 0.3 + (j as f64 * 0.7).sin()).collect();
-        let diag: Vec<f64> = (0..=n).map(|j| (j as f64).sqrt()).collect();
-        let inv = 1.0 / tip_row[n];
-        let (mut a, mut b) = (Mat::zeros(n - 1, n - 1), Mat::zeros(n - 1, n - 1));
-        let fill = |lin| Fill {
-            lin,
-            tip_row: &tip_row,
-            inv,
-            diag: &diag,
-        };
-        assert_eq!(fill_interior(&fill(&lin), &mut a), 0.0);
-        assert_eq!(fill_interior_impl(&fill(&lin), &mut b), 0.0);
-        for c in 0..n - 1 {
-            for r in 0..n - 1 {
-                assert_eq!(a[(r, c)].to_bits(), b[(r, c)].to_bits(), "({r}, {c})");
-            }
-        }
-        let mut bad = lin.clone();
-        bad[(5, 9)] = f64::NAN;
-        assert!(fill_interior(&fill(&bad), &mut a).is_nan());
-        assert!(fill_interior_impl(&fill(&bad), &mut b).is_nan());
-    }
-
-    /// The finiteness check over every length from 0 to 9 (empty, lanes only, tail
-    /// only, both), each entry in turn made infinite or NaN.
-    #[test]
-    fn the_finiteness_check_sees_every_entry_in_the_lanes_and_the_tail() {
-        for len in 0..10 {
-            let x: Vec<f64> = (0..len).map(|i| 1e300 * (i as f64 - 3.5)).collect();
-            assert_eq!(zero_unless_not_finite(&x), 0.0, "length {len}");
-            for i in 0..len {
-                for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
-                    let mut y = x.clone();
-                    y[i] = bad;
-                    assert!(zero_unless_not_finite(&y).is_nan(), "{bad} at {i} of {len}");
                 }
             }
         }

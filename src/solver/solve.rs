@@ -359,9 +359,12 @@ impl Solver {
         }
         let op = self.operator(sol.n, &sol.params);
         let system = System::new(&op, &sol.params);
-        self.tracker.classify_with(sol.n - 1, |s| {
-            system.interior_operator_and_point(&sol.theta, s)
-        })
+        match system.interior_factored(&sol.theta) {
+            Some((form, point)) => self.tracker.classify_factored(form, point),
+            None => self.tracker.classify_with(sol.n - 1, |s| {
+                system.interior_operator_and_point(&sol.theta, s)
+            }),
+        }
     }
 
     /// Stability of a state unrelated to the last one classified (a full decomposition,

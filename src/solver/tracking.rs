@@ -57,13 +57,13 @@
 use super::affine::AffinePoint;
 use super::dense::Lu;
 use super::eigenbasis::{Eigenbasis, Split, gamma};
+use super::interior::{Factored, Interior, matrix_of};
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, Par};
+use faer::{Mat, Par};
 
 /// Besides the rightmost block, at most this many blocks nearest the axis are followed
 /// (at most six eigenvalues in all).
@@ -113,8 +113,6 @@ const SETTLED: f64 = 1e-12;
 /// The leading value is judged from subspace iteration only where it converges at least
 /// this fast.
 const MAX_RATE: f64 = 0.5;
-/// From this many columns, S X is one general product (`products`).
-const PRODUCT_BLOCK: usize = 4;
 /// Matrices from this size up are reduced to Schur form by faer's multishift QR with
 /// aggressive early deflation, smaller ones by its double-shift QR (faer's default
 /// switch is at 75): at N = 64 (63 × 63) the full decompositions on the bench path cost
@@ -146,6 +144,10 @@ pub struct TrackingCounts {
     /// subspaces fell short and one Davidson step (preconditioned by the last
     /// factorisation kept) brought it within its tolerances.
     pub by_correction: usize,
+    /// Points given in factored form (`classify_factored`) whose matrix had to be
+    /// written out (for a factorisation, an anchor, a full decomposition, or ‖S − S_a‖₂
+    /// from the matrices).
+    pub written: usize,
 }
 
 /// Classifies the equilibria of one branch in order, reusing what the last one learnt.
@@ -224,7 +226,7 @@ impl StabilityTracker {
     /// `j`; `None` when the eigen solver fails or the constraints are degenerate.
     pub fn classify(&mut self, j: &Mat<f64>) -> Option<Stability> {
         let s = constrained(j)?;
-        self.classify_interior(s, None)
+        self.classify_interior(Interior::written(s), None)
     }
 
     /// `classify` for an interior operator S ((N − 1) × (N − 1)) that `fill` writes into
@@ -246,38 +248,65 @@ impl StabilityTracker {
             self.spare = Some(s);
             return None;
         }
-        self.classify_interior(s, point)
+        self.classify_interior(Interior::written(s), point)
     }
 
-    fn classify_interior(&mut self, s: Mat<f64>, point: Option<AffinePoint>) -> Option<Stability> {
-        if let Some(st) = self.try_follow(&s, point.as_ref()) {
-            self.counts.followed += 1;
-            self.spare = Some(s);
-            return Some(st);
+    /// `classify` for S in factored form (`System::interior_factored`), with its affine
+    /// form: S is written out only where a factorisation, a full decomposition or an
+    /// anchor needs the matrix (about 3 % of the points along the bench path), the
+    /// products coming from the factors everywhere else.
+    pub fn classify_factored(
+        &mut self,
+        form: Factored<'_>,
+        point: AffinePoint,
+    ) -> Option<Stability> {
+        let s = Interior::factored(form, self.spare.take());
+        self.classify_interior(s, Some(point))
+    }
+
+    fn classify_interior(
+        &mut self,
+        mut s: Interior<'_>,
+        point: Option<AffinePoint>,
+    ) -> Option<Stability> {
+        let followed = self.try_follow(&mut s, point.as_ref());
+        // (a point with a value that is not finite leaves the reference as it was)
+        let full = followed.is_none() && s.matrix().is_some();
+        self.counts.written += usize::from(s.wrote());
+        if !full {
+            self.counts.followed += usize::from(followed.is_some());
+            self.spare = Some(s.into_storage());
+            return followed;
         }
         self.counts.full += 1;
         if let Some(old) = self.reference.take() {
             self.spare = Some(old.s);
         }
-        self.full(s, point)
+        self.full(s.into_storage(), point)
     }
 
-    fn try_follow(&mut self, s: &Mat<f64>, point: Option<&AffinePoint>) -> Option<Stability> {
-        let m = s.nrows();
+    fn try_follow(
+        &mut self,
+        s: &mut Interior<'_>,
+        point: Option<&AffinePoint>,
+    ) -> Option<Stability> {
+        let m = s.dim();
         let reference = self.reference.as_mut()?;
         if reference.s.nrows() != m || reference.since + 1 >= FULL_EVERY {
             return None;
         }
-        let mut room = reference.room(s, point);
+        let mut room = reference.room(s, point)?;
         // the radii before the followed subspace's residual
         let mut base = reference.radii(room.moved, reference.kappa * room.e);
         if base.is_none() {
             // the bound has run out: renew it here in the eigenbasis, if that leaves
             // enough room, before giving up on the reference
-            let moved =
-                reference
-                    .eigenbasis
-                    .similar_split(s, &reference.s, &reference.watched_cols)?;
+            let written = s.matrix()?;
+            let moved = reference.eigenbasis.similar_split(
+                written,
+                &reference.s,
+                &reference.watched_cols,
+            )?;
             let spare = (1.0 - ANCHOR_ROOM) * reference.room_for(Split::default());
             // (no radii: the anchor would leave too little room)
             reference.radii(moved, reference.kappa * reference.defect + spare)?;
@@ -285,14 +314,14 @@ impl StabilityTracker {
                 Some(old) => old.s,
                 None => Mat::zeros(m, m),
             };
-            at.copy_from(s);
+            at.copy_from(written);
             reference.anchor = Some(Anchor {
                 s: at,
                 moved,
                 point: point.cloned(),
             });
             self.counts.anchors += 1;
-            room = reference.room(s, point);
+            room = reference.room(s, point)?;
             base = reference.radii(room.moved, reference.kappa * room.e);
         }
         let reference = &*reference;
@@ -449,22 +478,26 @@ struct Radii {
 
 impl Reference {
     /// The radii's ingredients for `s` (affine form `point`) from the last anchor:
-    /// ‖S − S_a‖₂ from the two affine forms where both have one, else from the matrices.
-    fn room(&self, s: &Mat<f64>, point: Option<&AffinePoint>) -> Room {
+    /// ‖S − S_a‖₂ from the two affine forms where both have one, else from the matrices
+    /// (`None` where S must be written out for that and a value is not finite).
+    fn room(&self, s: &mut Interior<'_>, point: Option<&AffinePoint>) -> Option<Room> {
         let (from, from_point, moved) = match &self.anchor {
             Some(a) => (&a.s, &a.point, a.moved),
             None => (&self.s, &self.point, Split::default()),
         };
-        let apart = point
+        let apart = match point
             .zip(from_point.as_ref())
             .and_then(|(p, q)| p.distance_bound(q))
-            .unwrap_or_else(|| norm2_bound(s, Some(from)));
-        Room {
+        {
+            Some(bound) => bound,
+            None => norm2_bound(s.matrix()?, Some(from)),
+        };
+        Some(Room {
             moved,
             e: apart + self.defect,
             // the count's tolerance is also the rounding floor of an exact invariant subspace
             floor: count_tol(self.radius),
-        }
+        })
     }
 
     /// The radii proven for S with U⁻¹(S − S_ref)U bounded by `moved` grown by `x` (in
@@ -884,15 +917,6 @@ fn columns(cols: &[Vec<f64>]) -> Mat<f64> {
     matrix_of(cols[0].len(), cols.iter().map(|c| &c[..]))
 }
 
-/// The `rows` × (number of `cols`) matrix whose columns are `cols`.
-fn matrix_of<'a>(rows: usize, cols: impl ExactSizeIterator<Item = &'a [f64]>) -> Mat<f64> {
-    let mut out = Mat::<f64>::zeros(rows, cols.len());
-    for (j, c) in cols.enumerate() {
-        out.col_as_slice_mut(j).copy_from_slice(c);
-    }
-    out
-}
-
 /// y ← y + a x.
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(o, x)| *o += a * x);
@@ -950,19 +974,20 @@ struct Followed {
 /// `last`): block Krylov of (S − σI)⁻¹ with σ just right of the rightmost last value,
 /// grown until Rayleigh–Ritz on it meets `tols`.
 fn follow(
-    s: &Mat<f64>,
+    s: &mut Interior<'_>,
     basis: &Mat<f64>,
     last: &[(f64, f64)],
     tols: Tolerances,
     others: Others<'_>,
     lu: &mut Lu,
 ) -> Option<Followed> {
-    let m = s.nrows();
+    let m = s.dim();
     let p = basis.ncols();
     let right = last.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0))?;
     let sigma = right.0 + 1e-3 * right.0.hypot(right.1).max(1.0);
+    let written = s.matrix()?;
     lu.refactor_with(|a| {
-        a.copy_from(s.as_ref());
+        a.copy_from(written.as_ref());
         for i in 0..m {
             a[(i, i)] -= sigma;
         }
@@ -1100,7 +1125,7 @@ struct HistorySpace {
 /// The watched subspace of `s` from Rayleigh–Ritz on the sum of the last points'
 /// watched subspaces (`None` when there are too few of them or Rayleigh–Ritz fails); it
 /// is taken where it passes `passes_history`.
-fn history_space(s: &Mat<f64>, reference: &Reference) -> Option<HistorySpace> {
+fn history_space(s: &Interior<'_>, reference: &Reference) -> Option<HistorySpace> {
     if reference.history.len() + 1 < HISTORY_MIN {
         return None;
     }
@@ -1111,7 +1136,7 @@ fn history_space(s: &Mat<f64>, reference: &Reference) -> Option<HistorySpace> {
             extend_orthonormal(&mut k, b.col_as_slice(c).to_vec());
         }
     }
-    let sk = products(s, k.iter().map(|c| &c[..]));
+    let sk = s.products(k.iter().map(|c| &c[..]))?;
     let found = Followed {
         route: Route::History,
         ..ritz_on(s, &k, &sk, &reference.ritz)?
@@ -1135,7 +1160,7 @@ fn passes_history(found: &Followed, tols: Tolerances) -> bool {
 /// that about one point in nine needs it and the factorisation is renewed at under
 /// 1 % of points.
 fn corrected(
-    s: &Mat<f64>,
+    s: &Interior<'_>,
     last: &[(f64, f64)],
     space: HistorySpace,
     lu: &mut Lu,
@@ -1159,37 +1184,20 @@ fn corrected(
         r.iter_mut().for_each(|x| *x /= norm);
         extend_orthonormal(&mut k, r);
     }
+    let added = s.products(k[d..].iter().map(|c| &c[..]))?;
     let mut all = Mat::<f64>::zeros(m, k.len());
-    for (j, kj) in k.iter().enumerate() {
-        if j < d {
-            all.col_as_slice_mut(j).copy_from_slice(sk.col_as_slice(j));
+    for j in 0..k.len() {
+        let from = if j < d {
+            sk.col_as_slice(j)
         } else {
-            mat_vec_into(s, kj, all.col_as_slice_mut(j));
-        }
+            added.col_as_slice(j - d)
+        };
+        all.col_as_slice_mut(j).copy_from_slice(from);
     }
     Some(Followed {
         route: Route::History,
         ..ritz_on(s, &k, &all, last)?
     })
-}
-
-/// S x for each x of `xs`, the columns of one matrix.
-fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> Mat<f64> {
-    let mut out = Mat::<f64>::zeros(s.nrows(), xs.len());
-    if xs.len() >= PRODUCT_BLOCK {
-        // one general product: S's columns are loaded once for all the x, not once each
-        // (the last points' subspaces, 6 to 8 columns on the bench path: 26.8 M of the
-        // classification's 526.7 M instructions less than one mat-vec a column)
-        let x = matrix_of(s.ncols(), xs);
-        matmul(out.as_mut(), Accum::Replace, s, &x, 1.0, Par::Seq);
-    } else {
-        // (up to three columns: the crate's mat-vec kernel, which faer's general
-        // product does not beat at that width for its set-up)
-        for (j, x) in xs.enumerate() {
-            mat_vec_into(s, x, out.col_as_slice_mut(j));
-        }
-    }
-    out
 }
 
 /// Rayleigh–Ritz on the orthonormal space `k` (a Krylov space, the last points'
@@ -1199,13 +1207,18 @@ fn products<'a>(s: &Mat<f64>, xs: impl ExactSizeIterator<Item = &'a [f64]>) -> M
 /// Rayleigh quotient come from inverse iteration at them (`nearest_real`); where that
 /// fails, or its vectors do not give an independent basis, from the general
 /// decomposition.
-fn ritz_select(s: &Mat<f64>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
-    let sk = products(s, k.iter().map(|c| &c[..]));
+fn ritz_select(s: &Interior<'_>, k: &[Vec<f64>], last: &[(f64, f64)]) -> Option<Followed> {
+    let sk = s.products(k.iter().map(|c| &c[..]))?;
     ritz_on(s, k, &sk, last)
 }
 
 /// `ritz_select` with the products S K already formed (`sk`, column j being S k_j).
-fn ritz_on(s: &Mat<f64>, k: &[Vec<f64>], sk: &Mat<f64>, last: &[(f64, f64)]) -> Option<Followed> {
+fn ritz_on(
+    s: &Interior<'_>,
+    k: &[Vec<f64>],
+    sk: &Mat<f64>,
+    last: &[(f64, f64)],
+) -> Option<Followed> {
     let d = k.len();
     // (eight partial sums per dot product: at these sizes H's rounding is a sizeable
     // part of the lead's tolerance, and four dot products per pass with four partial
@@ -1235,7 +1248,7 @@ fn ritz_on(s: &Mat<f64>, k: &[Vec<f64>], sk: &Mat<f64>, last: &[(f64, f64)]) -> 
 /// `ritz_select`'s second half, from the eigenpairs (re, im, y) of the Rayleigh
 /// quotient on `k`.
 fn ritz_from(
-    s: &Mat<f64>,
+    s: &Interior<'_>,
     k: &[Vec<f64>],
     sk: &Mat<f64>,
     last: &[(f64, f64)],
@@ -1284,7 +1297,7 @@ fn ritz_from(
         if !orthonormalize(&mut v) {
             return None;
         }
-        let sv = products(s, (0..v.ncols()).map(|c| v.col_as_slice(c)));
+        let sv = s.products((0..v.ncols()).map(|c| v.col_as_slice(c)))?;
         (v, sv)
     };
     let p = v.ncols();
@@ -1502,6 +1515,7 @@ fn eigenvalues_small(h: Mat<f64>) -> Option<Vec<(f64, f64)>> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::interior::matrix_products;
     use super::*;
 
     /// B = diag(0, g) with the first watched and Y = [[0, a], [b, 0]]: the eigenvalues
@@ -1926,6 +1940,11 @@ mod tests {
             .collect()
     }
 
+    /// S written out, as the tracker holds it.
+    fn written(s: &Mat<f64>) -> Interior<'static> {
+        Interior::written(s.clone())
+    }
+
     /// A followed subspace's basis and its products with S, as columns.
     fn basis_and_products(f: &Followed) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let cols = |m: &Mat<f64>| (0..m.ncols()).map(|c| m.col_as_slice(c).to_vec()).collect();
@@ -2014,8 +2033,8 @@ mod tests {
             .iter()
             .map(|c| (0..m).map(|r| if r < 2 { c[r] } else { 0.0 }).collect())
             .collect();
-        let sk = products(&s, k.iter().map(|c| &c[..]));
-        let found = ritz_on(&s, &k, &sk, &[(-1.0, 0.0), (-1.1, 0.0)]).unwrap();
+        let sk = matrix_products(&s, k.iter().map(|c| &c[..]));
+        let found = ritz_on(&written(&s), &k, &sk, &[(-1.0, 0.0), (-1.1, 0.0)]).unwrap();
         let (v, sv) = basis_and_products(&found);
         let err = distance(&sv, &times(&s, &v));
         assert!(err < 1e-10, "S V off by {err:e}");
@@ -2040,8 +2059,8 @@ mod tests {
         v.iter_mut().for_each(|a| *a /= norm);
         let space = |v: &Vec<f64>| {
             let k = vec![v.clone()];
-            let sk = products(&s, k.iter().map(|c| &c[..]));
-            let found = ritz_on(&s, &k, &sk, &[(-0.5, 0.0)]).unwrap();
+            let sk = matrix_products(&s, k.iter().map(|c| &c[..]));
+            let found = ritz_on(&written(&s), &k, &sk, &[(-0.5, 0.0)]).unwrap();
             HistorySpace { k, sk, found }
         };
         let first = space(&v).found;
@@ -2062,7 +2081,7 @@ mod tests {
                 a[(i, i)] -= sigma;
             }
         });
-        let after = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut lu).unwrap();
+        let after = corrected(&written(&s), &[(-0.5, 0.0)], space(&v), &mut lu).unwrap();
         assert!(
             after.lead_residual < 1e-2 * before,
             "residual {before:e} → {:e}",
@@ -2078,7 +2097,8 @@ mod tests {
         // little, so the factorisation is what does it
         let mut plain = Lu::from_owned(Mat::identity(m, m));
         plain.refactor_with(|a| a.copy_from(&Mat::<f64>::identity(m, m)));
-        let unpreconditioned = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut plain).unwrap();
+        let unpreconditioned =
+            corrected(&written(&s), &[(-0.5, 0.0)], space(&v), &mut plain).unwrap();
         assert!(
             unpreconditioned.lead_residual > 0.1 * before,
             "plain step {before:e} → {:e}",
@@ -2087,7 +2107,7 @@ mod tests {
         // a preconditioner that gives NaN leaves the space as it was
         let mut broken = Lu::from_owned(Mat::identity(m, m));
         broken.refactor_with(|a| a.copy_from(&Mat::<f64>::from_fn(m, m, |_, _| f64::NAN)));
-        let same = corrected(&s, &[(-0.5, 0.0)], space(&v), &mut broken).unwrap();
+        let same = corrected(&written(&s), &[(-0.5, 0.0)], space(&v), &mut broken).unwrap();
         assert_eq!(same.lead_residual, before);
     }
 
@@ -2109,8 +2129,8 @@ mod tests {
         }
         let last = [(-0.5, 0.0), (-2.0, 0.0)];
         let space = || {
-            let sk = products(&s, k.iter().map(|c| &c[..]));
-            let found = ritz_on(&s, &k, &sk, &last).unwrap();
+            let sk = matrix_products(&s, k.iter().map(|c| &c[..]));
+            let found = ritz_on(&written(&s), &k, &sk, &last).unwrap();
             HistorySpace {
                 k: k.clone(),
                 sk,
@@ -2128,7 +2148,7 @@ mod tests {
                 a[(i, i)] -= -0.4;
             }
         });
-        let after = corrected(&s, &last, space(), &mut lu).unwrap();
+        let after = corrected(&written(&s), &last, space(), &mut lu).unwrap();
         // the whole subspace's residual, not only the lead's, falls (1.7e-4 → 2.3e-6
         // and 1.2e-4 → 8.7e-7 seen: the factorisation's shift lies nearer the lead)
         assert!(
@@ -2196,5 +2216,70 @@ mod tests {
                 assert!(kappa >= 1.0 && kappa.is_finite());
             }
         }
+    }
+
+    /// Along a path of one operator's states (N = 24, the gain and the shape moving a
+    /// little at each point), points whose factors hold a NaN or an infinity (in L, or in
+    /// the load with its affine form) give `None` and leave the tracker as it was: every
+    /// other point classifies to the same bits, with the same counts, as without them.
+    /// Seen failing with the guard before the full decomposition removed (the unwritten
+    /// storage decomposed in place of S).
+    #[test]
+    fn a_point_whose_factors_are_not_finite_leaves_the_tracker_as_it_was() {
+        use super::super::{Operator, System};
+        use crate::model::Params;
+        use crate::spectral::Grid;
+        let n = 24;
+        let op = Operator::new(std::sync::Arc::new(Grid::new(n)), 0.22, 0.0);
+        let (mut clean, mut broken) = (StabilityTracker::default(), StabilityTracker::default());
+        let mut refused = 0;
+        for step in 0..60 {
+            let a = 0.5 + 0.002 * step as f64;
+            let p = Params::kernel(8.0, a, 0.22, 0.0).without_contact();
+            let k = 0.6 + 0.001 * step as f64;
+            let theta: Vec<f64> = (0..=n)
+                .map(|i| {
+                    let s = i as f64 / n as f64;
+                    k * (2.0 * s).sin() + 0.3 * k * s * s
+                })
+                .collect();
+            let system = System::new(&op, &p);
+            let factored = || system.interior_factored(&theta).unwrap();
+            if step % 7 == 3 {
+                let (form, point) = factored();
+                let mut lin = form.lin.clone();
+                lin[(7, if step % 2 == 0 { 0 } else { 11 })] = f64::INFINITY;
+                let bad = Factored {
+                    lin: &lin,
+                    tip_row: form.tip_row,
+                    inv: form.inv,
+                    diag: form.diag.clone(),
+                };
+                assert!(
+                    broken.classify_factored(bad, point).is_none(),
+                    "step {step}"
+                );
+                let (mut form, _) = factored();
+                form.diag[5] = f64::NAN;
+                let point = AffinePoint::new(op.affine_shape(), false, a, form.diag.clone());
+                assert!(
+                    broken.classify_factored(form, point).is_none(),
+                    "step {step}"
+                );
+                refused += 2;
+            }
+            let (form, point) = factored();
+            let x = clean.classify_factored(form, point).unwrap();
+            let (form, point) = factored();
+            let y = broken.classify_factored(form, point).unwrap();
+            assert_eq!(x.unstable, y.unstable, "step {step}");
+            assert_eq!(x.leading.to_bits(), y.leading.to_bits(), "step {step}");
+        }
+        assert_eq!(clean.counts, broken.counts);
+        let c = clean.counts;
+        assert!(
+            refused >= 16 && c.followed >= 50 && c.by_history > 0,
+            "{c:?}"
+        );
     }
 }
