@@ -2,6 +2,12 @@
 
 use clap::Parser;
 
+/// mimalloc for the binary: the solver's and the stability tracker's small matrices and
+/// vectors (0.5 to 32 kB) are past glibc's per-thread cache, where its bins cost a fifth
+/// of the classification's time (perf, session 24).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     quiet_runtime_dir();
     let cli = match elastica::cli::Cli::try_parse() {
