@@ -5,12 +5,16 @@
 //! matrix itself needs it.
 //!
 //! What the products are of: L x̂ with x̂ = (0, x, −(t_Iᵀx) / t_N) has the interior rows
-//! (L_II − L_I,N t_Iᵀ / t_N) x, so S x = (L x̂)_I + d_I ∘ x computes, to rounding of the
-//! order of a written matrix's product, the product of S_f, the exact interior operator
-//! of the stored L, t and d. S_f differs from the exact S of the model's operator by
-//! less than the written S̃ does (the rounding of L's, t's and d's entries, without the
-//! fill's own), so the affine bound of ‖S̃ − S̃′‖₂ (`affine`) holds S_f − S̃′ as well:
-//! at a point never written out, the tracker's argument is for S_f.
+//! (L_II − L_I,N t_Iᵀ / t_N) x, so S x = (L x̂)_I + d_I ∘ x computes the product of S_f,
+//! the exact interior operator of the stored L, t and d, with the rounding of a product
+//! relative to its terms' moduli (|L_I,:| |x̂| + |d_I| |x|; where L_II's entries and the
+//! tip term cancel, that is more than a written matrix's |S̃| |x|). The affine bound
+//! (`affine`) is built from the same t and d and from the D² and F that L = fl(D² + A·F)
+//! is formed from, so S_f differs from its exact S by L's own rounding alone (two
+//! roundings an entry), within the 8u of the terms' moduli it allows for a written S̃:
+//! the bound holds S_f − S̃′ as well, and at a point never written out the tracker's
+//! argument is for S_f. (Only the products' finiteness check guards factors that did not
+//! come from the system, as in the tests.)
 
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::linalg::matmul::matmul;
@@ -102,30 +106,44 @@ fn add_diagonal(o: &mut [f64], d: &[f64], x: &[f64]) {
 pub(super) struct Interior<'a> {
     form: Option<Factored<'a>>,
     s: Mat<f64>,
-    written: bool,
+    state: Written,
+}
+
+/// Whether `Interior::s` holds S.
+#[derive(Clone, Copy, PartialEq)]
+enum Written {
+    Yes,
+    /// Not yet (factored form only).
+    Not,
+    /// Tried, and a value was not finite.
+    Refused,
+}
+
+/// `storage` if it is m × m, else a new m × m matrix.
+pub(super) fn storage_for(m: usize, storage: Option<Mat<f64>>) -> Mat<f64> {
+    match storage {
+        Some(s) if s.nrows() == m && s.ncols() == m => s,
+        _ => Mat::zeros(m, m),
+    }
 }
 
 impl<'a> Interior<'a> {
     /// S already written into `s` (finite).
-    pub(super) fn written(s: Mat<f64>) -> Self {
+    pub(super) fn from_matrix(s: Mat<f64>) -> Self {
         Self {
             form: None,
             s,
-            written: true,
+            state: Written::Yes,
         }
     }
 
     /// S in factored form, `storage` (any size) kept for writing it out.
     pub(super) fn factored(form: Factored<'a>, storage: Option<Mat<f64>>) -> Self {
-        let m = form.dim();
-        let s = match storage {
-            Some(s) if s.nrows() == m && s.ncols() == m => s,
-            _ => Mat::zeros(m, m),
-        };
+        let s = storage_for(form.dim(), storage);
         Self {
             form: Some(form),
             s,
-            written: false,
+            state: Written::Not,
         }
     }
 
@@ -136,7 +154,8 @@ impl<'a> Interior<'a> {
 
     /// S x for each x of `xs`, the columns of one matrix; `None` where a product is
     /// not finite (at a point in factored form, the only place where a value of S that
-    /// is not finite shows before the matrix is written).
+    /// is not finite shows before the matrix is written; with S written, a product that
+    /// overflowed).
     pub(super) fn products<'x>(
         &self,
         xs: impl ExactSizeIterator<Item = &'x [f64]>,
@@ -152,18 +171,28 @@ impl<'a> Interior<'a> {
     }
 
     /// The matrix S, written out first if it was not yet; `None` where a value is not
-    /// finite.
+    /// finite (found once: a refused fill is not tried again).
     pub(super) fn matrix(&mut self) -> Option<&Mat<f64>> {
-        if !self.written {
-            let form = self.form.as_ref()?;
-            self.written = form.write_into(&mut self.s);
+        if self.state == Written::Not
+            && let Some(form) = &self.form
+        {
+            self.state = if form.write_into(&mut self.s) {
+                Written::Yes
+            } else {
+                Written::Refused
+            };
         }
-        self.written.then_some(&self.s)
+        self.written_matrix()
+    }
+
+    /// The matrix S where it is written (`matrix` wrote it, or it was given written).
+    pub(super) fn written_matrix(&self) -> Option<&Mat<f64>> {
+        (self.state == Written::Yes).then_some(&self.s)
     }
 
     /// Whether S was given in factored form and `matrix` wrote it out.
-    pub(super) fn wrote(&self) -> bool {
-        self.form.is_some() && self.written
+    pub(super) fn written_lazily(&self) -> bool {
+        self.form.is_some() && self.state == Written::Yes
     }
 
     /// The storage, written or not, for the next point.
@@ -295,6 +324,8 @@ mod tests {
     /// a plain triple loop, for one to seven columns (the mat-vec route and the general
     /// product's): within 1e-14 of |S| |x| in every entry. Seen failing with t_Iᵀx's
     /// sign flipped in x̂, and with the load's diagonal left out of the general product.
+    /// Once the tracker's `Interior` has written S out, its products are still the
+    /// factors', to the bit, and its matrix is the fill's.
     #[test]
     fn products_from_the_factors_are_those_of_s_written_out() {
         let n = 37;
@@ -326,6 +357,17 @@ mod tests {
                 }
             }
         }
+        let mut held = Interior::factored(form, None);
+        let xs = block(m, 5);
+        let before = held.products(xs.iter().map(|x| &x[..])).unwrap();
+        assert!(held.written_matrix().is_none() && !held.written_lazily());
+        assert!(held.matrix() == Some(&s) && held.written_lazily());
+        let after = held.products(xs.iter().map(|x| &x[..])).unwrap();
+        let bits = |p: &Mat<f64>| {
+            let cols = (0..p.ncols()).flat_map(|j| p.col_as_slice(j).to_vec());
+            cols.map(f64::to_bits).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&before), bits(&after));
     }
 
     /// A value of L's interior rows (any column, the clamp's and the tip's included), of

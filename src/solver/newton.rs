@@ -383,6 +383,13 @@ impl<'a> System<'a> {
     /// contact acting and J_BB regular. `None` otherwise, and then
     /// `interior_operator_and_point` writes S (or finds that it cannot).
     pub fn interior_factored(&self, theta: &[f64]) -> Option<(Factored<'_>, AffinePoint)> {
+        assert_eq!(
+            theta.len(),
+            self.tip_row.len(),
+            "θ of {} nodes for a system on {}",
+            theta.len(),
+            self.tip_row.len()
+        );
         if theta.len() < 4 || !self.affine() || self.touch_at(theta).is_some() {
             return None;
         }

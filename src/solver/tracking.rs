@@ -57,7 +57,7 @@
 use super::affine::AffinePoint;
 use super::dense::Lu;
 use super::eigenbasis::{Eigenbasis, Split, gamma};
-use super::interior::{Factored, Interior, matrix_of};
+use super::interior::{Factored, Interior, matrix_of, storage_for};
 use super::stability::{Stability, constrained, count_tol, summarize};
 use crate::spectral::kernels::{dot, mat_vec_into, wide_or_portable};
 use faer::diag::Diag;
@@ -226,7 +226,7 @@ impl StabilityTracker {
     /// `j`; `None` when the eigen solver fails or the constraints are degenerate.
     pub fn classify(&mut self, j: &Mat<f64>) -> Option<Stability> {
         let s = constrained(j)?;
-        self.classify_interior(Interior::written(s), None)
+        self.classify_interior(Interior::from_matrix(s), None)
     }
 
     /// `classify` for an interior operator S ((N − 1) × (N − 1)) that `fill` writes into
@@ -239,22 +239,20 @@ impl StabilityTracker {
         m: usize,
         fill: impl FnOnce(&mut Mat<f64>) -> (bool, Option<AffinePoint>),
     ) -> Option<Stability> {
-        let mut s = match self.spare.take() {
-            Some(s) if s.nrows() == m && s.ncols() == m => s,
-            _ => Mat::zeros(m, m),
-        };
+        let mut s = storage_for(m, self.spare.take());
         let (written, point) = fill(&mut s);
         if !written {
             self.spare = Some(s);
             return None;
         }
-        self.classify_interior(Interior::written(s), point)
+        self.classify_interior(Interior::from_matrix(s), point)
     }
 
     /// `classify` for S in factored form (`System::interior_factored`), with its affine
-    /// form: S is written out only where a factorisation, a full decomposition or an
-    /// anchor needs the matrix (about 3 % of the points along the bench path), the
-    /// products coming from the factors everywhere else.
+    /// form: S is written out only where a factorisation, a full decomposition, an
+    /// anchor or ‖S − S_a‖₂ from the matrices (no affine form at the anchor) needs the
+    /// matrix (about 3 % of the points along the bench path), the products coming from
+    /// the factors everywhere else.
     pub fn classify_factored(
         &mut self,
         form: Factored<'_>,
@@ -272,7 +270,7 @@ impl StabilityTracker {
         let followed = self.try_follow(&mut s, point.as_ref());
         // (a point with a value that is not finite leaves the reference as it was)
         let full = followed.is_none() && s.matrix().is_some();
-        self.counts.written += usize::from(s.wrote());
+        self.counts.written += usize::from(s.written_lazily());
         if !full {
             self.counts.followed += usize::from(followed.is_some());
             self.spare = Some(s.into_storage());
@@ -346,6 +344,9 @@ impl StabilityTracker {
             }
         }
         if found.is_none() {
+            // (S written before the factorisation's storage is touched: a point whose
+            // values are not finite leaves it as it was)
+            s.matrix()?;
             let mut lu = match self.lu.take() {
                 Some(lu) if lu.dim() == m => lu,
                 _ => Lu::from_owned(Mat::identity(m, m)),
@@ -972,9 +973,9 @@ struct Followed {
 
 /// The watched invariant subspace of `s`, from the last one (`basis`, Ritz values
 /// `last`): block Krylov of (S − σI)⁻¹ with σ just right of the rightmost last value,
-/// grown until Rayleigh–Ritz on it meets `tols`.
+/// grown until Rayleigh–Ritz on it meets `tols` (`None` unless S is written).
 fn follow(
-    s: &mut Interior<'_>,
+    s: &Interior<'_>,
     basis: &Mat<f64>,
     last: &[(f64, f64)],
     tols: Tolerances,
@@ -985,7 +986,7 @@ fn follow(
     let p = basis.ncols();
     let right = last.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0))?;
     let sigma = right.0 + 1e-3 * right.0.hypot(right.1).max(1.0);
-    let written = s.matrix()?;
+    let written = s.written_matrix()?;
     lu.refactor_with(|a| {
         a.copy_from(written.as_ref());
         for i in 0..m {
@@ -1942,7 +1943,7 @@ mod tests {
 
     /// S written out, as the tracker holds it.
     fn written(s: &Mat<f64>) -> Interior<'static> {
-        Interior::written(s.clone())
+        Interior::from_matrix(s.clone())
     }
 
     /// A followed subspace's basis and its products with S, as columns.
@@ -2219,33 +2220,40 @@ mod tests {
     }
 
     /// Along a path of one operator's states (N = 24, the gain and the shape moving a
-    /// little at each point), points whose factors hold a NaN or an infinity (in L, or in
-    /// the load with its affine form) give `None` and leave the tracker as it was: every
-    /// other point classifies to the same bits, with the same counts, as without them.
-    /// Seen failing with the guard before the full decomposition removed (the unwritten
-    /// storage decomposed in place of S).
+    /// little at each point), points whose factors hold a NaN or an infinity give `None`
+    /// and leave the tracker's results as they were: every other point classifies to the
+    /// same bits, with the same counts, as without them. The bad points come before the
+    /// first reference, just after it (no factorisation kept yet) and along the path:
+    /// with ∞ in L's interior rows (the clamp's column or another), with NaN in the load
+    /// and in its affine form (the bound refuses it), with NaN in the load only (the
+    /// products refuse it), and from another grid (N = 16). Seen failing with the guard
+    /// before the full decomposition removed (the unwritten storage decomposed in place of
+    /// S).
     #[test]
     fn a_point_whose_factors_are_not_finite_leaves_the_tracker_as_it_was() {
         use super::super::{Operator, System};
         use crate::model::Params;
         use crate::spectral::Grid;
-        let n = 24;
-        let op = Operator::new(std::sync::Arc::new(Grid::new(n)), 0.22, 0.0);
-        let (mut clean, mut broken) = (StabilityTracker::default(), StabilityTracker::default());
-        let mut refused = 0;
-        for step in 0..60 {
-            let a = 0.5 + 0.002 * step as f64;
-            let p = Params::kernel(8.0, a, 0.22, 0.0).without_contact();
-            let k = 0.6 + 0.001 * step as f64;
-            let theta: Vec<f64> = (0..=n)
+        let shape = |n: usize, k: f64| -> Vec<f64> {
+            (0..=n)
                 .map(|i| {
                     let s = i as f64 / n as f64;
                     k * (2.0 * s).sin() + 0.3 * k * s * s
                 })
-                .collect();
+                .collect()
+        };
+        let n = 24;
+        let op = Operator::new(std::sync::Arc::new(Grid::new(n)), 0.22, 0.0);
+        let other = Operator::new(std::sync::Arc::new(Grid::new(16)), 0.22, 0.0);
+        let (mut clean, mut broken) = (StabilityTracker::default(), StabilityTracker::default());
+        for step in 0..60 {
+            let a = 0.5 + 0.002 * step as f64;
+            let p = Params::kernel(8.0, a, 0.22, 0.0).without_contact();
+            let k = 0.6 + 0.001 * step as f64;
+            let theta = shape(n, k);
             let system = System::new(&op, &p);
             let factored = || system.interior_factored(&theta).unwrap();
-            if step % 7 == 3 {
+            if step <= 1 || step % 7 == 3 {
                 let (form, point) = factored();
                 let mut lin = form.lin.clone();
                 lin[(7, if step % 2 == 0 { 0 } else { 11 })] = f64::INFINITY;
@@ -2259,14 +2267,32 @@ mod tests {
                     broken.classify_factored(bad, point).is_none(),
                     "step {step}"
                 );
-                let (mut form, _) = factored();
-                form.diag[5] = f64::NAN;
-                let point = AffinePoint::new(op.affine_shape(), false, a, form.diag.clone());
+                // NaN in the load: with its affine form, and with the point's form clean
+                for clean_point in [false, true] {
+                    let (mut form, point) = factored();
+                    form.diag[5] = f64::NAN;
+                    let point = if clean_point {
+                        point
+                    } else {
+                        AffinePoint::new(op.affine_shape(), false, a, form.diag.clone())
+                    };
+                    let got = broken.classify_factored(form, point);
+                    assert!(got.is_none(), "step {step}, clean point {clean_point}");
+                }
+                let small = System::new(&other, &p);
+                let (form, point) = small.interior_factored(&shape(16, k)).unwrap();
+                let mut lin = form.lin.clone();
+                lin[(3, 4)] = f64::NAN;
+                let bad = Factored {
+                    lin: &lin,
+                    tip_row: form.tip_row,
+                    inv: form.inv,
+                    diag: form.diag.clone(),
+                };
                 assert!(
-                    broken.classify_factored(form, point).is_none(),
+                    broken.classify_factored(bad, point).is_none(),
                     "step {step}"
                 );
-                refused += 2;
             }
             let (form, point) = factored();
             let x = clean.classify_factored(form, point).unwrap();
@@ -2277,9 +2303,6 @@ mod tests {
         }
         assert_eq!(clean.counts, broken.counts);
         let c = clean.counts;
-        assert!(
-            refused >= 16 && c.followed >= 50 && c.by_history > 0,
-            "{c:?}"
-        );
+        assert!(c.followed >= 50 && c.by_history > 0, "{c:?}");
     }
 }
