@@ -2226,7 +2226,7 @@ mod tests {
     /// first reference, just after it (no factorisation kept yet) and along the path:
     /// with ∞ in L's interior rows (the clamp's column or another), with NaN in the load
     /// and in its affine form (the bound refuses it), with NaN in the load only (the
-    /// products refuse it), and from another grid (N = 16). Seen failing with the guard
+    /// products refuse it), and from another grid (N = 16, ∞ in L). Seen failing with the guard
     /// before the full decomposition removed (the unwritten storage decomposed in place of
     /// S).
     #[test]
@@ -2234,6 +2234,20 @@ mod tests {
         use super::super::{Operator, System};
         use crate::model::Params;
         use crate::spectral::Grid;
+        // L with ∞ at one entry, and a form with another L
+        let poisoned = |lin: &Mat<f64>, at: (usize, usize)| {
+            let mut lin = lin.clone();
+            lin[at] = f64::INFINITY;
+            lin
+        };
+        fn with_lin<'a>(form: &Factored<'a>, lin: &'a Mat<f64>) -> Factored<'a> {
+            Factored {
+                lin,
+                tip_row: form.tip_row,
+                inv: form.inv,
+                diag: form.diag.clone(),
+            }
+        }
         let shape = |n: usize, k: f64| -> Vec<f64> {
             (0..=n)
                 .map(|i| {
@@ -2255,18 +2269,9 @@ mod tests {
             let factored = || system.interior_factored(&theta).unwrap();
             if step <= 1 || step % 7 == 3 {
                 let (form, point) = factored();
-                let mut lin = form.lin.clone();
-                lin[(7, if step % 2 == 0 { 0 } else { 11 })] = f64::INFINITY;
-                let bad = Factored {
-                    lin: &lin,
-                    tip_row: form.tip_row,
-                    inv: form.inv,
-                    diag: form.diag.clone(),
-                };
-                assert!(
-                    broken.classify_factored(bad, point).is_none(),
-                    "step {step}"
-                );
+                let lin = poisoned(form.lin, (7, if step % 2 == 0 { 0 } else { 11 }));
+                let bad = broken.classify_factored(with_lin(&form, &lin), point);
+                assert!(bad.is_none(), "step {step}");
                 // NaN in the load: with its affine form, and with the point's form clean
                 for clean_point in [false, true] {
                     let (mut form, point) = factored();
@@ -2281,18 +2286,9 @@ mod tests {
                 }
                 let small = System::new(&other, &p);
                 let (form, point) = small.interior_factored(&shape(16, k)).unwrap();
-                let mut lin = form.lin.clone();
-                lin[(3, 4)] = f64::NAN;
-                let bad = Factored {
-                    lin: &lin,
-                    tip_row: form.tip_row,
-                    inv: form.inv,
-                    diag: form.diag.clone(),
-                };
-                assert!(
-                    broken.classify_factored(bad, point).is_none(),
-                    "step {step}"
-                );
+                let lin = poisoned(form.lin, (3, 4));
+                let bad = broken.classify_factored(with_lin(&form, &lin), point);
+                assert!(bad.is_none(), "step {step}");
             }
             let (form, point) = factored();
             let x = clean.classify_factored(form, point).unwrap();
