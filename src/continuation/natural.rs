@@ -94,6 +94,10 @@ pub fn natural(
 ) -> Result<Branch, SweepError> {
     check_sweep(base, param, values)?;
     let mut branch = Branch::new(param, "natural");
+    // (a point a value at least: the two vectors are not regrown and copied as they
+    // fill; 0.7 % of mixed_A_sweep's instructions)
+    branch.points.reserve(values.len());
+    branch.solutions.reserve(values.len());
     let first = param.set(base, values[0]);
     let auto = solver.resolution == Resolution::Auto;
     let mut cur = match start {
