@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the solver's hot paths: a warm-started Newton solve, the
-//! operator (kernel) build, the dense LU it rests on, and shape morphing (one chord-warm
+//! operator (kernel) build, the dense LU it rests on, the stability tracker along a
+//! branch (S in factored form against written out), and shape morphing (one chord-warm
 //! point, one column build with the fine-grid kernel).
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -77,6 +78,60 @@ fn pieces(c: &mut Criterion) {
     });
 }
 
+/// 400 consecutive points of the bench path (G = 8, W_s = 0.22, ΔA = 0.001 from A = 0.5)
+/// classified by a fresh tracker: one full decomposition, then points followed. S in
+/// factored form (as `Solver::stability` gives it) and written out at every point.
+fn stability_path(c: &mut Criterion) {
+    use elastica::continuation::{SweepOptions, SweepParam, natural};
+    use elastica::solver::{StabilityTracker, System};
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let base = Params::kernel(8.0, 0.5, 0.22, 0.0);
+    let start = solver.reach(&base).unwrap().0;
+    let values: Vec<f64> = (0..400).map(|i| 0.5 + 0.001 * i as f64).collect();
+    let opts = SweepOptions {
+        keep_solutions: true,
+        ..SweepOptions::default()
+    };
+    let branch = natural(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        &values,
+        Some(start),
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let sols: Vec<_> = branch
+        .solutions
+        .iter()
+        .map(|s| s.clone().unwrap())
+        .collect();
+    let op = solver.operator(64, &base);
+    c.bench_function("stability_path_factored_N64_400pts", |b| {
+        b.iter(|| {
+            let mut tracker = StabilityTracker::default();
+            for sol in &sols {
+                let system = System::new(&op, &sol.params);
+                let (form, point) = system.interior_factored(&sol.theta).unwrap();
+                black_box(tracker.classify_factored(form, point));
+            }
+        })
+    });
+    c.bench_function("stability_path_written_N64_400pts", |b| {
+        b.iter(|| {
+            let mut tracker = StabilityTracker::default();
+            for sol in &sols {
+                let system = System::new(&op, &sol.params);
+                black_box(
+                    tracker
+                        .classify_with(63, |s| system.interior_operator_and_point(&sol.theta, s)),
+                );
+            }
+        })
+    });
+}
+
 fn morph(c: &mut Criterion) {
     use elastica::morph::{MorphParams, Morpher, Target, Workspace};
     let morpher = Morpher::new(Target::default(), Resolution::Fixed(64));
@@ -97,5 +152,13 @@ fn morph(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, warm_solve, operator_build, dense_lu, pieces, morph);
+criterion_group!(
+    benches,
+    warm_solve,
+    operator_build,
+    dense_lu,
+    pieces,
+    stability_path,
+    morph
+);
 criterion_main!(benches);
