@@ -48,6 +48,11 @@
 //! leave at least 1 − `ANCHOR_ROOM` of a fresh reference's room for the points after
 //! it. A full decomposition also comes at least every `FULL_EVERY` points.
 //!
+//! S at a point may come in factored form (`interior`): the products are then those of
+//! the exact operator of the stored factors, which the affine bound covers as well, and
+//! the matrix is written only where a factorisation, an anchor, a full decomposition or
+//! the matrices' own bound needs it.
+//!
 //! Proven by those bounds: the count of the unfollowed eigenvalues and that none of them
 //! passes the followed lead. Judged, not proven: the side of the axis of each followed
 //! eigenvalue, from its Ritz value and twice the rounding floor plus the conditioning
@@ -308,10 +313,7 @@ impl StabilityTracker {
             let spare = (1.0 - ANCHOR_ROOM) * reference.room_for(Split::default());
             // (no radii: the anchor would leave too little room)
             reference.radii(moved, reference.kappa * reference.defect + spare)?;
-            let mut at = match reference.anchor.take() {
-                Some(old) => old.s,
-                None => Mat::zeros(m, m),
-            };
+            let mut at = storage_for(m, reference.anchor.take().map(|old| old.s));
             at.copy_from(written);
             reference.anchor = Some(Anchor {
                 s: at,
