@@ -888,3 +888,56 @@ fn an_arclength_sweep_stops_where_its_folds_accumulate() {
     assert_eq!(code, 2);
     assert!(e.contains("--through-accumulating-folds"), "{e}");
 }
+
+/// An event placed between two points (here a complex pair crossing the axis, found
+/// between W_s = 0.10 and 0.08 on the README's example) is printed with both values, and
+/// its κ0 and ỹ(1) are labelled as the second point's. Before, the summary said
+/// "at Ws = 0.09", a value no point was solved at, beside the state at 0.08.
+#[test]
+fn an_event_between_two_points_names_both_and_whose_state_it_prints() {
+    let args: Vec<&str> = "sweep --param Ws --from 0.5 --to 0.02 --steps 25 --G 20 --A -1.5 --h 0"
+        .split(' ')
+        .collect();
+    let text = String::from_utf8(common::elastica_ok(&args).stdout).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("stability change"))
+        .unwrap_or_else(|| panic!("no stability change in\n{text}"));
+    assert!(
+        line.contains("between Ws = 0.1000000000 and 0.0800000000")
+            && line.contains("growing modes 0 → 2"),
+        "{line}"
+    );
+    // the state printed is the CSV's row at W_s = 0.08
+    let header: Vec<&str> = text
+        .lines()
+        .find(|l| l.starts_with("Ws,"))
+        .expect("CSV header")
+        .split(',')
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let row: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("0.0"))
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|r| (r[0].parse::<f64>().unwrap() - 0.08).abs() < 1e-12)
+        .expect("a row at W_s = 0.08");
+    let kappa0: f64 = row[col("kappa0")].parse().unwrap();
+    let tip_y: f64 = row[col("tip_y")].parse().unwrap();
+    let shown = format!("(kappa0 {kappa0:.6}, tip_y {tip_y:.6} at Ws = ");
+    assert!(line.contains(&shown), "{line} lacks {shown}");
+    // events at a point keep "at": the first change of N, at a solved value
+    assert!(
+        text.lines().any(|l| l.trim_start().starts_with("resolution")
+            && l.contains("at Ws = 0.1400000000")),
+        "{text}"
+    );
+    assert!(
+        !text
+            .lines()
+            .any(|l| l.trim_start().starts_with("stability change")
+                && l.contains(" at Ws = 0.0")
+                && !l.contains("between")),
+        "{text}"
+    );
+}

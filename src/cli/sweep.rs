@@ -200,17 +200,26 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         );
     }
     for e in &branch.events {
-        // a jump's state is the one landed on, at the next point's value
-        let (word, landed) = match branch.points.get(e.index) {
-            Some(p) if e.kind == EventKind::Jump => {
-                ("after", format!(", landing at {param} = {}", p.value))
-            }
-            _ => ("at", String::new()),
+        // a jump's state is the one landed on, at the next point's value; an event
+        // between two points (placed at the step's midpoint) names both, and its state
+        // is the second one's
+        let (place, state_at) = match (branch.points.get(e.index), branch.bracket(e)) {
+            (_, Some((a, b))) => (
+                format!("between {param} = {a:.10} and {b:.10}"),
+                format!(" at {param} = {b}"),
+            ),
+            (Some(p), None) if e.kind == EventKind::Jump => (
+                format!(
+                    "after {param} = {:.10}, landing at {param} = {}",
+                    e.value, p.value
+                ),
+                String::new(),
+            ),
+            _ => (format!("at {param} = {:.10}", e.value), String::new()),
         };
         say!(
-            "  {:<18} {word} {param} = {:.10}{landed}  (kappa0 {:.6}, tip_y {:.6}){}",
+            "  {:<18} {place}  (kappa0 {:.6}, tip_y {:.6}{state_at}){}",
             e.kind.name(),
-            e.value,
             e.kappa0,
             e.tip_y,
             if e.note.is_empty() {

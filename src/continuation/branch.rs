@@ -392,6 +392,23 @@ impl Branch {
         self.events.iter().filter(move |e| e.kind == kind)
     }
 
+    /// The values of the two points an event lies between, for the events placed at the
+    /// midpoint of a step because nothing located them within it (a stability change, a
+    /// branch point, a fold that was not located); `None` for an event at a point or at a
+    /// located value. The event's state is that of the second point.
+    pub fn bracket(&self, e: &Event) -> Option<(f64, f64)> {
+        let midpoint = matches!(
+            e.kind,
+            EventKind::StabilityChange | EventKind::Branch | EventKind::FoldNotLocated
+        );
+        if !midpoint {
+            return None;
+        }
+        let b = self.points.get(e.index)?.value;
+        let a = self.points.get(e.index.checked_sub(1)?)?.value;
+        (a != b && 0.5 * (a + b) == e.value).then_some((a, b))
+    }
+
     /// CSV: one row per point.
     pub fn to_csv(&self) -> String {
         points_csv(self.param, &self.points)
