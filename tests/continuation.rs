@@ -949,3 +949,52 @@ fn an_arclength_sweep_records_a_stability_change_on_its_landing_step() {
         .count();
     assert_eq!(stability_events, 1, "{:?}", b.events);
 }
+
+/// Under automatic resolution every root free of contact comes back resolved: at G = 20,
+/// A = −3.2, W_s = 0.3 with contact off, the search grid (N = 32, the continuation's) holds
+/// the curled state at κ0 = 2.52559357 with a coefficient tail of 2e-8, 1.8e-6 from the
+/// continuum's value. Refined, it agrees with a solve on N = 128 to 1e-10; on a fixed
+/// N = 32 it keeps the search grid's digits and says it is under-resolved.
+#[test]
+fn deflation_under_auto_resolution_refines_every_free_root() {
+    let p = Params::kernel(20.0, -3.2, 0.3, 0.0).without_contact();
+    let mut auto = Solver::new(Resolution::Auto);
+    let found = equilibria(&mut auto, &p).unwrap();
+    assert_eq!(
+        found.len(),
+        3,
+        "{:?}",
+        found.iter().map(|e| e.summary()).collect::<Vec<_>>()
+    );
+    let mut fine = Solver::new(Resolution::Fixed(128));
+    for e in &found {
+        let s = e.summary();
+        assert!(s.resolved && !s.touching, "{s:?}");
+        let check = fine.solve_on(128, &p, Some(&e.solution)).unwrap();
+        assert!(
+            (check.kappa0 - s.kappa0).abs() < 1e-10 && (check.tip_y - s.tip_y).abs() < 1e-10,
+            "N = {}: κ0 {} against {} at N = 128",
+            s.n,
+            s.kappa0,
+            check.kappa0
+        );
+    }
+    let curled = found.iter().find(|e| e.solution.kappa0 > 2.0).unwrap();
+    assert!(curled.solution.n > 32, "N = {}", curled.solution.n);
+    assert!(curled.summary().self_intersecting);
+    // the same search on the fixed search grid: the root is there, unrefined and labelled
+    let mut fixed = Solver::new(Resolution::Fixed(32));
+    let coarse = equilibria(&mut fixed, &p).unwrap();
+    let c = coarse
+        .iter()
+        .find(|e| e.solution.kappa0 > 2.0)
+        .unwrap()
+        .summary();
+    assert!(!c.resolved && c.tail > 1e-9, "{c:?}");
+    assert!(
+        (c.kappa0 - curled.solution.kappa0).abs() > 1e-6,
+        "{} against {}",
+        c.kappa0,
+        curled.solution.kappa0
+    );
+}

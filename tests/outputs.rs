@@ -941,3 +941,52 @@ fn an_event_between_two_points_names_both_and_whose_state_it_prints() {
         "{text}"
     );
 }
+
+/// `equilibria` labels every state that is less than a resolved state of a real rod:
+/// passing through itself, under-resolved on a fixed grid, penetrating where contact is
+/// on. Before, it printed all of them as plain equilibria, "stable" or "unstable".
+#[test]
+fn equilibria_labels_what_each_state_is() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["equilibria", "--G", "20", "--Ws", "0.3", "--A", "-3.2"];
+        args.extend_from_slice(extra);
+        String::from_utf8(common::elastica_ok(&args).stdout).unwrap()
+    };
+    let line = |text: &str, kappa0: &str| {
+        text.lines()
+            .find(|l| l.trim_start().starts_with(kappa0))
+            .unwrap_or_else(|| panic!("no state at κ0 = {kappa0} in\n{text}"))
+            .to_string()
+    };
+    // contact off, fixed N = 32: the curled state is under-resolved and crosses itself
+    let fixed = run(&["--h", "0", "--N", "32"]);
+    let curled = line(&fixed, "2.52559357");
+    assert!(
+        curled.contains("UNDER-RESOLVED") && curled.contains("passes through itself"),
+        "{curled}"
+    );
+    assert!(
+        line(&fixed, "-3.70854983").ends_with("resolved, free"),
+        "{fixed}"
+    );
+    assert!(fixed.contains("2 under-resolved at their N"), "{fixed}");
+    // automatic resolution refines it (N = 64) and drops the label
+    let auto = run(&["--h", "0"]);
+    let curled = line(&auto, "2.52559534");
+    assert!(
+        !curled.contains("UNDER-RESOLVED") && curled.contains("contact off: not a real rod"),
+        "{curled}"
+    );
+    assert!(!auto.contains("under-resolved"), "{auto}");
+    // contact on (h = 0.02): the curled roots the penalty holds are marked as such
+    let contact = run(&[]);
+    let held = contact
+        .lines()
+        .filter(|l| l.contains("penetrating (the penalty holds it"))
+        .count();
+    assert!(held >= 3, "{contact}");
+    assert!(
+        line(&contact, "-3.70854983").ends_with("resolved, free"),
+        "{contact}"
+    );
+}

@@ -53,28 +53,78 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
         crate::continuation::STARTING_SHAPES + 1
     );
     say!(
-        "{:>14} {:>14} {:>14} {:>10} {:>9}  stability",
+        "{:>14} {:>14} {:>14} {:>10} {:>5} {:>9}  {:<9} shape",
         "kappa0",
         "tip_y",
         "tip_x",
         "residual",
-        "unstable"
+        "N",
+        "unstable",
+        "stability"
     );
-    for e in &found {
-        let s = e.summary();
+    let summaries: Vec<_> = found.iter().map(|e| e.summary()).collect();
+    for s in &summaries {
         let (u, label) = match s.unstable {
             Some(0) => ("0".to_string(), "stable"),
             Some(k) => (k.to_string(), "unstable"),
             None => ("?".to_string(), "unknown"),
         };
         say!(
-            "{:>14.8} {:>14.8} {:>14.8} {:>10.2e} {:>9}  {label}",
+            "{:>14.8} {:>14.8} {:>14.8} {:>10.2e} {:>5} {:>9}  {label:<9} {}",
             s.kappa0,
             s.tip_y,
             s.tip_x,
             s.residual,
-            u
+            s.n,
+            u,
+            shape_words(s, p.h)
+        );
+    }
+    let unresolved = summaries
+        .iter()
+        .filter(|s| !s.resolved && !s.touching)
+        .count();
+    if unresolved > 0 {
+        say!(
+            "  {unresolved} under-resolved at their N: their digits are not the continuum model's{}",
+            if matches!(resolution, crate::model::Resolution::Auto) {
+                " (the ladder ends at N = 2048)"
+            } else {
+                "; --N auto moves them to a grid that resolves them"
+            }
+        );
+    }
+    if summaries.iter().any(|s| s.touching) {
+        say!(
+            "  touching states are listed on the search grid, not compared with a finer one; \
+             `solve` or `sweep` near them resolves contact"
         );
     }
     Ok(())
+}
+
+/// What the shape is: resolved and free, or each thing that makes it less than a
+/// resolved state of a real rod.
+fn shape_words(s: &crate::continuation::EquilibriumSummary, h: f64) -> String {
+    let mut words = Vec::new();
+    if s.penetrating {
+        words.push("penetrating (the penalty holds it, not the rod)".to_string());
+    } else if s.touching {
+        words.push("touching".to_string());
+    }
+    if s.self_intersecting {
+        words.push(if h > 0.0 {
+            "passes through itself".to_string()
+        } else {
+            "passes through itself (contact off: not a real rod)".to_string()
+        });
+    }
+    if !s.resolved && !s.touching {
+        words.push(format!("UNDER-RESOLVED (tail {:.1e})", s.tail));
+    }
+    if words.is_empty() {
+        "resolved, free".to_string()
+    } else {
+        words.join(", ")
+    }
 }

@@ -15,14 +15,21 @@ pub struct Equilibrium {
 
 impl Equilibrium {
     pub fn summary(&self) -> EquilibriumSummary {
+        let sol = &self.solution;
+        let contact = sol.summary();
         EquilibriumSummary {
-            kappa0: self.solution.kappa0,
-            tip_y: self.solution.tip_y,
-            tip_x: self.solution.tip_x,
-            residual: self.solution.residual,
-            n: self.solution.n,
+            kappa0: sol.kappa0,
+            tip_y: sol.tip_y,
+            tip_x: sol.tip_x,
+            residual: sol.residual,
+            n: sol.n,
             unstable: self.stability.map(|s| s.unstable),
             leading: self.stability.map(|s| s.leading),
+            resolved: sol.resolved(),
+            tail: sol.tail,
+            self_intersecting: contact.self_intersecting,
+            touching: sol.touching(),
+            penetrating: contact.penetrating,
         }
     }
 }
@@ -37,6 +44,17 @@ pub struct EquilibriumSummary {
     pub n: usize,
     pub unstable: Option<usize>,
     pub leading: Option<f64>,
+    /// Passed the resolution test at N (a touching state only once compared with a finer
+    /// grid, which the search does not do).
+    pub resolved: bool,
+    /// Trailing Chebyshev coefficients relative to the largest.
+    pub tail: f64,
+    /// The centreline crosses itself: a root of the equations, not a state of a real rod.
+    pub self_intersecting: bool,
+    /// The rod rests on itself or the wall (contact on).
+    pub touching: bool,
+    /// Deeper than 1 % of h into itself: the penalty, not the rod, holds it.
+    pub penetrating: bool,
 }
 
 const POWER: f64 = 2.0;
@@ -46,8 +64,12 @@ const ROOTS_PER_START: usize = 6;
 /// Two equilibria closer than this (CC-weighted L² norm of θ) are the same.
 const DISTINCT: f64 = 1e-6;
 
-/// Every distinct equilibrium found at `p`, sorted by κ0. The grid is the solver's fixed
-/// N, or under `auto` the N chosen for the continuation solution.
+/// Every distinct equilibrium found at `p`, sorted by κ0. The search runs on the solver's
+/// fixed N, or under `auto` on the N chosen for the continuation solution; under `auto`
+/// each root free of contact that fails the resolution test there is then moved up the
+/// ladder (`Solver::refine`), so its digits are the continuum model's. A touching root is
+/// left on the search grid (comparing it with finer grids can take minutes where the
+/// penalty holds it), and `Solution::resolved` says so.
 pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, SolveError> {
     p.validate()?;
     let first = solver.reach(p).ok().map(|(s, _)| s);
@@ -73,6 +95,21 @@ pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, S
                 _ => break,
             }
         }
+    }
+    if solver.resolution == Resolution::Auto {
+        let mut settled: Vec<Solution> = Vec::with_capacity(found.len());
+        for sol in found {
+            let sol = if sol.touching() || sol.resolved() {
+                sol
+            } else {
+                solver.refine(sol)
+            };
+            // two roots of the search grid may be one state on a finer one
+            if settled.iter().all(|f| !same_state(f, &sol)) {
+                settled.push(sol);
+            }
+        }
+        found = settled;
     }
     found.sort_by(|a, b| a.kappa0.total_cmp(&b.kappa0));
     Ok(found
@@ -127,6 +164,18 @@ fn starting_shapes(s: &[f64]) -> Vec<Vec<f64>> {
     }
     debug_assert_eq!(shapes.len(), STARTING_SHAPES);
     shapes
+}
+
+/// One state: within `DISTINCT` on a common grid, or κ0, ỹ(1) and x̃(1) within it on two.
+fn same_state(a: &Solution, b: &Solution) -> bool {
+    if a.n == b.n {
+        return distance(a, &b.theta) <= DISTINCT;
+    }
+    (a.kappa0 - b.kappa0)
+        .abs()
+        .max((a.tip_y - b.tip_y).abs())
+        .max((a.tip_x - b.tip_x).abs())
+        <= DISTINCT
 }
 
 fn distance(sol: &Solution, theta: &[f64]) -> f64 {
