@@ -836,8 +836,8 @@ fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
     assert!(lag > 0.05, "no lag behind the branch: {lag}");
 }
 
-/// Every input widget a user can act on has an accessible name, in both modes, once the
-/// answers are drawn (egui_kittest also checks this whenever a run settles, which made
+/// Every input widget a user can act on has an accessible name, in both modes and in
+/// classroom mode, once the answers are drawn (egui_kittest also checks this whenever a run settles, which made
 /// the tests fail now and then where a frame showed the unnamed range fields, the
 /// presets box or the export folder; seen: 8 widgets unnamed before they were labelled).
 #[test]
@@ -847,4 +847,12 @@ fn every_input_widget_has_an_accessible_name_in_both_modes() {
     assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "self-weight");
     settle_morphing(&mut h);
     assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "morphing");
+    // classroom mode's own sliders (labelled by an empty label until session 25, which
+    // failed one CI run of the classroom test when the check ran on such a frame)
+    let mut h = harness(Settings {
+        classroom: true,
+        ..Settings::default()
+    });
+    settle(&mut h);
+    assert_eq!(h.unnamed_widgets(), Vec::<String>::new(), "classroom");
 }

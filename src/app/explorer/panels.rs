@@ -231,8 +231,10 @@ impl Explorer {
         for p in used {
             let r = s.ranges[Settings::range_index(p)];
             let mut v = s.get(p);
-            ui.label(RichText::new(p.name()).size(20.0).strong());
-            let name = ui.label("");
+            // the large name above the slider is also its accessible name (an empty
+            // label gave the slider and its value box none, which egui_kittest's
+            // accessibility check caught in one CI run of the classroom test)
+            let name = ui.label(RichText::new(p.name()).size(20.0).strong());
             ui.add(egui::Slider::new(&mut v, r.min..=r.max).text(""))
                 .labelled_by(name.id);
             if matches!(p, SweepParam::Ws | SweepParam::Wa) {
