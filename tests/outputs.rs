@@ -924,7 +924,7 @@ fn an_event_between_two_points_names_both_and_whose_state_it_prints() {
         .expect("a row at W_s = 0.08");
     let kappa0: f64 = row[col("kappa0")].parse().unwrap();
     let tip_y: f64 = row[col("tip_y")].parse().unwrap();
-    let shown = format!("(kappa0 {kappa0:.6}, tip_y {tip_y:.6} at Ws = ");
+    let shown = format!("(kappa0 {kappa0:.6}, tip_y {tip_y:.6} at Ws = 0.0800000000)");
     assert!(line.contains(&shown), "{line} lacks {shown}");
     // events at a point keep "at": the first change of N, at a solved value
     assert!(
@@ -962,7 +962,7 @@ fn equilibria_labels_what_each_state_is() {
     let fixed = run(&["--h", "0", "--N", "32"]);
     let curled = line(&fixed, "2.52559357");
     assert!(
-        curled.contains("UNDER-RESOLVED") && curled.contains("passes through itself"),
+        curled.contains("UNDER-RESOLVED (tail 2.1e-8") && curled.contains("passes through itself"),
         "{curled}"
     );
     assert!(
@@ -974,7 +974,7 @@ fn equilibria_labels_what_each_state_is() {
     let auto = run(&["--h", "0"]);
     let curled = line(&auto, "2.52559534");
     assert!(
-        !curled.contains("UNDER-RESOLVED") && curled.contains("contact off: not a real rod"),
+        !curled.contains("UNDER-RESOLVED") && curled.contains("(contact off): not a real rod"),
         "{curled}"
     );
     assert!(!auto.contains("under-resolved"), "{auto}");
@@ -985,8 +985,34 @@ fn equilibria_labels_what_each_state_is() {
         .filter(|l| l.contains("penetrating (the penalty holds it"))
         .count();
     assert!(held >= 3, "{contact}");
-    assert!(
-        line(&contact, "-3.70854983").ends_with("resolved, free"),
+    // the search's own touching roots say they were not compared with a finer grid
+    let unchecked = contact
+        .lines()
+        .filter(|l| l.contains("touching") || l.contains("penetrating ("))
+        .filter(|l| !l.contains("not compared with a finer grid"))
+        .count();
+    assert_eq!(unchecked, 0, "{contact}");
+    assert!(contact.contains("not compared with a finer grid\" are the search's own roots"));
+    let free = line(&contact, "-3.70854983");
+    assert!(free.ends_with("resolved, free"), "{contact}");
+    assert_eq!(
+        contact
+            .lines()
+            .filter(|l| l.ends_with("resolved, free"))
+            .count(),
+        1,
         "{contact}"
     );
+    // the JSON carries the same facts
+    let json = run(&["--h", "0", "--N", "32", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let states = v.as_array().unwrap();
+    let curled = states
+        .iter()
+        .find(|s| s["kappa0"].as_f64().unwrap() > 2.0)
+        .unwrap();
+    assert_eq!(curled["resolved"], false);
+    assert_eq!(curled["self_intersecting"], true);
+    assert_eq!(curled["touching"], false);
+    assert!(curled["tail"].as_f64().unwrap() > 1e-9);
 }

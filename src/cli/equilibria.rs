@@ -82,21 +82,21 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
     }
     let unresolved = summaries
         .iter()
-        .filter(|s| !s.resolved && !s.touching)
+        .filter(|s| !s.resolved && (!s.touching || s.contact_checked))
         .count();
     if unresolved > 0 {
         say!(
             "  {unresolved} under-resolved at their N: their digits are not the continuum model's{}",
             if matches!(resolution, crate::model::Resolution::Auto) {
-                " (the ladder ends at N = 2048)"
+                " (refining them up the ladder did not resolve them)"
             } else {
-                "; --N auto moves them to a grid that resolves them"
+                "; --N auto refines the ones free of contact"
             }
         );
     }
-    if summaries.iter().any(|s| s.touching) {
+    if summaries.iter().any(|s| s.touching && !s.contact_checked) {
         say!(
-            "  touching states are listed on the search grid, not compared with a finer one; \
+            "  states marked \"not compared with a finer grid\" are the search's own roots on its grid; \
              `solve` or `sweep` near them resolves contact"
         );
     }
@@ -114,13 +114,18 @@ fn shape_words(s: &crate::continuation::EquilibriumSummary, h: f64) -> String {
     }
     if s.self_intersecting {
         words.push(if h > 0.0 {
-            "passes through itself".to_string()
+            "passes through itself: not a real rod".to_string()
         } else {
-            "passes through itself (contact off: not a real rod)".to_string()
+            "passes through itself (contact off): not a real rod".to_string()
         });
     }
-    if !s.resolved && !s.touching {
-        words.push(format!("UNDER-RESOLVED (tail {:.1e})", s.tail));
+    if s.touching && !s.contact_checked {
+        words.push("not compared with a finer grid".to_string());
+    } else if !s.resolved {
+        words.push(format!(
+            "UNDER-RESOLVED (tail {:.1e}, kernel quadrature {:.1e})",
+            s.tail, s.kernel_error
+        ));
     }
     if words.is_empty() {
         "resolved, free".to_string()

@@ -206,7 +206,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         let (place, state_at) = match (branch.points.get(e.index), branch.bracket(e)) {
             (_, Some((a, b))) => (
                 format!("between {param} = {a:.10} and {b:.10}"),
-                format!(" at {param} = {b}"),
+                format!(" at {param} = {b:.10}"),
             ),
             (Some(p), None) if e.kind == EventKind::Jump => (
                 format!(

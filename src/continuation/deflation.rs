@@ -27,6 +27,8 @@ impl Equilibrium {
             leading: self.stability.map(|s| s.leading),
             resolved: sol.resolved(),
             tail: sol.tail,
+            kernel_error: sol.kernel_error,
+            contact_checked: sol.n_check.is_some(),
             self_intersecting: contact.self_intersecting,
             touching: sol.touching(),
             penetrating: contact.penetrating,
@@ -49,6 +51,11 @@ pub struct EquilibriumSummary {
     pub resolved: bool,
     /// Trailing Chebyshev coefficients relative to the largest.
     pub tail: f64,
+    /// Quadrature error of the kernels on this grid.
+    pub kernel_error: f64,
+    /// A touching state was compared with finer grids (then `resolved` says how it
+    /// fared); the search's own roots are not.
+    pub contact_checked: bool,
     /// The centreline crosses itself: a root of the equations, not a state of a real rod.
     pub self_intersecting: bool,
     /// The rod rests on itself or the wall (contact on).
@@ -102,7 +109,10 @@ pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, S
             let sol = if sol.touching() || sol.resolved() {
                 sol
             } else {
-                solver.refine(sol)
+                // a finer grid that finds the root touching leaves it on the search grid
+                // (labelled under-resolved): the climb under contact is the slow one
+                let fine = solver.refine(sol.clone());
+                if fine.touching() { sol } else { fine }
             };
             // two roots of the search grid may be one state on a finer one
             if settled.iter().all(|f| !same_state(f, &sol)) {
