@@ -94,6 +94,15 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
             }
         );
     }
+    if summaries
+        .iter()
+        .any(|s| s.unstable.is_none() && s.n > crate::solver::ALONE_MAX_N)
+    {
+        say!(
+            "  stability \"unknown\" above N = {}: a full decomposition per state is too slow there",
+            crate::solver::ALONE_MAX_N
+        );
+    }
     if summaries.iter().any(|s| s.touching && !s.contact_checked) {
         say!(
             "  states marked \"not compared with a finer grid\" are the search's own roots on its grid; \

@@ -24,7 +24,7 @@ pub struct SolveArgs {
 }
 
 /// The largest N at which `solve` classifies the stability of what it prints.
-const STABILITY_MAX_N: usize = 512;
+const STABILITY_MAX_N: usize = crate::solver::ALONE_MAX_N;
 
 pub fn run(args: &SolveArgs) -> Result<()> {
     let (params, resolution) = args.model.params()?;

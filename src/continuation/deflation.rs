@@ -125,7 +125,10 @@ pub fn equilibria(solver: &mut Solver, p: &Params) -> Result<Vec<Equilibrium>, S
     Ok(found
         .into_iter()
         .map(|solution| {
-            let stability = solver.stability_alone(&solution);
+            // a full decomposition per state, O(N³): none above `ALONE_MAX_N`
+            let stability = (solution.n <= crate::solver::ALONE_MAX_N)
+                .then(|| solver.stability_alone(&solution))
+                .flatten();
             Equilibrium {
                 solution,
                 stability,

@@ -28,7 +28,7 @@ pub use newton::{
 pub use operator::Operator;
 pub use solution::{ContactReport, MAX_STEP_CHANGE, ShapePoint, Solution, Summary, end_values};
 pub use solve::{
-    AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, CONTACT_N_TOL, CONTACT_RUNGS, Solver,
+    ALONE_MAX_N, AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, CONTACT_N_TOL, CONTACT_RUNGS, Solver,
 };
 pub use stability::{Stability, spectrum_of, stability_of};
 pub use tracking::{FULL_EVERY, StabilityTracker, TrackingCounts};

@@ -11,6 +11,11 @@ use crate::spectral::{Grid, lobatto_interpolate};
 use std::collections::HashMap;
 use std::sync::Arc;
 
+/// The largest grid on which a single state is classified by a full decomposition
+/// (`Solver::stability_alone`, about 1 s there); `solve` and `equilibria` leave larger
+/// ones unclassified and say so.
+pub const ALONE_MAX_N: usize = 512;
+
 /// Trailing-coefficient tolerance of automatic resolution.
 pub const AUTO_TAIL_TOL: f64 = 1e-12;
 /// A touching state is resolved when κ0, ỹ(1) and x̃(1) change by at most this on each
@@ -368,7 +373,8 @@ impl Solver {
     }
 
     /// Stability of a state unrelated to the last one classified (a full decomposition,
-    /// without the tracker's reference work).
+    /// without the tracker's reference work; O(N³), about 1 s at `ALONE_MAX_N`, which
+    /// callers that classify one state at a time keep to).
     pub fn stability_alone(&mut self, sol: &Solution) -> Option<super::Stability> {
         super::stability_of(&self.jacobian_of(sol))
     }
