@@ -837,9 +837,10 @@ fn playing_a_slider_with_dynamics_on_draws_the_rod_lagging_behind_the_branch() {
 }
 
 /// Every input widget a user can act on has an accessible name, in both modes and in
-/// classroom mode, once the answers are drawn (egui_kittest also checks this whenever a run settles, which made
-/// the tests fail now and then where a frame showed the unnamed range fields, the
-/// presets box or the export folder; seen: 8 widgets unnamed before they were labelled).
+/// classroom mode, once the answers are drawn (egui_kittest also checks this whenever a
+/// run settles, which made the tests fail now and then where a frame showed the unnamed
+/// range fields, the presets box or the export folder; seen: 8 widgets unnamed before
+/// they were labelled).
 #[test]
 fn every_input_widget_has_an_accessible_name_in_both_modes() {
     let mut h = harness(Settings::default());

@@ -993,6 +993,8 @@ fn equilibria_labels_what_each_state_is() {
         .count();
     assert_eq!(unchecked, 0, "{contact}");
     assert!(contact.contains("not compared with a finer grid\" are the search's own roots"));
+    // …and are not counted as under-resolved: their resolution is not known
+    assert!(!contact.contains("under-resolved at their N"), "{contact}");
     let free = line(&contact, "-3.70854983");
     assert!(free.ends_with("resolved, free"), "{contact}");
     assert_eq!(

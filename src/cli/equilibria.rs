@@ -80,10 +80,7 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
             shape_words(s, p.h)
         );
     }
-    let unresolved = summaries
-        .iter()
-        .filter(|s| !s.resolved && (!s.touching || s.contact_checked))
-        .count();
+    let unresolved = summaries.iter().filter(|s| s.under_resolved()).count();
     if unresolved > 0 {
         say!(
             "  {unresolved} under-resolved at their N: their digits are not the continuum model's{}",
@@ -103,7 +100,7 @@ pub fn run(args: &EquilibriaArgs) -> Result<()> {
             crate::solver::ALONE_MAX_N
         );
     }
-    if summaries.iter().any(|s| s.touching && !s.contact_checked) {
+    if summaries.iter().any(|s| s.contact_unchecked()) {
         say!(
             "  states marked \"not compared with a finer grid\" are the search's own roots on its grid; \
              `solve` or `sweep` near them resolves contact"
@@ -128,9 +125,9 @@ fn shape_words(s: &crate::continuation::EquilibriumSummary, h: f64) -> String {
             "passes through itself (contact off): not a real rod".to_string()
         });
     }
-    if s.touching && !s.contact_checked {
+    if s.contact_unchecked() {
         words.push("not compared with a finer grid".to_string());
-    } else if !s.resolved {
+    } else if s.under_resolved() {
         words.push(format!(
             "UNDER-RESOLVED (tail {:.1e}, kernel quadrature {:.1e})",
             s.tail, s.kernel_error

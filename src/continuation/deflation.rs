@@ -36,6 +36,19 @@ impl Equilibrium {
     }
 }
 
+impl EquilibriumSummary {
+    /// A touching root of the search, never compared with a finer grid: its resolution
+    /// is not known.
+    pub fn contact_unchecked(&self) -> bool {
+        self.touching && !self.contact_checked
+    }
+
+    /// Known to fail the resolution test at its N.
+    pub fn under_resolved(&self) -> bool {
+        !self.resolved && !self.contact_unchecked()
+    }
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct EquilibriumSummary {
     pub kappa0: f64,
@@ -184,11 +197,7 @@ fn same_state(a: &Solution, b: &Solution) -> bool {
     if a.n == b.n {
         return distance(a, &b.theta) <= DISTINCT;
     }
-    (a.kappa0 - b.kappa0)
-        .abs()
-        .max((a.tip_y - b.tip_y).abs())
-        .max((a.tip_x - b.tip_x).abs())
-        <= DISTINCT
+    crate::solver::observable_change(a, b) <= DISTINCT
 }
 
 fn distance(sol: &Solution, theta: &[f64]) -> f64 {

@@ -27,6 +27,7 @@ pub use newton::{
 };
 pub use operator::Operator;
 pub use solution::{ContactReport, MAX_STEP_CHANGE, ShapePoint, Solution, Summary, end_values};
+pub(crate) use solve::observable_change;
 pub use solve::{
     ALONE_MAX_N, AUTO_KERNEL_TOL, AUTO_LADDER, AUTO_TAIL_TOL, CONTACT_N_TOL, CONTACT_RUNGS, Solver,
 };

@@ -562,7 +562,7 @@ impl Solver {
 }
 
 /// The largest change of κ0, ỹ(1), x̃(1) between two solutions.
-fn observable_change(a: &Solution, b: &Solution) -> f64 {
+pub(crate) fn observable_change(a: &Solution, b: &Solution) -> f64 {
     (a.kappa0 - b.kappa0)
         .abs()
         .max((a.tip_y - b.tip_y).abs())
