@@ -1,7 +1,8 @@
 //! Criterion benchmarks of the solver's hot paths: a warm-started Newton solve, the
 //! operator (kernel) build, the dense LU it rests on, the stability tracker along a
 //! branch (S in factored form against written out), and shape morphing (one chord-warm
-//! point, one column build with the fine-grid kernel).
+//! point, one column build with the fine-grid kernel), and the contact penalty at a rod
+//! overlapping itself (the search for close pairs, and the Jacobian's part).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use elastica::solver::{Lu, Operator};
@@ -152,6 +153,32 @@ fn morph(c: &mut Criterion) {
     });
 }
 
+/// The contact penalty (h = 0.02, 800 samples) at a shape that overlaps itself by a
+/// quarter of its length: θ = −2.5π s, a loop of 1.25 turns, as a far Newton iterate
+/// gives (the continuation at G = 20, A = −3.2, W_s = 0.3 meets tens of thousands of
+/// pairs in its trial steps). The Jacobian reuses the pairs found at the same θ.
+fn contact(c: &mut Criterion) {
+    use elastica::solver::System;
+    let p = Params::kernel(20.0, -3.2, 0.3, 0.0);
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let op = solver.operator(64, &p);
+    let system = System::new(&op, &p);
+    let theta: Vec<f64> = op
+        .grid
+        .nodes()
+        .iter()
+        .map(|&s| -2.5 * std::f64::consts::PI * s)
+        .collect();
+    let pairs = system.touch(&theta).map_or(0, |t| t.pair_count());
+    assert!(pairs > 1000, "the loop overlaps with {pairs} pairs");
+    c.bench_function("contact_find_loop_N64", |b| {
+        b.iter(|| system.touch(black_box(&theta)))
+    });
+    c.bench_function("contact_jacobian_loop_N64", |b| {
+        b.iter(|| system.jacobian(black_box(&theta)))
+    });
+}
+
 criterion_group!(
     benches,
     warm_solve,
@@ -159,6 +186,7 @@ criterion_group!(
     dense_lu,
     pieces,
     stability_path,
-    morph
+    morph,
+    contact
 );
 criterion_main!(benches);

@@ -749,23 +749,50 @@ fn a_touching_state_labelled_resolved_is_within_the_tolerance_of_the_converged_o
 
 #[test]
 fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresolved() {
-    // Newton from the straight rod at this point lands in contact on a state that is
-    // different on every grid (κ0 from −1.10 to −1.25 between N = 32 and 1536): its
-    // change never shrinks, so the climb stops low and the state is labelled
-    // unresolved (it used to solve up to N = 2048, 86 s)
+    // Newton from far-off shapes θ = c s² at this point lands in contact on states of
+    // which some are different on every grid (κ0 −1.39 at N = 32 from c = −2 changed by
+    // 0.16 to the finer grids): their change never shrinks, so the climb stops low and the
+    // state is labelled unresolved (it used to solve up to N = 2048, 86 s). Which start
+    // lands where depends on rounding (from the straight rod Newton converged to such a
+    // state with separate multiply-adds and fails with fused ones), so several starts are
+    // tried and at least one must land on such a state.
     let p = Params::kernel(20.0, -3.6, 0.3, 0.0);
+    let n = 32;
+    let nodes = elastica::spectral::Grid::new(n).nodes().to_vec();
     let mut solver = Solver::new(Resolution::Auto);
-    let sol = solver.solve(&p, None).unwrap();
-    assert!(sol.touching());
-    let d = sol.n_check.expect("compared with finer grids");
-    assert!(!sol.resolved(), "labelled resolved with change {d:.2e}");
-    assert!(d > 1e-2, "change {d:.2e}");
-    // the state given back is the one the climb started from, so checking it again (as
-    // the next point of a sweep would) does not move N up either
-    assert!(sol.n <= 48, "climbed to N = {}", sol.n);
-    let mut again = sol.clone();
-    again.n_check = None;
-    let again = solver.check_contact(again);
-    assert_eq!(again.n, sol.n, "a second check moved N");
-    assert!(!again.resolved());
+    let mut unresolved = 0;
+    for c in [
+        -1.0, -2.0, -3.0, -4.0, -5.0, -6.0, -8.0, -10.0, 1.0, 2.0, 4.0,
+    ] {
+        let theta0 = nodes.iter().map(|&s| c * s * s).collect();
+        let Ok(first) = solver.solve_from_theta(n, &p, theta0) else {
+            continue;
+        };
+        if !first.touching() {
+            continue;
+        }
+        let sol = solver.settle(first);
+        let d = sol.n_check.expect("compared with finer grids");
+        if sol.resolved() {
+            assert!(
+                d <= elastica::solver::CONTACT_N_TOL,
+                "c = {c}: labelled resolved with change {d:.2e}"
+            );
+            continue;
+        }
+        unresolved += 1;
+        assert!(d > 1e-2, "c = {c}: change {d:.2e}");
+        // the state given back is the one the climb started from, so checking it again
+        // (as the next point of a sweep would) does not move N up either
+        assert!(sol.n <= 48, "c = {c}: climbed to N = {}", sol.n);
+        let mut again = sol.clone();
+        again.n_check = None;
+        let again = solver.check_contact(again);
+        assert_eq!(again.n, sol.n, "c = {c}: a second check moved N");
+        assert!(!again.resolved());
+    }
+    assert!(
+        unresolved >= 1,
+        "no start landed on a state that differs on every grid"
+    );
 }

@@ -379,6 +379,7 @@ fn case_names() -> Vec<String> {
             "dynamics_snap",
             "phase_small",
             "contact_solve",
+            "contact_reach",
         ]
         .map(String::from),
     );
@@ -484,6 +485,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if wanted(args, "contact_solve") {
         contact_solve(repeats)?;
     }
+    if wanted(args, "contact_reach") {
+        contact_reach(repeats)?;
+    }
     if wanted(args, "phase_small") {
         // Mixed regime, 20 × 20 lines of 50 G steps, on all cores.
         let spec = PhaseSpec {
@@ -570,6 +574,25 @@ fn contact_solve(repeats: usize) -> Result<()> {
         })?;
     }
     Ok(())
+}
+
+/// `elastica solve --G 20 --A -3.2 --Ws 0.3` as a user types it: the continuation from
+/// the straight rod in automatic resolution, with contact on (h = 0.02). The state it
+/// reaches touches nothing, but trial steps of the gain ramp overlap the rod with itself
+/// by nearly h along much of its length, tens of thousands of penalty pairs, so this
+/// times the contact Jacobian at its heaviest. One line per reach (`solves` is 1).
+fn contact_reach(repeats: usize) -> Result<()> {
+    let p = Params::kernel(20.0, -3.2, 0.3, 0.0);
+    let reach = || -> Result<Solution> {
+        let (s, _) = Solver::new(Resolution::Auto).reach(&p)?;
+        if s.touching() || !s.resolved() || (s.kappa0 + 3.7085).abs() > 1e-3 {
+            anyhow::bail!("contact_reach: not the free, resolved state at κ0 = −3.7085");
+        }
+        Ok(s)
+    };
+    // the line's N is the grid the reached state is resolved on
+    let n = reach()?.n;
+    timed("contact_reach", n, repeats, || reach().map(|_| 1))
 }
 
 /// A snap through the hysteresis fold (G = 30, W_s = 0.3, paper tip, N = 64): from the

@@ -60,7 +60,7 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
     let window = crate::continuation::Range::parse("t", &args.t)?;
     if window.to <= window.from || window.count < 2 {
         bail!(
-            "--t must run forward with at least 2 outputs, got {:?}",
+            "--t must be from:to:count, running forward with at least 2 outputs (e.g. 0:20:401), got {:?}",
             args.t
         );
     }

@@ -110,6 +110,9 @@ pub struct ContactBasis {
     weight: Vec<f64>,
     /// r(σ_a) = Q_a · (cos θ, sin θ): interpolated cumulative integral, M × (N + 1).
     q: Mat<f64>,
+    /// The same Q by rows (sample-major, row a at a·(N + 1)), for the Jacobian's loops
+    /// over one sample's row.
+    q_rows: Vec<f64>,
     /// For each node i, the first sample beyond it (σ_a > s_i).
     first: Vec<usize>,
 }
@@ -145,6 +148,10 @@ impl ContactBasis {
             }
         }
         let q = &p * grid.cumulative_matrix();
+        let q_rows = (0..m)
+            .flat_map(|a| (0..=n).map(move |j| (a, j)))
+            .map(|(a, j)| q[(a, j)])
+            .collect();
         let first = nodes
             .iter()
             // σ_a > s ⇔ a > s·(M − 1)
@@ -156,6 +163,7 @@ impl ContactBasis {
             sigma,
             weight,
             q,
+            q_rows,
             first,
         }
     }
@@ -271,15 +279,15 @@ impl Touch {
 
     /// Samples with a force on them, in order.
     pub fn active_samples(&self) -> Vec<usize> {
-        let mut v: Vec<usize> = self
-            .pairs
-            .iter()
-            .flat_map(|p| [p.a, p.b])
-            .chain(self.wall.iter().map(|w| w.0))
-            .collect();
-        v.sort_unstable();
-        v.dedup();
-        v
+        let mut forced = vec![false; self.x.len()];
+        for p in &self.pairs {
+            forced[p.a] = true;
+            forced[p.b] = true;
+        }
+        for w in &self.wall {
+            forced[w.0] = true;
+        }
+        (0..forced.len()).filter(|&a| forced[a]).collect()
     }
 
     /// m_c(s_i) = Σ_{σ_a > s_i} (r_a − r_i) × f_a at every node.
@@ -332,14 +340,16 @@ impl Touch {
         let n = theta.len() - 1;
         let cols = n + 1;
         let samples = self.active_samples();
-        let index = |a: usize| samples.binary_search(&a).expect("active sample");
+        // each forced sample's place in `samples`
+        let mut index = vec![usize::MAX; basis.m];
+        for (c, &a) in samples.iter().enumerate() {
+            index[a] = c;
+        }
+        let q_row = |a: usize| &basis.q_rows[a * cols..(a + 1) * cols];
         // v[c] holds ∂f_c/∂θ_j for j = 0..=N: x components, then y components
         let mut v = vec![0.0; samples.len() * 2 * cols];
-        let tperp: Vec<[f64; 2]> = theta
-            .iter()
-            .map(|&t| [-libm::sin(t), libm::cos(t)])
-            .collect();
-        let mut row = vec![[0.0; 2]; cols];
+        let (tperp_x, tperp_y): (Vec<f64>, Vec<f64>) =
+            theta.iter().map(|&t| (-libm::sin(t), libm::cos(t))).unzip();
         for p in &self.pairs {
             let (ux, uy) = (p.dx / p.d, p.dy / p.d);
             let (_, f, stiff) = penalty(self.h - p.d, ONSET * self.h);
@@ -349,25 +359,22 @@ impl Touch {
             let kxx = pair_k * (-stiff * ux * ux + c * (1.0 - ux * ux));
             let kyy = pair_k * (-stiff * uy * uy + c * (1.0 - uy * uy));
             let kxy = pair_k * (-stiff * ux * uy - c * ux * uy);
-            for (j, out) in row.iter_mut().enumerate() {
-                let dq = basis.q[(p.a, j)] - basis.q[(p.b, j)];
-                let (wx, wy) = (dq * tperp[j][0], dq * tperp[j][1]);
-                *out = [kxx * wx + kxy * wy, kxy * wx + kyy * wy];
-            }
-            for (sample, sign) in [(p.a, 1.0), (p.b, -1.0)] {
-                let base = index(sample) * 2 * cols;
-                for (j, g) in row.iter().enumerate() {
-                    v[base + j] += sign * g[0];
-                    v[base + cols + j] += sign * g[1];
-                }
-            }
+            // a < b, so the block of a comes first
+            let (low, high) = v.split_at_mut(index[p.b] * 2 * cols);
+            let (va_x, va_y) = low[index[p.a] * 2 * cols..][..2 * cols].split_at_mut(cols);
+            let (vb_x, vb_y) = high[..2 * cols].split_at_mut(cols);
+            pair_rows(
+                [q_row(p.a), q_row(p.b), &tperp_x, &tperp_y],
+                [kxx, kxy, kyy],
+                [va_x, va_y, vb_x, vb_y],
+            );
         }
         for &(a, depth, wall_k) in &self.wall {
             // f = k h w_a ψ′(h/2 − x_a) x̂: ∂f_x/∂θ_j = −k h w_a ψ″ Q_aj t⊥_j,x
             let (_, _, stiff) = penalty(depth, ONSET * self.h);
-            let base = index(a) * 2 * cols;
-            for (j, t) in tperp.iter().enumerate() {
-                v[base + j] -= wall_k * stiff * basis.q[(a, j)] * t[0];
+            let base = index[a] * 2 * cols;
+            for (j, (&q, &t)) in q_row(a).iter().zip(&tperp_x).enumerate() {
+                v[base + j] -= wall_k * stiff * q * t;
             }
         }
         // Sweep the nodes from the tip, adding each sample once it lies beyond the node:
@@ -388,8 +395,7 @@ impl Touch {
                 force[1] += fy;
                 let (xa, ya) = (self.x[a], self.y[a]);
                 let base = next * 2 * cols;
-                for j in 0..cols {
-                    let q = basis.q[(a, j)];
+                for (j, &q) in q_row(a).iter().enumerate() {
                     qf[j] += q * fx;
                     qf[cols + j] += q * fy;
                     let (vx, vy) = (v[base + j], v[base + cols + j]);
@@ -400,7 +406,7 @@ impl Touch {
             }
             let (xi, yi) = (self.node_x[i], self.node_y[i]);
             for j in 0..cols {
-                let [tx, ty] = tperp[j];
+                let (tx, ty) = (tperp_x[j], tperp_y[j]);
                 let first = tx * qf[cols + j] - ty * qf[j];
                 let own = cum[(i, j)] * (tx * force[1] - ty * force[0]);
                 let arm = xi * dv[cols + j] - yi * dv[j];
@@ -468,6 +474,50 @@ pub struct Zone {
     pub fy: f64,
     /// Pressed against the clamp's wall (rather than the rod itself).
     pub wall: bool,
+}
+
+/// One pair's part of ∂f/∂θ_j at its two samples: with Δq_j = Q_aj − Q_bj and
+/// g_j = K (Δq_j t⊥_j), adds g to a's rows and subtracts it from b's. `input` holds Q_a,
+/// Q_b, t⊥_x and t⊥_y; `k` the stiffness K's entries xx, xy, yy; `out` a's x and y rows,
+/// then b's. The Jacobian's hot loop (pairs × (N + 1) of it): compiled with AVX2 and FMA
+/// where the CPU has them, as the spectral kernels are.
+fn pair_rows(input: [&[f64]; 4], k: [f64; 3], out: [&mut [f64]; 4]) {
+    crate::spectral::kernels::wide_or_portable!(
+        wide::pair_rows,
+        pair_rows_impl::<false>,
+        input,
+        k,
+        out
+    )
+}
+
+#[inline(always)]
+fn pair_rows_impl<const FMA: bool>(input: [&[f64]; 4], k: [f64; 3], out: [&mut [f64]; 4]) {
+    use crate::spectral::kernels::madd;
+    let n = input[0].len();
+    let [qa, qb, tx, ty] = input.map(|v| &v[..n]);
+    let [ax, ay, bx, by] = out.map(|v| &mut v[..n]);
+    let [kxx, kxy, kyy] = k;
+    for j in 0..n {
+        let dq = qa[j] - qb[j];
+        let (wx, wy) = (dq * tx[j], dq * ty[j]);
+        let (gx, gy) = (
+            madd::<FMA>(kxx, wx, kxy * wy),
+            madd::<FMA>(kxy, wx, kyy * wy),
+        );
+        ax[j] += gx;
+        ay[j] += gy;
+        bx[j] -= gx;
+        by[j] -= gy;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn pair_rows(input: [&[f64]; 4], k: [f64; 3], out: [&mut [f64]; 4]) {
+        super::pair_rows_impl::<true>(input, k, out)
+    }
 }
 
 /// Pairs a < b, at least `gap` samples apart, closer than `h`: chunks of CHUNK samples

@@ -12,7 +12,7 @@ use faer::Mat;
 
 /// a·b + c, fused where the copy is compiled for FMA.
 #[inline(always)]
-pub(super) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FMA { a.mul_add(b, c) } else { a * b + c }
 }
 
