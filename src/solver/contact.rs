@@ -350,25 +350,14 @@ impl Touch {
         let mut v = vec![0.0; samples.len() * 2 * cols];
         let (tperp_x, tperp_y): (Vec<f64>, Vec<f64>) =
             theta.iter().map(|&t| (-libm::sin(t), libm::cos(t))).unzip();
-        for p in &self.pairs {
-            let (ux, uy) = (p.dx / p.d, p.dy / p.d);
-            let (_, f, stiff) = penalty(self.h - p.d, ONSET * self.h);
-            // K = k w_a w_b [ −ψ″ u uᵀ + (ψ′/d)(I − u uᵀ) ]
-            let c = f / p.d;
-            let pair_k = p.w;
-            let kxx = pair_k * (-stiff * ux * ux + c * (1.0 - ux * ux));
-            let kyy = pair_k * (-stiff * uy * uy + c * (1.0 - uy * uy));
-            let kxy = pair_k * (-stiff * ux * uy - c * ux * uy);
-            // a < b, so the block of a comes first
-            let (low, high) = v.split_at_mut(index[p.b] * 2 * cols);
-            let (va_x, va_y) = low[index[p.a] * 2 * cols..][..2 * cols].split_at_mut(cols);
-            let (vb_x, vb_y) = high[..2 * cols].split_at_mut(cols);
-            pair_rows(
-                [q_row(p.a), q_row(p.b), &tperp_x, &tperp_y],
-                [kxx, kxy, kyy],
-                [va_x, va_y, vb_x, vb_y],
-            );
-        }
+        pair_rows(
+            &self.pairs,
+            self.h,
+            &basis.q_rows,
+            &index,
+            [&tperp_x, &tperp_y],
+            &mut v,
+        );
         for &(a, depth, wall_k) in &self.wall {
             // f = k h w_a ψ′(h/2 − x_a) x̂: ∂f_x/∂θ_j = −k h w_a ψ″ Q_aj t⊥_j,x
             let (_, _, stiff) = penalty(depth, ONSET * self.h);
@@ -476,47 +465,87 @@ pub struct Zone {
     pub wall: bool,
 }
 
-/// One pair's part of ∂f/∂θ_j at its two samples: with Δq_j = Q_aj − Q_bj and
-/// g_j = K (Δq_j t⊥_j), adds g to a's rows and subtracts it from b's. `input` holds Q_a,
-/// Q_b, t⊥_x and t⊥_y; `k` the stiffness K's entries xx, xy, yy; `out` a's x and y rows,
-/// then b's. The Jacobian's hot loop (pairs × (N + 1) of it): compiled with AVX2 and FMA
-/// where the CPU has them, as the spectral kernels are.
-fn pair_rows(input: [&[f64]; 4], k: [f64; 3], out: [&mut [f64]; 4]) {
+/// Every pair's part of ∂f/∂θ_j at its two samples, into `v` (each forced sample's x
+/// row, then its y row, in the order `index` gives): with Δq_j = Q_aj − Q_bj and the
+/// pair's 2 × 2 stiffness K = k w_a w_b [ −ψ″ u uᵀ + (ψ′/d)(I − u uᵀ) ], g_j =
+/// K (Δq_j t⊥_j) is added to a's rows and subtracted from b's. `q_rows` is Q by rows and
+/// `tperp` t⊥'s x and y components at the nodes. The Jacobian's hot loop (pairs × (N + 1)
+/// of it): compiled with AVX2 and FMA where the CPU has them, as the spectral kernels are.
+fn pair_rows(
+    pairs: &[Pair],
+    h: f64,
+    q_rows: &[f64],
+    index: &[usize],
+    tperp: [&[f64]; 2],
+    v: &mut [f64],
+) {
     crate::spectral::kernels::wide_or_portable!(
         wide::pair_rows,
         pair_rows_impl::<false>,
-        input,
-        k,
-        out
+        pairs,
+        h,
+        q_rows,
+        index,
+        tperp,
+        v
     )
 }
 
 #[inline(always)]
-fn pair_rows_impl<const FMA: bool>(input: [&[f64]; 4], k: [f64; 3], out: [&mut [f64]; 4]) {
+fn pair_rows_impl<const FMA: bool>(
+    pairs: &[Pair],
+    h: f64,
+    q_rows: &[f64],
+    index: &[usize],
+    tperp: [&[f64]; 2],
+    v: &mut [f64],
+) {
     use crate::spectral::kernels::madd;
-    let n = input[0].len();
-    let [qa, qb, tx, ty] = input.map(|v| &v[..n]);
-    let [ax, ay, bx, by] = out.map(|v| &mut v[..n]);
-    let [kxx, kxy, kyy] = k;
-    for j in 0..n {
-        let dq = qa[j] - qb[j];
-        let (wx, wy) = (dq * tx[j], dq * ty[j]);
-        let (gx, gy) = (
-            madd::<FMA>(kxx, wx, kxy * wy),
-            madd::<FMA>(kxy, wx, kyy * wy),
-        );
-        ax[j] += gx;
-        ay[j] += gy;
-        bx[j] -= gx;
-        by[j] -= gy;
+    let cols = tperp[0].len();
+    let [tx, ty] = tperp.map(|t| &t[..cols]);
+    for p in pairs {
+        let (ux, uy) = (p.dx / p.d, p.dy / p.d);
+        let (_, f, stiff) = penalty(h - p.d, ONSET * h);
+        let c = f / p.d;
+        let kxx = p.w * (-stiff * ux * ux + c * (1.0 - ux * ux));
+        let kyy = p.w * (-stiff * uy * uy + c * (1.0 - uy * uy));
+        let kxy = p.w * (-stiff * ux * uy - c * ux * uy);
+        let qa = &q_rows[p.a * cols..][..cols];
+        let qb = &q_rows[p.b * cols..][..cols];
+        // a < b, so the block of a comes first
+        let (low, high) = v.split_at_mut(index[p.b] * 2 * cols);
+        let (ax, ay) = low[index[p.a] * 2 * cols..][..2 * cols].split_at_mut(cols);
+        let (bx, by) = high[..2 * cols].split_at_mut(cols);
+        let (ay, by) = (&mut ay[..cols], &mut by[..cols]);
+        for j in 0..cols {
+            let dq = qa[j] - qb[j];
+            let (wx, wy) = (dq * tx[j], dq * ty[j]);
+            let (gx, gy) = (
+                madd::<FMA>(kxx, wx, kxy * wy),
+                madd::<FMA>(kxy, wx, kyy * wy),
+            );
+            ax[j] += gx;
+            ay[j] += gy;
+            bx[j] -= gx;
+            by[j] -= gy;
+        }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 mod wide {
+    use super::Pair;
+
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn pair_rows(input: [&[f64]; 4], k: [f64; 3], out: [&mut [f64]; 4]) {
-        super::pair_rows_impl::<true>(input, k, out)
+    pub(super) fn pair_rows(
+        pairs: &[Pair],
+        h: f64,
+        q_rows: &[f64],
+        index: &[usize],
+        tperp: [&[f64]; 2],
+        v: &mut [f64],
+    ) {
+        super::pair_rows_impl::<true>(pairs, h, q_rows, index, tperp, v)
     }
 }
 
