@@ -796,3 +796,49 @@ fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresol
         "no start landed on a state that differs on every grid"
     );
 }
+
+/// `solve --G 30 --A -4 --Ws 0.3` (contact on): the gain ramp ends at the sagging
+/// branch's fold (A ≈ −3.89825) and lands beyond it on the coil resting on itself. Trial
+/// steps past the fold that land in contact used to be compared with finer grids before
+/// being rejected as far: two climbs to N = 1024 and 2048, 108 s for the solve. Now a
+/// ramp step in contact stays on its grid and only the final state is judged. Independent
+/// numbers: the
+/// coil's κ0 against a fixed-N solve at N = 128 from the reached shape, to the contact
+/// tolerance of the ladder (1e-4).
+#[test]
+fn reaching_the_coil_past_the_fold_stays_on_small_grids_and_lands_on_a_rod() {
+    let p = Params::kernel(30.0, -4.0, 0.3, 0.0);
+    let mut solver = Solver::new(Resolution::Auto);
+    let (sol, report) = solver.reach(&p).unwrap();
+    let (name, at) = report
+        .left_branch
+        .expect("the ramp leaves the branch at the fold");
+    assert_eq!(name, "A");
+    assert!((at + 3.898_254_6).abs() < 1e-6, "left at {at}");
+    assert!(
+        sol.touching() && sol.resolved(),
+        "n {} check {:?}",
+        sol.n,
+        sol.n_check
+    );
+    assert!(sol.crossing().is_none(), "the coil passes through itself");
+    assert!(
+        solver.largest_grid() <= 256,
+        "Newton ran on N = {}",
+        solver.largest_grid()
+    );
+    let mut fine = Solver::new(Resolution::Fixed(128));
+    let check = fine.solve_on(128, &p, Some(&sol)).unwrap();
+    assert!(check.touching());
+    assert!(
+        (check.kappa0 - sol.kappa0).abs() < 1e-4,
+        "κ0 {} at N = {} against {} at N = 128",
+        sol.kappa0,
+        sol.n,
+        check.kappa0
+    );
+    // the coil as `solve` printed it before this change (N = 64: κ0 −1.389203, tip at
+    // (0.210543, −0.057154))
+    assert!((sol.kappa0 + 1.3892).abs() < 1e-3, "κ0 {}", sol.kappa0);
+    assert!((sol.tip_y + 0.0572).abs() < 1e-3 && (sol.tip_x - 0.2105).abs() < 1e-3);
+}

@@ -164,8 +164,21 @@ impl Solver {
             // G = 20, A = −1.05, W = 0.01 each try climbed to N = 2048 and cost 9 s, for
             // a two-minute failing solve.
             let climb = dt >= CLIMB_STEP && (!current.resolved() || (leaving && dt >= LEAVE_STEP));
-            let attempt =
-                (solves <= MAX_SOLVES).then(|| self.solve_stepping(&at(next), &current, climb));
+            // A step in contact stays on its first grid: comparing a landing in contact
+            // with finer grids can climb the whole ladder, a minute or more at the top
+            // (at G = 30, W_s = 0.3, A = −4 two trial steps past the fold landed on the
+            // coil and climbed to N = 1024 and 2048, 100 s, only to be rejected as far).
+            // The ramp's last state is judged once, by the solve at the target.
+            let attempt = (solves <= MAX_SOLVES).then(|| {
+                self.first_run(&at(next), Some(&current), climb)
+                    .map(|first| {
+                        if first.touching() {
+                            first
+                        } else {
+                            self.settle(first)
+                        }
+                    })
+            });
             match attempt {
                 // farther than a step along the branch goes: shorter steps, down to the
                 // shortest, where the branch is taken to have ended

@@ -215,6 +215,9 @@ impl Solver {
         theta0: Vec<f64>,
     ) -> Result<Solution, SolveError> {
         let n = op.grid.degree();
+        if std::env::var_os("ELASTICA_DBG").is_some() {
+            eprintln!("newton_at N {n} G {} A {} k {:e}", p.g, p.a, p.stiffness);
+        }
         let system = System::new(op, p);
         let mut lu = match self.workspace.take() {
             Some(lu) if lu.dim() == n + 1 => lu,
@@ -436,20 +439,6 @@ impl Solver {
         MAX_N
     }
 
-    /// `solve` from `guess`, trying finer grids where Newton fails on the guess's own
-    /// only when `climb`: a short step from a state that grid holds fails because the
-    /// branch does not reach the new point (a fold), not because the grid is too coarse.
-    /// A converged state still moves up or down the ladder as `solve` would move it.
-    pub fn solve_stepping(
-        &mut self,
-        params: &Params,
-        guess: &Solution,
-        climb: bool,
-    ) -> Result<Solution, SolveError> {
-        let first = self.first_run(params, Some(guess), climb)?;
-        Ok(self.settle(first))
-    }
-
     /// The first converged Newton run of `solve`, before `settle` moves it along the
     /// ladder or compares a touching state with finer grids: on the fixed grid, or on the
     /// guess's (or the smallest that holds the kernels), trying up to four times finer
@@ -462,8 +451,10 @@ impl Solver {
         self.first_run(params, guess, true)
     }
 
-    /// `solve_unrefined`, with the finer grids tried only when `climb`.
-    fn first_run(
+    /// `solve_unrefined`, with the finer grids tried only when `climb`: a short step from
+    /// a state its grid holds fails because the branch does not reach the new point (a
+    /// fold), not because the grid is too coarse.
+    pub(super) fn first_run(
         &mut self,
         params: &Params,
         guess: Option<&Solution>,
