@@ -801,10 +801,9 @@ fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresol
 /// branch's fold (A ≈ −3.89825) and lands beyond it on the coil resting on itself. Trial
 /// steps past the fold that land in contact used to be compared with finer grids before
 /// being rejected as far: two climbs to N = 1024 and 2048, 108 s for the solve. Now a
-/// ramp step in contact stays on its grid and only the final state is judged. Independent
-/// numbers: the
-/// coil's κ0 against a fixed-N solve at N = 128 from the reached shape, to the contact
-/// tolerance of the ladder (1e-4).
+/// ramp step in contact stays on its grid and only the final state is judged. Checked
+/// against the same state solved on a fixed N = 128 grid (a resolution check, to the
+/// ladder's contact tolerance 1e-4) and against the coil as it was reached before.
 #[test]
 fn reaching_the_coil_past_the_fold_stays_on_small_grids_and_lands_on_a_rod() {
     let p = Params::kernel(30.0, -4.0, 0.3, 0.0);

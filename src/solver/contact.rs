@@ -339,6 +339,7 @@ impl Touch {
         }
         let n = theta.len() - 1;
         let cols = n + 1;
+        debug_assert_eq!(basis.q.ncols(), cols, "the basis of another grid");
         let samples = self.active_samples();
         // each forced sample's place in `samples`
         let mut index = vec![usize::MAX; basis.m];
@@ -504,6 +505,7 @@ fn pair_rows_impl<const FMA: bool>(
     let cols = tperp[0].len();
     let [tx, ty] = tperp.map(|t| &t[..cols]);
     for p in pairs {
+        debug_assert!(p.a < p.b, "pairs are ordered");
         let (ux, uy) = (p.dx / p.d, p.dy / p.d);
         let (_, f, stiff) = penalty(h - p.d, ONSET * h);
         let c = f / p.d;
@@ -602,4 +604,80 @@ fn close_pairs(x: &[f64], y: &[f64], h: f64, gap: usize) -> Vec<Pair> {
         }
     }
     pairs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair kernel against the loop it replaced, written here with faer's indexing of
+    /// Q (column-major) and a binary search for each sample's place: the portable copy
+    /// bit for bit, the fused one to rounding. At a 1.25-turn loop (thousands of pairs).
+    #[test]
+    fn the_pair_kernel_matches_a_direct_loop() {
+        let grid = Arc::new(Grid::new(48));
+        let basis = ContactBasis::new(grid.clone(), samples_for(0.02));
+        let model = ContactModel {
+            h: 0.02,
+            wall: false,
+            stiffness: 1e6,
+        };
+        let theta: Vec<f64> = grid
+            .nodes()
+            .iter()
+            .map(|&s| -2.5 * std::f64::consts::PI * s)
+            .collect();
+        let touch = Touch::find(&model, &basis, &theta);
+        assert!(touch.pairs.len() > 1000, "{} pairs", touch.pairs.len());
+        let cols = theta.len();
+        let samples = touch.active_samples();
+        let tx: Vec<f64> = theta.iter().map(|&t| -libm::sin(t)).collect();
+        let ty: Vec<f64> = theta.iter().map(|&t| libm::cos(t)).collect();
+        let mut reference = vec![0.0; samples.len() * 2 * cols];
+        for p in &touch.pairs {
+            let (ux, uy) = (p.dx / p.d, p.dy / p.d);
+            let (_, f, stiff) = penalty(touch.h - p.d, ONSET * touch.h);
+            let c = f / p.d;
+            let kxx = p.w * (-stiff * ux * ux + c * (1.0 - ux * ux));
+            let kyy = p.w * (-stiff * uy * uy + c * (1.0 - uy * uy));
+            let kxy = p.w * (-stiff * ux * uy - c * ux * uy);
+            for j in 0..cols {
+                let dq = basis.q[(p.a, j)] - basis.q[(p.b, j)];
+                let (wx, wy) = (dq * tx[j], dq * ty[j]);
+                let g = [kxx * wx + kxy * wy, kxy * wx + kyy * wy];
+                for (sample, sign) in [(p.a, 1.0), (p.b, -1.0)] {
+                    let base = samples.binary_search(&sample).unwrap() * 2 * cols;
+                    reference[base + j] += sign * g[0];
+                    reference[base + cols + j] += sign * g[1];
+                }
+            }
+        }
+        let mut index = vec![usize::MAX; basis.m];
+        for (c, &a) in samples.iter().enumerate() {
+            index[a] = c;
+        }
+        let run = |fused: bool| {
+            let mut v = vec![0.0; samples.len() * 2 * cols];
+            let args = (&touch.pairs[..], touch.h, &basis.q_rows[..], &index[..]);
+            if fused {
+                pair_rows_impl::<true>(args.0, args.1, args.2, args.3, [&tx, &ty], &mut v);
+            } else {
+                pair_rows_impl::<false>(args.0, args.1, args.2, args.3, [&tx, &ty], &mut v);
+            }
+            v
+        };
+        assert!(
+            run(false) == reference,
+            "the portable copy changed the bits"
+        );
+        let scale = reference.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let worst = run(true)
+            .iter()
+            .zip(&reference)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            scale > 0.0 && worst <= 1e-12 * scale,
+            "{worst} against {scale}"
+        );
+    }
 }

@@ -215,9 +215,6 @@ impl Solver {
         theta0: Vec<f64>,
     ) -> Result<Solution, SolveError> {
         let n = op.grid.degree();
-        if std::env::var_os("ELASTICA_DBG").is_some() {
-            eprintln!("newton_at N {n} G {} A {} k {:e}", p.g, p.a, p.stiffness);
-        }
         let system = System::new(op, p);
         let mut lu = match self.workspace.take() {
             Some(lu) if lu.dim() == n + 1 => lu,
