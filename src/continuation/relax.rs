@@ -119,7 +119,9 @@ impl Relaxed {
     pub fn describe(&self) -> String {
         let contact = |c: &Option<f64>| {
             c.map(|t| {
-                format!("; it passes through itself at t = {t:.3} τ (no contact in this model)")
+                // with contact off the model has nothing against it; with contact on the
+                // penalty let it through: either way no real rod from there on
+                format!("; it passes through itself at t = {t:.3} τ (not a real rod from there on)")
             })
             .unwrap_or_default()
         };
@@ -144,7 +146,7 @@ impl Relaxed {
                 contact_time,
                 ..
             } => format!(
-                "oscillates with period {period:.4} τ and κ0 amplitude {amplitude:.4}{}",
+                "oscillates with period {period:.4} τ and κ0 amplitude {amplitude:.3e}{}",
                 contact(contact_time)
             ),
             Relaxed::Stalled { time } => format!("did not settle by t = {time:.0} τ"),
@@ -379,5 +381,30 @@ impl Maxima {
                 0.5 * amps.iter().sum::<f64>() / amps.len() as f64,
             )
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Relaxed;
+
+    /// A small oscillation shows its size (at G = 30, W_s = 0.05, A = −1.404 in contact a
+    /// steady one of κ0 amplitude 2.95e-5 printed as 0.0000), and a crossing does not
+    /// claim that the model has no contact (it has, where h > 0).
+    #[test]
+    fn a_description_prints_small_amplitudes_and_crossings_truly() {
+        let wobble = Relaxed::Oscillating {
+            period: 0.2546,
+            amplitude: 2.952e-5,
+            time: 3.0,
+            contact_time: Some(1.25),
+        };
+        let line = wobble.describe();
+        assert!(line.contains("κ0 amplitude 2.952e-5"), "{line}");
+        assert!(
+            line.contains("passes through itself at t = 1.250 τ (not a real rod from there on)"),
+            "{line}"
+        );
+        assert!(!line.contains("no contact"), "{line}");
     }
 }
