@@ -774,6 +774,7 @@ fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresol
         let sol = solver.settle(first);
         let d = sol.n_check.expect("compared with finer grids");
         if sol.resolved() {
+            // an identity (`resolved` is this test of the change), kept as a guard
             assert!(
                 d <= elastica::solver::CONTACT_N_TOL,
                 "c = {c}: labelled resolved with change {d:.2e}"

@@ -658,11 +658,10 @@ mod tests {
         }
         let run = |fused: bool| {
             let mut v = vec![0.0; samples.len() * 2 * cols];
-            let args = (&touch.pairs[..], touch.h, &basis.q_rows[..], &index[..]);
-            if fused {
-                pair_rows_impl::<true>(args.0, args.1, args.2, args.3, [&tx, &ty], &mut v);
-            } else {
-                pair_rows_impl::<false>(args.0, args.1, args.2, args.3, [&tx, &ty], &mut v);
+            let (pairs, q) = (&touch.pairs, &basis.q_rows);
+            match fused {
+                true => pair_rows_impl::<true>(pairs, touch.h, q, &index, [&tx, &ty], &mut v),
+                false => pair_rows_impl::<false>(pairs, touch.h, q, &index, [&tx, &ty], &mut v),
             }
             v
         };

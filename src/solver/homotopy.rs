@@ -169,15 +169,13 @@ impl Solver {
             // (at G = 30, W_s = 0.3, A = −4 two trial steps past the fold landed on the
             // coil and climbed to N = 1024 and 2048, 100 s, only to be rejected as far).
             // The ramp's last state is judged once, by the solve at the target.
-            let attempt = (solves <= MAX_SOLVES).then(|| {
-                self.first_run(&at(next), Some(&current), climb)
-                    .map(|first| {
-                        if first.touching() {
-                            first
-                        } else {
-                            self.settle(first)
-                        }
-                    })
+            let attempt = (solves <= MAX_SOLVES).then(|| -> Result<Solution, SolveError> {
+                let first = self.first_run(&at(next), Some(&current), climb)?;
+                Ok(if first.touching() {
+                    first
+                } else {
+                    self.settle(first)
+                })
             });
             match attempt {
                 // farther than a step along the branch goes: shorter steps, down to the
