@@ -842,3 +842,65 @@ fn reaching_the_coil_past_the_fold_stays_on_small_grids_and_lands_on_a_rod() {
     assert!((sol.kappa0 + 1.3892).abs() < 1e-3, "κ0 {}", sol.kappa0);
     assert!((sol.tip_y + 0.0572).abs() < 1e-3 && (sol.tip_x - 0.2105).abs() < 1e-3);
 }
+
+#[test]
+fn the_climb_starts_each_rung_at_the_stiffness_reached_and_lands_where_a_cold_solve_does() {
+    // G = 30, W_s = 0.05: the sagging branch ends at A ≈ −1.3597 and the rod snaps into a
+    // tight coil (κ0 ≈ −27) pressing on itself so hard that the penalty must be raised
+    // from k̂ = 10⁶ to 3.2·10⁷ (at 10⁸ Newton fails) and the state still penetrates
+    // 4 % of h. Its check up the ladder (N = 48 to 1024) starts each rung at the
+    // stiffness the rung below reached and does not retry a raise that failed; a cold
+    // solve on the judged grid from the state's own shape, started ten times softer and
+    // raising as every solve does (no ceiling), must find the same stiffness and the same
+    // state. (From the user's 10⁶ Newton fails on this shape: the softer penalty lets
+    // the coil sink far into itself.)
+    let base = Params::kernel(30.0, -1.3, 0.05, 0.0);
+    let mut solver = Solver::new(Resolution::Auto);
+    let opts = SweepOptions {
+        keep_solutions: true,
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let b = natural(
+        &mut solver,
+        &base,
+        SweepParam::A,
+        &[-1.3, -1.4],
+        None,
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let sol = b.solutions[1].clone().expect("a state at A = -1.4");
+    let c = sol.contact.as_ref().expect("the coil touches");
+    assert!(sol.kappa0 < -20.0, "the coil, κ0 = {}", sol.kappa0);
+    assert!(c.penetrating(), "penetration {:.2e}", c.penetration);
+    let change = sol.n_check.expect("compared with finer grids");
+    assert!(sol.resolved() && change <= elastica::solver::CONTACT_N_TOL);
+    // the raises happened: the judged state is stiffer than the user's 10⁶
+    assert!(sol.params.stiffness > 10.0 * base.stiffness);
+    let p = Params {
+        a: -1.4,
+        stiffness: sol.params.stiffness / 10.0,
+        ..base
+    };
+    let cold = solver
+        .solve_from_theta(sol.n, &p, sol.theta.clone())
+        .expect("Newton from the state itself");
+    let rel = (cold.params.stiffness / sol.params.stiffness - 1.0).abs();
+    assert!(
+        rel < 1e-9,
+        "N = {}: stiffness {:e} from the climb, {:e} cold",
+        sol.n,
+        sol.params.stiffness,
+        cold.params.stiffness
+    );
+    assert!(
+        (cold.kappa0 - sol.kappa0).abs() < 1e-8 && (cold.tip_y - sol.tip_y).abs() < 1e-8,
+        "κ0 {} vs {}, tip {} vs {}",
+        sol.kappa0,
+        cold.kappa0,
+        sol.tip_y,
+        cold.tip_y
+    );
+}

@@ -157,7 +157,8 @@ pub struct ModelArgs {
     #[arg(long)]
     pub wall: bool,
     /// Dimensionless contact penalty stiffness k̂ (k = k̂/h²) to start from; the solver
-    /// raises it tenfold until the penetration is below 1 % of h.
+    /// raises it by √10 a step (at most 10⁴ times) until the penetration is below 1 % of
+    /// h, and labels the state penetrating where Newton fails first.
     #[arg(long, default_value_t = crate::model::DEFAULT_STIFFNESS, allow_negative_numbers = true)]
     pub stiffness: f64,
 }

@@ -31,7 +31,8 @@ pub const SAMPLES_PER_H: f64 = 16.0;
 const MIN_SAMPLES: usize = 256;
 const MAX_SAMPLES: usize = 8192;
 /// A contact equilibrium is accepted when its deepest penetration is at most this
-/// fraction of h; the solver raises the stiffness tenfold until it is.
+/// fraction of h; the solver raises the stiffness by √10 a step (at most 10⁴ times) until
+/// it is, and labels the state penetrating where Newton fails first.
 pub const PENETRATION_TOL: f64 = 0.01;
 /// The penalty's onset is smoothed over this fraction of h: ψ(g) = k g³/(6δ) for
 /// 0 < g < δ, then k(g²/2 − δg/2 + δ²/6), so that the force ψ′ and the stiffness ψ″ are

@@ -138,16 +138,22 @@ impl Solver {
             return Err(crate::model::ParamError::NOutOfRange(n).into());
         }
         let theta0 = match guess {
-            Some(g) if g.n == n => g.theta.clone(),
-            Some(g) => self
-                .grid(n)
-                .nodes()
-                .iter()
-                .map(|&t| lobatto_interpolate(g.s(), &g.theta, t))
-                .collect(),
+            Some(g) => self.interpolate_to(n, g),
             None => vec![0.0; n + 1],
         };
         self.solve_from_theta(n, params, theta0)
+    }
+
+    /// `g`'s θ at the nodes of the grid of degree `n` (its own when it lives there).
+    fn interpolate_to(&mut self, n: usize, g: &Solution) -> Vec<f64> {
+        if g.n == n {
+            return g.theta.clone();
+        }
+        self.grid(n)
+            .nodes()
+            .iter()
+            .map(|&t| lobatto_interpolate(g.s(), &g.theta, t))
+            .collect()
     }
 
     /// Newton from nodal values `theta0` on the grid of degree `n` = `theta0.len() − 1`.
@@ -156,6 +162,20 @@ impl Solver {
         n: usize,
         params: &Params,
         theta0: Vec<f64>,
+    ) -> Result<Solution, SolveError> {
+        let mut unbounded = f64::INFINITY;
+        self.solve_below(n, params, theta0, &mut unbounded)
+    }
+
+    /// `solve_from_theta`, raising the stiffness only while it stays below `ceiling`; a
+    /// raise that fails lowers `ceiling` to the stiffness it tried (so a climb up the
+    /// ladder does not try it again on every rung).
+    fn solve_below(
+        &mut self,
+        n: usize,
+        params: &Params,
+        theta0: Vec<f64>,
+        ceiling: &mut f64,
     ) -> Result<Solution, SolveError> {
         params.validate()?;
         if !(MIN_N..=MAX_N).contains(&n) || theta0.len() != n + 1 {
@@ -194,6 +214,11 @@ impl Solver {
                 break;
             };
             p.stiffness *= 10f64.sqrt();
+            // (a relative margin: the same stiffness reached from another start by
+            // factors of √10 may differ in its last bits)
+            if p.stiffness >= *ceiling * (1.0 - 1e-9) {
+                break;
+            }
             match self.newton_at(&op, &p, sol.theta.clone()) {
                 Ok(next)
                     if next.contact.as_ref().is_none_or(|c| c.penetration < depth)
@@ -201,7 +226,10 @@ impl Solver {
                 {
                     sol = next
                 }
-                _ => break,
+                _ => {
+                    *ceiling = p.stiffness;
+                    break;
+                }
             }
         }
         Ok(sol)
@@ -263,10 +291,12 @@ impl Solver {
         let at = usize::from(coarser.is_some());
         let mut states: Vec<Option<Solution>> = (0..sizes.len()).map(|_| None).collect();
         states[at] = Some(sol);
+        // the lowest stiffness a raise failed at on any rung of this climb
+        let mut ceiling = f64::INFINITY;
         if at == 1 {
             // the rung below, if its state passes, serves (so N comes down again)
             states[0] = self
-                .solve_on(sizes[0], &params, states[1].as_ref())
+                .solve_rung(sizes[0], &params, states[1].as_ref(), &mut ceiling)
                 .ok()
                 .filter(Solution::touching);
         }
@@ -281,7 +311,7 @@ impl Solver {
             let mut change = 0.0_f64;
             for j in i + 1..last {
                 if states[j].is_none() {
-                    match self.solve_on(sizes[j], &params, states[j - 1].as_ref()) {
+                    match self.solve_rung(sizes[j], &params, states[j - 1].as_ref(), &mut ceiling) {
                         Ok(next) => states[j] = Some(next),
                         Err(_) => {
                             complete = false;
@@ -334,6 +364,28 @@ impl Solver {
             }
         }
         unreachable!("the top rung has no finer one and returns unchecked")
+    }
+
+    /// One rung of `check_contact`'s climb: Newton on the grid of degree `n` from the
+    /// rung below's state, starting at the stiffness that state reached (a touching state
+    /// raises it until it penetrates less than 1 % of h: from `params`' stiffness each
+    /// rung would repeat the raises) and raising below `ceiling` only. At G = 30,
+    /// W_s = 0.05, A = −1.4 (a coil, N = 48 to 1024) each rung had run Newton at
+    /// k̂ = 10⁷ and 3.2·10⁷ and failed at 10⁸: 26 iterations a rung instead of 7.
+    fn solve_rung(
+        &mut self,
+        n: usize,
+        params: &Params,
+        guess: Option<&Solution>,
+        ceiling: &mut f64,
+    ) -> Result<Solution, SolveError> {
+        let Some(guess) = guess.filter(|_| (MIN_N..=MAX_N).contains(&n)) else {
+            return self.solve_on(n, params, guess);
+        };
+        let mut p = *params;
+        p.stiffness = p.stiffness.max(guess.params.stiffness);
+        let theta0 = self.interpolate_to(n, guess);
+        self.solve_below(n, &p, theta0, ceiling)
     }
 
     /// Wraps nodal values that another method (e.g. a bordered corrector) already
