@@ -276,6 +276,16 @@ fn the_run_stops_where_the_centreline_first_touches_itself() {
         !polyline_crosses(before),
         "it already crossed before t = {time}"
     );
+    // the words name why a centreline can cross: contact off here; with a thickness the
+    // penalty must have given way (they used to say the model has no contact either way)
+    #[cfg(feature = "render")]
+    {
+        let said = elastica::render::describe_end(&tr.end, &p);
+        assert!(said.contains("contact is off: h = 0"), "{said}");
+        let thick = Params { h: 0.02, ..p };
+        let said = elastica::render::describe_end(&tr.end, &thick);
+        assert!(said.contains("the contact penalty gave way"), "{said}");
+    }
 }
 
 #[test]

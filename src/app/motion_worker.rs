@@ -4,7 +4,7 @@
 //! new parameters), kicks the shape on request, and streams frames to the window,
 //! which never integrates and never waits.
 
-use crate::dynamics::{Sample, Stepper, sample, touches};
+use crate::dynamics::{Sample, Stepper, crossing_cause, sample, touches};
 use crate::model::Params;
 use crate::solver::{Lu, Solver, System, inf_norm};
 use crate::view::ShapeView;
@@ -314,8 +314,9 @@ impl Motion {
         }
         if why.is_none() && touches(grid, &stepper.theta) {
             why = Some(format!(
-                "touches itself at t = {:.2} τ: stopped (no contact in this model)",
-                stepper.t
+                "passes through itself at t = {:.2} τ: stopped ({})",
+                stepper.t,
+                crossing_cause(&s.params)
             ));
         }
         // at rest: the shape barely moves over the frame and Newton from it finds a

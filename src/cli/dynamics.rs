@@ -47,7 +47,7 @@ pub struct DynamicsArgs {
     /// τ; e.g. A:-0.001), starting from its value given above.
     #[arg(long, value_name = "PARAM:RATE", allow_hyphen_values = true)]
     pub ramp: Option<String>,
-    /// Keep integrating after the centreline first touches itself.
+    /// Keep integrating after the centreline first passes through itself.
     #[arg(long)]
     pub through_contact: bool,
     /// Write the samples here (else to stdout).
@@ -132,8 +132,9 @@ pub fn run(args: &DynamicsArgs) -> Result<()> {
     let why = match &tr.end {
         End::Finished { time } => format!("reached t = {} τ", num(*time)),
         End::SelfContact { time } => format!(
-            "stopped at t = {} τ: the centreline touches itself (this model has no contact; --through-contact integrates on)",
-            num(*time)
+            "stopped at t = {} τ: the centreline passes through itself ({}; --through-contact integrates on)",
+            num(*time),
+            crate::dynamics::crossing_cause(&p)
         ),
         End::Settled { time } => format!("settled at t = {} τ", num(*time)),
         End::Diverged { time, reason } => format!("diverged at t = {} τ: {reason}", num(*time)),

@@ -152,7 +152,7 @@ fn run_motion(args: &RenderArgs, text: &str) -> Result<()> {
         settings.out.display(),
         report.seconds,
         report.adapter,
-        crate::render::describe_end(&report.end),
+        crate::render::describe_end(&report.end, &scenario.params),
         report.steps
     );
     finish(&settings, report.interrupted, report.frames)

@@ -11,7 +11,8 @@ mod trajectory;
 
 pub use stepper::{StepFailure, Stepper, interior_rate};
 pub use trajectory::{
-    DynamicsOptions, End, Sample, Trajectory, integrate, l2_norm, sample, touches, trajectory_csv,
+    DynamicsOptions, End, Sample, Trajectory, crossing_cause, integrate, l2_norm, sample, touches,
+    trajectory_csv,
 };
 
 use crate::model::{Params, Regime, TipBc};

@@ -347,6 +347,16 @@ pub fn sample(
     }
 }
 
+/// Why a centreline can cross itself at `p`, in words: contact is off, or the penalty
+/// that keeps it apart was overcome.
+pub fn crossing_cause(p: &Params) -> &'static str {
+    if p.h > 0.0 {
+        "the contact penalty gave way"
+    } else {
+        "contact is off: h = 0"
+    }
+}
+
 /// The centreline crosses itself: x and y integrated on the grid, interpolated to
 /// `geometry::SAMPLES` equal steps in s (the nodal polyline alone, with its nodes
 /// clustered at the ends, can cross where the curve does not), then checked segment

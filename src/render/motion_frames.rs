@@ -6,7 +6,10 @@ use super::frames::{RenderSettings, open_output};
 use super::motion_scenario::MotionScenario;
 use super::sink::FrameWriter;
 use crate::continuation::CancelToken;
-use crate::dynamics::{DynamicsOptions, End, Start, integrate, start_shape, trajectory_csv};
+use crate::dynamics::{
+    DynamicsOptions, End, Start, crossing_cause, integrate, start_shape, trajectory_csv,
+};
+use crate::model::Params;
 use crate::model::Resolution;
 use crate::solver::Solver;
 use crate::view::{MotionFrame, RodStyle, ShapeView, motion_frame};
@@ -23,13 +26,14 @@ pub struct MotionReport {
     pub seconds: f64,
 }
 
-/// One line for people: how the run ended.
-pub fn describe_end(end: &End) -> String {
+/// One line for people: how the run at `p` ended.
+pub fn describe_end(end: &End, p: &Params) -> String {
     match end {
         End::Finished { time } => format!("t = {time:.2} τ"),
-        End::SelfContact { time } => {
-            format!("touches itself at t = {time:.2} τ:\nstopped (no contact in this model)")
-        }
+        End::SelfContact { time } => format!(
+            "passes through itself at t = {time:.2} τ:\nstopped ({})",
+            crossing_cause(p)
+        ),
         End::Settled { time } => format!("settled at t = {time:.2} τ"),
         End::Diverged { time, reason } => format!("diverged at t = {time:.2} τ:\n{reason}"),
         End::Cancelled { time } => format!("cancelled at t = {time:.2} τ"),
@@ -75,7 +79,7 @@ pub fn render_motion(
     let gif = settings.gif.as_deref().map(|g| (g, settings.fps));
     claim.remove_stale()?;
     let writer = FrameWriter::start(&settings.out, &header, gif)?;
-    let status_end = describe_end(&tr.end);
+    let status_end = describe_end(&tr.end, &scenario.params);
     let ramp_name = scenario.ramp.map(|(p, _)| p.name());
     let mut failure = None;
     let mut written = 0;
@@ -92,7 +96,10 @@ pub fn render_motion(
         let shape = ShapeView::from_solution(&sol, 400, None);
         let last = i + 1 == tr.samples.len();
         let crossing = tr.contact_time.filter(|&tc| sample.t >= tc).map(|tc| {
-            format!("passes through itself\nsince t = {tc:.2} τ\n(no contact in this model)")
+            format!(
+                "passes through itself\nsince t = {tc:.2} τ\n({})",
+                crossing_cause(&scenario.params)
+            )
         });
         let status = match (last, &crossing) {
             (true, _) => status_end.clone(),
