@@ -81,16 +81,23 @@ pub fn video_frame(ui: &mut Ui, f: &VideoFrame<'_>) {
                 } else {
                     format!("{} = {:.4}\nno equilibrium", f.param, p.value)
                 };
-                value_box(ui, top + vec2(size.x * 0.55, 12.0), text);
+                value_box(ui, egui::Rect::from_min_size(top, size), 0.55, text);
             }
         });
     });
 }
 
-/// Values in a framed monospace box with its top left at `pos` (frames and the window).
-pub(super) fn value_box(ui: &Ui, pos: egui::Pos2, text: String) {
+/// Values in a framed monospace box near the top of the rod's `panel`, its left edge at
+/// the fraction `at` of the panel's width, moved left as far as it needs to stay clear
+/// of the colour bar (a narrow frame used to cut the box off at the edge).
+pub(super) fn value_box(ui: &Ui, panel: egui::Rect, at: f32, text: String) {
     let painter = ui.painter();
     let galley = painter.layout_no_wrap(text, FontId::monospace(15.0), ui.visuals().text_color());
+    let right = panel.max.x - super::rod::COLOR_BAR_WIDTH - 6.0;
+    let x = (panel.min.x + at * panel.width())
+        .min(right - galley.size().x - 6.0)
+        .max(panel.min.x + 6.0);
+    let pos = egui::pos2(x, panel.min.y + 12.0);
     let rect = Align2::LEFT_TOP.anchor_size(pos, galley.size()).expand(6.0);
     painter.rect_filled(rect, 4.0, ui.visuals().extreme_bg_color);
     painter.rect_stroke(

@@ -5,7 +5,7 @@ use super::colors::Palette;
 use super::rod::{RodStyle, draw_rod};
 use super::shape::ShapeView;
 use crate::dynamics::Sample;
-use egui::{Ui, vec2};
+use egui::Ui;
 use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points};
 
 /// One frame of a trajectory.
@@ -129,7 +129,7 @@ pub fn motion_frame(ui: &mut Ui, f: &MotionFrame<'_>) {
                 if !f.status.is_empty() {
                     text += &format!("\n{}", f.status);
                 }
-                super::frame::value_box(ui, top + vec2(size.x * 0.5, 12.0), text);
+                super::frame::value_box(ui, egui::Rect::from_min_size(top, size), 0.5, text);
             }
         });
     });

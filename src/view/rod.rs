@@ -7,6 +7,9 @@ use super::shape::ShapeView;
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2, vec2};
 use serde::{Deserialize, Serialize};
 
+/// The width kept for the curvature colour bar at the right of the rod's panel.
+pub(super) const COLOR_BAR_WIDTH: f32 = 56.0;
+
 /// What colours the rod.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -177,7 +180,7 @@ pub fn draw_rod_with(
     let size = size.unwrap_or_else(|| ui.available_size());
     let (response, painter) = ui.allocate_painter(size, Sense::hover());
     let rect = response.rect;
-    let bar_width = 56.0;
+    let bar_width = COLOR_BAR_WIDTH;
     let mut plot_rect = Rect::from_min_max(rect.min, pos2(rect.max.x - bar_width, rect.max.y));
     if style.axes {
         // room for the tick labels
