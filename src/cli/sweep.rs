@@ -102,6 +102,9 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         indicatif::ProgressStyle::with_template("{spinner} {elapsed} {msg}")
             .expect("valid template"),
     );
+    // ticking on its own: one point can take minutes (a fold located on a touching coil
+    // at N = 1024), and a frozen clock reads as a hang
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
     let mut count = 0usize;
     let mut on_point = |p: &crate::continuation::BranchPoint,
                         _: Option<&crate::solver::Solution>| {
