@@ -177,6 +177,22 @@ fn contact(c: &mut Criterion) {
     c.bench_function("contact_jacobian_loop_N64", |b| {
         b.iter(|| system.jacobian(black_box(&theta)))
     });
+    // three turns of one circle (θ = −6π s) on a large grid: every sample is within h
+    // of samples on the other turns, as in the trial steps on the tight coils at
+    // G = 30, W_s = 0.05 (N = 1024, up to 2·10⁵ pairs)
+    let op = solver.operator(1024, &p);
+    let system = System::new(&op, &p);
+    let theta: Vec<f64> = op
+        .grid
+        .nodes()
+        .iter()
+        .map(|&s| -6.0 * std::f64::consts::PI * s)
+        .collect();
+    let pairs = system.touch(&theta).map_or(0, |t| t.pair_count());
+    assert!(pairs > 10_000, "the coil overlaps with {pairs} pairs");
+    c.bench_function("contact_jacobian_coil_N1024", |b| {
+        b.iter(|| system.jacobian(black_box(&theta)))
+    });
 }
 
 criterion_group!(

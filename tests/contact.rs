@@ -329,10 +329,10 @@ fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
     let base = loop_params();
     // the sagging branch followed in A from the rod at rest under its own weight
     let mut solver = Solver::new(Resolution::Fixed(64));
-    let values: Vec<f64> = (0..=77).map(|i| -0.05 * i as f64).collect();
+    let values: Vec<f64> = (0..=154).map(|i| -0.025 * i as f64).collect();
     let sweep = a_sweep(&mut solver, &values, None, false);
     let mut exercised = 0;
-    for (k, sagging) in sweep.solutions.iter().enumerate().skip(60) {
+    for (k, sagging) in sweep.solutions.iter().enumerate().skip(120) {
         let sagging = sagging.clone().unwrap();
         let p = Params {
             a: values[k],
@@ -358,7 +358,11 @@ fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
         );
     }
     // if rounding ever moves every such landing out of this range, the test no longer
-    // tests the rule, and the range must be widened
+    // tests the rule, and the range must be widened (at steps of 0.05 none was left once
+    // the contact Jacobian's D·G went by the Chebyshev transform; at 0.025 two are, at
+    // A = −3.375 and −3.525; below A = −3 the rule is not this test's: at A = −2 Newton
+    // from rest lands, monotonically and free of contact, on the curled stable state
+    // κ0 = 3.24 beside the sagging one)
     assert!(
         exercised >= 1,
         "no direct landing in contact between A = −3 and −3.85"

@@ -376,7 +376,8 @@ impl Touch {
         let mut force = [0.0; 2];
         let mut next = samples.len();
         let cum = basis.grid.cumulative_matrix();
-        let mut g = Mat::<f64>::zeros(cols, cols);
+        // G by columns (column j at j·cols), each differentiated on its own below
+        let mut g = vec![0.0; cols * cols];
         for i in (0..=n).rev() {
             while next > 0 && samples[next - 1] >= basis.first[i] {
                 next -= 1;
@@ -401,13 +402,16 @@ impl Touch {
                 let first = tx * qf[cols + j] - ty * qf[j];
                 let own = cum[(i, j)] * (tx * force[1] - ty * force[0]);
                 let arm = xi * dv[cols + j] - yi * dv[j];
-                g[(i, j)] = first + rv[j] - own - arm;
+                g[j * cols + i] = first + rv[j] - own - arm;
             }
         }
-        let dg = basis.grid.d1() * &g;
-        for i in 1..n {
-            for j in 0..cols {
-                jac[(i, j)] -= dg[(i, j)];
+        // D·G a column at a time by the Chebyshev transform: O(N² log N) where the
+        // matrix product was (N + 1)³ (60 of 122 ms of this Jacobian at N = 1024)
+        let mut dg = vec![0.0; cols];
+        for (j, column) in g.chunks_exact(cols).enumerate() {
+            basis.grid.derivative_into(column, &mut dg);
+            for i in 1..n {
+                jac[(i, j)] -= dg[i];
             }
         }
     }

@@ -60,6 +60,44 @@ impl CoefficientTransform {
     }
 }
 
+impl CoefficientTransform {
+    /// d/ds of the interpolant through `f` at the nodes, into `out`: the coefficients,
+    /// their derivative by the recurrence b_{k−1} = b_{k+1} + 2k a_k (times 2 for
+    /// x = 2s − 1), and the values of that series by the same FFT read backwards (a
+    /// DCT-I is its own inverse up to scale). O(N log N) where D·f is (N + 1)²; the
+    /// contact Jacobian differentiates N + 1 columns, a cubic product as a matrix.
+    pub fn derivative_into(&self, f: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        assert_eq!(out.len(), n + 1, "nodal values of the wrong length");
+        let a = self.apply(f);
+        // b_k of the x-derivative, b_N = 0
+        let mut b = vec![0.0; n + 2];
+        for k in (1..=n).rev() {
+            b[k - 1] = b[k + 1] + 2.0 * k as f64 * a[k];
+        }
+        b[0] *= 0.5;
+        // values Σ β_k cos(πjk/N), β_k = 2 (−1)^k b_k (the 2 of d/ds): the FFT of the even
+        // extension gives H_j = β_0 + (−1)^j β_N + 2 Σ_{0<k<N} β_k cos(πjk/N)
+        let beta = |k: usize| if k.is_multiple_of(2) { 2.0 * b[k] } else { -2.0 * b[k] };
+        BUFFERS.with_borrow_mut(|buf| {
+            buf.input.clear();
+            buf.input.extend((0..=n).map(beta));
+            buf.input.extend((1..n).rev().map(beta));
+            buf.spectrum.resize(n + 1, Complex::new(0.0, 0.0));
+            buf.scratch
+                .resize(self.fft.get_scratch_len(), Complex::new(0.0, 0.0));
+            self.fft
+                .process_with_scratch(&mut buf.input, &mut buf.spectrum, &mut buf.scratch)
+                .expect("buffers of the planned lengths");
+            let (b0, bn) = (beta(0), beta(n));
+            for (j, (o, z)) in out.iter_mut().zip(&buf.spectrum).enumerate() {
+                let end = if j % 2 == 0 { bn } else { -bn };
+                *o = 0.5 * (z.re + b0 + end);
+            }
+        });
+    }
+}
+
 /// The FFT's input, output and scratch, kept per thread between transforms (a solve asks
 /// for two or three, and sweeps run on several threads at once).
 #[derive(Default)]
@@ -95,6 +133,53 @@ mod tests {
                     "N = {n}, k = {k}: {} vs {direct}",
                     fast[k]
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn the_transform_derivative_is_the_differentiation_matrix_and_exact_on_polynomials() {
+        use crate::spectral::Grid;
+        // against D (the collocation matrix, built independently from the nodes) on a
+        // rough vector, and against the exact derivative of a smooth function
+        for n in [2, 3, 5, 16, 64, 257, 1024] {
+            let grid = Grid::new(n);
+            let t = CoefficientTransform::new(n);
+            let f: Vec<f64> = (0..=n)
+                .map(|j| libm::sin(0.3 + 1.7 * j as f64) + 1e-3 * (j as f64).powi(2))
+                .collect();
+            let mut fast = vec![0.0; n + 1];
+            t.derivative_into(&f, &mut fast);
+            let direct = grid.derivative(&f);
+            let scale = direct.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            // rounding of either grows like ε N (1.6e-13 of the largest value at N = 1024)
+            let tol = (1e-15 * n as f64).max(1e-14) * scale;
+            for j in 0..=n {
+                assert!(
+                    (fast[j] - direct[j]).abs() <= tol,
+                    "N = {n}, j = {j}: {} vs {}",
+                    fast[j],
+                    direct[j]
+                );
+            }
+            if n >= 16 {
+                // e^{2s} sin(3s): resolved at N = 16, its derivative to 1e-12 at the nodes
+                let g: Vec<f64> = grid
+                    .nodes()
+                    .iter()
+                    .map(|&s| libm::exp(2.0 * s) * libm::sin(3.0 * s))
+                    .collect();
+                t.derivative_into(&g, &mut fast);
+                for (j, &s) in grid.nodes().iter().enumerate() {
+                    let exact =
+                        libm::exp(2.0 * s) * (2.0 * libm::sin(3.0 * s) + 3.0 * libm::cos(3.0 * s));
+                    let tol = 1e-13 * (n * n) as f64;
+                    assert!(
+                        (fast[j] - exact).abs() <= tol,
+                        "N = {n}, s = {s}: {} vs {exact}",
+                        fast[j]
+                    );
+                }
             }
         }
     }

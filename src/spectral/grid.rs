@@ -134,6 +134,12 @@ impl Grid {
         mat_vec(&self.d1, f)
     }
 
+    /// D·f by the Chebyshev transform, into `out`: O(N log N), equal to `derivative` up
+    /// to rounding (for many columns at once, where the matrix product is cubic).
+    pub fn derivative_into(&self, f: &[f64], out: &mut [f64]) {
+        self.coef.derivative_into(f, out)
+    }
+
     /// Barycentric interpolation of nodal values `f` at an arbitrary point `t` ∈ [0, 1].
     pub fn interpolate(&self, f: &[f64], t: f64) -> f64 {
         lobatto_interpolate(&self.s, f, t)
