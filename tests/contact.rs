@@ -322,7 +322,7 @@ fn the_snap_in_time_lands_on_itself_and_rests() {
 /// Newton from the straight rod can land on a coil resting on itself: through the
 /// penalty's switch the iteration is not smooth, and which A it does so at moves with
 /// the rounding (at A = −3.89 it did, until the LU and the operator's refill changed;
-/// now at A = −3.5). `reach` must not take such a landing: at every A it gives the sagging
+/// later at A = −3.5; since session 27 at A = −3.375 and −3.525). `reach` must not take such a landing: at every A it gives the sagging
 /// state that the gain's continuation from A = 0 reaches.
 #[test]
 fn a_direct_landing_in_contact_is_not_taken_for_the_state_connected_to_rest() {
@@ -883,6 +883,27 @@ fn the_climb_starts_each_rung_at_the_stiffness_reached_and_lands_where_a_cold_so
     assert!(sol.resolved() && change <= elastica::solver::CONTACT_N_TOL);
     // the raises happened: the judged state is stiffer than the user's 10⁶
     assert!(sol.params.stiffness > 10.0 * base.stiffness);
+    // The climb itself, on a fresh solver from the judged state: the top rung (N = 1024,
+    // where the newton counts are kept) runs Newton once, at the stiffness the rung below
+    // reached; it used to run at the given state's stiffness, then fail at 10⁸ (two runs),
+    // and without the ceiling it would still try 10⁸ (two)
+    let mut fresh = Solver::new(Resolution::Auto);
+    let mut again = sol.clone();
+    again.n_check = None;
+    let judged = fresh.check_contact(again);
+    assert_eq!(fresh.largest_grid(), 1024);
+    assert_eq!(
+        fresh.newton_counts().runs,
+        1,
+        "Newton runs on the top rung: {:?}",
+        fresh.newton_counts()
+    );
+    assert!(
+        judged.n == sol.n && (judged.kappa0 - sol.kappa0).abs() < 1e-8,
+        "judged again: N = {}, κ0 = {}",
+        judged.n,
+        judged.kappa0
+    );
     let p = Params {
         a: -1.4,
         stiffness: sol.params.stiffness / 10.0,

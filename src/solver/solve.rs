@@ -168,7 +168,7 @@ impl Solver {
     }
 
     /// `solve_from_theta`, raising the stiffness only while it stays below `ceiling`; a
-    /// raise that fails lowers `ceiling` to the stiffness it tried (so a climb up the
+    /// raise that is refused lowers `ceiling` to the stiffness it tried (so a climb up the
     /// ladder does not try it again on every rung).
     fn solve_below(
         &mut self,
@@ -226,6 +226,11 @@ impl Solver {
                 {
                     sol = next
                 }
+                // refused (Newton failed, or the stiffer state penetrates no less or newly
+                // crosses itself): not tried again on a finer rung either. Lowering the
+                // ceiling on failures alone let a wild state found from far off (the
+                // tests/contact.rs climb at G = 20, A = −3.6) reach a stiffness on one rung
+                // from which Newton failed on the next, leaving it unchecked in N.
                 _ => {
                     *ceiling = p.stiffness;
                     break;
@@ -291,8 +296,10 @@ impl Solver {
         let at = usize::from(coarser.is_some());
         let mut states: Vec<Option<Solution>> = (0..sizes.len()).map(|_| None).collect();
         states[at] = Some(sol);
-        // the lowest stiffness a raise failed at on any rung of this climb
-        let mut ceiling = f64::INFINITY;
+        // the lowest stiffness Newton failed at on a rung of this climb; at first one raise
+        // beyond what the raises of one solve reach from the given state's stiffness (so
+        // a climb that starts each rung where the last stopped cannot compound them)
+        let mut ceiling = params.stiffness * 10f64.sqrt().powi(STIFFNESS_RAISES as i32 + 1);
         if at == 1 {
             // the rung below, if its state passes, serves (so N comes down again)
             states[0] = self
@@ -368,8 +375,9 @@ impl Solver {
 
     /// One rung of `check_contact`'s climb: Newton on the grid of degree `n` from the
     /// rung below's state, starting at the stiffness that state reached (a touching state
-    /// raises it until it penetrates less than 1 % of h: from `params`' stiffness each
-    /// rung would repeat the raises) and raising below `ceiling` only. At G = 30,
+    /// raises it until it penetrates less than 1 % of h: from the given state's stiffness,
+    /// `params`', every rung above the next would repeat the raises) and raising below
+    /// `ceiling` only. At G = 30,
     /// W_s = 0.05, A = −1.4 (a coil, N = 48 to 1024) each rung had run Newton at
     /// k̂ = 10⁷ and 3.2·10⁷ and failed at 10⁸: 26 iterations a rung instead of 7.
     fn solve_rung(

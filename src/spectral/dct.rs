@@ -77,8 +77,15 @@ impl CoefficientTransform {
         }
         b[0] *= 0.5;
         // values Σ β_k cos(πjk/N), β_k = 2 (−1)^k b_k (the 2 of d/ds): the FFT of the even
-        // extension gives H_j = β_0 + (−1)^j β_N + 2 Σ_{0<k<N} β_k cos(πjk/N)
-        let beta = |k: usize| if k.is_multiple_of(2) { 2.0 * b[k] } else { -2.0 * b[k] };
+        // extension gives H_j = β_0 + (−1)^j β_N + 2 Σ_{0<k<N} β_k cos(πjk/N), and
+        // β_N = 0 (the derivative has degree N − 1), so the value is (H_j + β_0) / 2
+        let beta = |k: usize| {
+            if k.is_multiple_of(2) {
+                2.0 * b[k]
+            } else {
+                -2.0 * b[k]
+            }
+        };
         BUFFERS.with_borrow_mut(|buf| {
             buf.input.clear();
             buf.input.extend((0..=n).map(beta));
@@ -89,10 +96,9 @@ impl CoefficientTransform {
             self.fft
                 .process_with_scratch(&mut buf.input, &mut buf.spectrum, &mut buf.scratch)
                 .expect("buffers of the planned lengths");
-            let (b0, bn) = (beta(0), beta(n));
-            for (j, (o, z)) in out.iter_mut().zip(&buf.spectrum).enumerate() {
-                let end = if j % 2 == 0 { bn } else { -bn };
-                *o = 0.5 * (z.re + b0 + end);
+            let b0 = beta(0);
+            for (o, z) in out.iter_mut().zip(&buf.spectrum) {
+                *o = 0.5 * (z.re + b0);
             }
         });
     }
@@ -173,7 +179,9 @@ mod tests {
                 for (j, &s) in grid.nodes().iter().enumerate() {
                     let exact =
                         libm::exp(2.0 * s) * (2.0 * libm::sin(3.0 * s) + 3.0 * libm::cos(3.0 * s));
-                    let tol = 1e-13 * (n * n) as f64;
+                    // rounding of the differentiation grows like ε N² (the derivative's
+                    // largest value is about 20)
+                    let tol = 1e-15 * (n * n) as f64 * 20.0;
                     assert!(
                         (fast[j] - exact).abs() <= tol,
                         "N = {n}, s = {s}: {} vs {exact}",
