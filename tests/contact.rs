@@ -88,10 +88,12 @@ fn where_nothing_touches_the_stated_model_is_unchanged() {
     }
     // a curled state that the cheap bound cannot rule out, but far from touching: the
     // over-the-top state of the moment tip (θ spans more than 2.5) has no penetrating pair
+    // (Newton from rest lands on it through contact, so `reach`, which refuses such a
+    // landing since session 27, ramps to the sagging state instead: Newton itself here)
     let p = Params::kernel(30.0, -0.8, 0.3, 0.0)
         .with_bc(elastica::TipBc::Moment)
         .with_thickness(0.11);
-    let with = Solver::new(Resolution::Fixed(64)).reach(&p).unwrap().0;
+    let with = Solver::new(Resolution::Fixed(64)).solve(&p, None).unwrap();
     let range = with.theta.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         - with.theta.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!(range > 2.5, "θ spans {range}");
@@ -928,4 +930,45 @@ fn the_climb_starts_each_rung_at_the_stiffness_reached_and_lands_where_a_cold_so
         sol.tip_y,
         cold.tip_y
     );
+}
+
+#[test]
+fn a_direct_landing_that_went_through_contact_is_not_taken_either() {
+    // G = 30, A = −2, W_s = 0.3: two stable states, the sagging one (κ0 = −7.1695, the
+    // gain's continuation from A = 0) and a curled one (κ0 = 3.2389). At N = 64 Newton
+    // from the rod at rest passed through contact and landed, every iteration lowering
+    // the residual, on the curled state, free of contact: `reach` took it as the answer,
+    // while at automatic N it gave the sagging one. Both are listed by `equilibria`.
+    let p = Params::kernel(30.0, -2.0, 0.3, 0.0);
+    let mut solver = Solver::new(Resolution::Fixed(64));
+    let direct = solver.solve(&p, None).expect("Newton from rest converges");
+    assert!(
+        (direct.kappa0 - 3.2389).abs() < 1e-3 && !direct.touching(),
+        "Newton from rest: κ0 = {}",
+        direct.kappa0
+    );
+    assert!(
+        direct.touched_on_the_way,
+        "the penalty acted on the way there"
+    );
+    // the independent number: the sagging branch continued in A from the rod at rest
+    let values: Vec<f64> = (0..=20).map(|i| -0.1 * i as f64).collect();
+    let sweep = a_sweep(
+        &mut Solver::new(Resolution::Fixed(64)),
+        &values,
+        None,
+        false,
+    );
+    let sagging = sweep.solutions.last().unwrap().clone().unwrap();
+    assert!((sagging.kappa0 + 7.1695).abs() < 1e-3, "{}", sagging.kappa0);
+    for resolution in [Resolution::Fixed(64), Resolution::Auto] {
+        let (reached, report) = Solver::new(resolution).reach(&p).unwrap();
+        assert!(!report.direct, "{resolution:?}: {report:?}");
+        assert!(
+            (reached.kappa0 - sagging.kappa0).abs() < 1e-8,
+            "{resolution:?}: reached κ0 = {} against the continued {}",
+            reached.kappa0,
+            sagging.kappa0
+        );
+    }
 }

@@ -53,7 +53,11 @@ impl Solver {
         // landing whose Jacobian's determinant sign shows an odd number of real growing
         // modes (a saddle: the same point once landed on the unstable middle branch,
         // κ0 = −2.35, after a change of the cosine's rounding), or a shape that passes
-        // through itself.
+        // through itself. Nor is a landing free of contact whose Newton iterates met the
+        // penalty on the way (the same switch): at G = 30, A = −2, W_s = 0.3, N = 64 Newton
+        // from rest went through contact and landed, monotonically and free, on the
+        // curled stable state κ0 = 3.2389, where the ramp (and automatic N) give the
+        // sagging κ0 = −7.1695 connected to rest.
         // The residual's history and the cheap refusals are judged on the first
         // converged run, before automatic resolution refines it: that run is the one
         // from θ = 0 (a refined run starts next to its answer), and a landing that is
@@ -68,6 +72,7 @@ impl Solver {
         if let Ok(first) = self.solve_unrefined(target, None)
             && monotone(&first)
             && !first.touching()
+            && !first.touched_on_the_way
             && first.crossing().is_none()
         {
             let sol = self.settle(first);

@@ -168,6 +168,8 @@ pub struct System<'a> {
     /// The contact found at the last θ the residual saw: Newton asks for the Jacobian
     /// at the same θ next, and the search need not run twice.
     last_touch: RefCell<Option<(Vec<f64>, Arc<Touch>)>>,
+    /// The penalty acted at some θ a residual was taken at.
+    engaged: std::cell::Cell<bool>,
 }
 
 impl<'a> System<'a> {
@@ -209,6 +211,7 @@ impl<'a> System<'a> {
             key,
             contact,
             last_touch: RefCell::new(None),
+            engaged: std::cell::Cell::new(false),
         }
     }
 
@@ -220,6 +223,11 @@ impl<'a> System<'a> {
         let n = self.tip_row.len() - 1;
         let interior = if (n - 1).is_multiple_of(2) { 1.0 } else { -1.0 };
         interior * self.tip_row[n].signum()
+    }
+
+    /// Whether the contact penalty acted at any θ a residual was taken at so far.
+    pub fn engaged(&self) -> bool {
+        self.engaged.get()
     }
 
     /// Whether the contact penalty may act on `theta` (cheap; false without contact).
@@ -269,6 +277,7 @@ impl<'a> System<'a> {
         crate::spectral::kernels::mat_vec_into(&self.lin, theta, r);
         trig::sub_scaled_cos(r, &self.load, theta);
         if let Some((t, basis)) = self.touch_at(theta) {
+            self.engaged.set(self.engaged.get() || t.active());
             t.add_residual(basis, theta, r);
         }
         let n = theta.len() - 1;

@@ -56,6 +56,9 @@ pub struct Solution {
     /// finitely smooth, so the coefficient-tail test cannot pass; convergence in N is
     /// the resolution test instead.
     pub n_check: Option<f64>,
+    /// The contact penalty acted at some Newton iterate of the run that found this state
+    /// (set by the solver; false for states assembled otherwise).
+    pub touched_on_the_way: bool,
     /// The grid the solution lives on, and the sensing matrix K_s D where W_s > 0 (for
     /// the sensed curvature on first use; the rest of the operator is not kept).
     grid: GridRef,
@@ -227,6 +230,7 @@ impl Solution {
             det_sign: 0.0,
             contact,
             n_check: None,
+            touched_on_the_way: false,
             grid: GridRef(
                 grid.clone(),
                 (!global && op.ws > 0.0).then(|| op.sensing.clone()),

@@ -197,6 +197,8 @@ impl Solver {
                         .newton_at(&op, &p, sol.theta.clone())
                         .map_err(|_| e.clone())?;
                 }
+                // the path from `theta0` went through the penalty (it is why it is soft)
+                sol.touched_on_the_way = true;
                 sol
             }
             Err(e) => return Err(e),
@@ -271,6 +273,7 @@ impl Solver {
         }
         let mut sol = Solution::build(*p, op, theta, iterations, history);
         sol.det_sign = det_sign;
+        sol.touched_on_the_way = system.engaged();
         Ok(sol)
     }
 
