@@ -114,10 +114,21 @@ fn where_nothing_touches_the_stated_model_is_unchanged() {
 
 #[test]
 fn the_contact_jacobian_is_the_derivative_of_the_residual() {
-    // independent: central differences of R, at a touching state and off it
-    let sol = coil_at(-4.0, 48);
-    let mut solver = Solver::new(Resolution::Fixed(48));
-    let op = solver.operator(48, &sol.params);
+    // independent: central differences of R, at a touching state and off it; at N = 48
+    // the contact part's D·G is a matrix product, at N = 256 it goes by transforms
+    let coil = coil_at(-4.0, 48);
+    for n in [48, 256] {
+        jacobian_against_differences(&coil, n);
+    }
+}
+
+/// The contact Jacobian on the grid of degree `n` near `coil` against central differences.
+fn jacobian_against_differences(coil: &Solution, n: usize) {
+    let mut solver = Solver::new(Resolution::Fixed(n));
+    let sol = solver
+        .solve_on(n, &coil.params, Some(coil))
+        .expect("the coil on this grid");
+    let op = solver.operator(n, &sol.params);
     let system = System::new(&op, &sol.params);
     // a nearby shape that penetrates more (so the pairs are well inside the penalty)
     let theta: Vec<f64> = sol
@@ -127,32 +138,43 @@ fn the_contact_jacobian_is_the_derivative_of_the_residual() {
         .map(|(t, s)| t - 0.002 * s * s)
         .collect();
     assert!(system.touch(&theta).is_some_and(|t| t.active()));
+    let free_system = System::new(&op, &sol.params.without_contact());
     let j = system.jacobian(&theta);
-    let n = theta.len();
-    let mut worst = 0.0f64;
-    let mut scale = 0.0f64;
+    let free = free_system.jacobian(&theta);
+    let cols = theta.len();
+    // the whole J, and its contact part alone against differences of the contact part
+    // of R (R with contact less R without, at the same θ: the rest of R, large on a fine
+    // grid, cancels, and its differences' rounding with it)
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    let (mut worst_c, mut scale_c) = (0.0f64, 0.0f64);
     let h = 1e-6;
-    for c in 0..n {
+    for c in 0..cols {
         let mut up = theta.clone();
         let mut down = theta.clone();
         up[c] += h;
         down[c] -= h;
         let (ru, rd) = (system.residual(&up), system.residual(&down));
-        for r in 0..n {
+        let (fu, fdn) = (free_system.residual(&up), free_system.residual(&down));
+        for r in 0..cols {
             let fd = (ru[r] - rd[r]) / (2.0 * h);
             worst = worst.max((fd - j[(r, c)]).abs());
             scale = scale.max(j[(r, c)].abs());
+            let fd_c = ((ru[r] - fu[r]) - (rd[r] - fdn[r])) / (2.0 * h);
+            let jc = j[(r, c)] - free[(r, c)];
+            worst_c = worst_c.max((fd_c - jc).abs());
+            scale_c = scale_c.max(jc.abs());
         }
     }
-    eprintln!("‖J − FD‖max = {worst:.3e}, ‖J‖max = {scale:.3e}");
-    assert!(worst < 1e-6 * scale, "{worst} against {scale}");
-    // and without the contact part the two differ: the contact part is there
-    let free = System::new(&op, &sol.params.without_contact()).jacobian(&theta);
-    let diff = (0..n)
-        .flat_map(|r| (0..n).map(move |c| (r, c)))
-        .map(|(r, c)| (free[(r, c)] - j[(r, c)]).abs())
-        .fold(0.0, f64::max);
-    assert!(diff > 1e3 * worst, "contact Jacobian {diff}");
+    eprintln!(
+        "N = {n}: ‖J − FD‖max = {worst:.3e} of {scale:.3e}; contact part {worst_c:.3e} of {scale_c:.3e}"
+    );
+    assert!(worst < 1e-6 * scale, "N = {n}: {worst} against {scale}");
+    // the contact part is there, and it is the derivative of the contact residual
+    assert!(scale_c > 1.0, "N = {n}: contact Jacobian {scale_c}");
+    assert!(
+        worst_c < 1e-5 * scale_c,
+        "N = {n}: contact part {worst_c} against {scale_c}"
+    );
 }
 
 #[test]

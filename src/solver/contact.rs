@@ -30,6 +30,12 @@ pub const SEPARATION: f64 = 4.0;
 pub const SAMPLES_PER_H: f64 = 16.0;
 const MIN_SAMPLES: usize = 256;
 const MAX_SAMPLES: usize = 8192;
+/// The grid degree from which the contact Jacobian takes D·G by the Chebyshev transform
+/// rather than as a matrix product: at N = 64 the product was the faster (a touching
+/// solve 0.39 ms against 0.50 ms by transforms), at N = 1024 the transforms (67 against
+/// 122 ms for a whole Jacobian).
+const TRANSFORM_FROM: usize = 256;
+
 /// A contact equilibrium is accepted when its deepest penetration is at most this
 /// fraction of h; the solver raises the stiffness by √10 a step (at most 10⁴ times) until
 /// it is, and labels the state penetrating where Newton fails first.
@@ -405,8 +411,19 @@ impl Touch {
                 g[j * cols + i] = first + rv[j] - own - arm;
             }
         }
+        if n < TRANSFORM_FROM {
+            // small grids: the matrix product beats N + 1 transforms
+            let g = faer::MatRef::from_column_major_slice(&g, cols, cols);
+            let dg = basis.grid.d1() * g;
+            for j in 0..cols {
+                for i in 1..n {
+                    jac[(i, j)] -= dg[(i, j)];
+                }
+            }
+            return;
+        }
         // D·G a column at a time by the Chebyshev transform: O(N² log N) where the
-        // matrix product was (N + 1)³ (60 of 122 ms of this Jacobian at N = 1024)
+        // matrix product is (N + 1)³ (60 of 122 ms of this Jacobian at N = 1024)
         let mut dg = vec![0.0; cols];
         for (j, column) in g.chunks_exact(cols).enumerate() {
             basis.grid.derivative_into(column, &mut dg);
