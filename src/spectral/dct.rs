@@ -37,30 +37,22 @@ impl CoefficientTransform {
         let n = self.n;
         assert_eq!(f.len(), n + 1, "nodal values of the wrong length");
         let nf = n as f64;
-        BUFFERS.with_borrow_mut(|b| {
-            b.input.clear();
-            b.input.extend_from_slice(f);
-            b.input.extend(f[1..n].iter().rev());
-            b.spectrum.resize(n + 1, Complex::new(0.0, 0.0));
-            b.scratch
-                .resize(self.fft.get_scratch_len(), Complex::new(0.0, 0.0));
-            self.fft
-                .process_with_scratch(&mut b.input, &mut b.spectrum, &mut b.scratch)
-                .expect("buffers of the planned lengths");
-            b.spectrum
-                .iter()
-                .enumerate()
-                .map(|(k, z)| {
-                    let scale = if k == 0 || k == n { 0.5 / nf } else { 1.0 / nf };
-                    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-                    sign * scale * z.re
-                })
-                .collect()
-        })
+        self.even_spectrum(
+            f.iter().copied().chain(f[1..n].iter().rev().copied()),
+            |spectrum| {
+                spectrum
+                    .iter()
+                    .enumerate()
+                    .map(|(k, z)| {
+                        let scale = if k == 0 || k == n { 0.5 / nf } else { 1.0 / nf };
+                        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                        sign * scale * z.re
+                    })
+                    .collect()
+            },
+        )
     }
-}
 
-impl CoefficientTransform {
     /// d/ds of the interpolant through `f` at the nodes, into `out`: the coefficients,
     /// their derivative by the recurrence b_{k−1} = b_{k+1} + 2k a_k (times 2 for
     /// x = 2s − 1), and the values of that series by the same FFT read backwards (a
@@ -86,21 +78,32 @@ impl CoefficientTransform {
                 -2.0 * b[k]
             }
         };
-        BUFFERS.with_borrow_mut(|buf| {
-            buf.input.clear();
-            buf.input.extend((0..=n).map(beta));
-            buf.input.extend((1..n).rev().map(beta));
-            buf.spectrum.resize(n + 1, Complex::new(0.0, 0.0));
-            buf.scratch
-                .resize(self.fft.get_scratch_len(), Complex::new(0.0, 0.0));
-            self.fft
-                .process_with_scratch(&mut buf.input, &mut buf.spectrum, &mut buf.scratch)
-                .expect("buffers of the planned lengths");
-            let b0 = beta(0);
-            for (o, z) in out.iter_mut().zip(&buf.spectrum) {
+        let b0 = beta(0);
+        self.even_spectrum((0..=n).chain((1..n).rev()).map(beta), |spectrum| {
+            for (o, z) in out.iter_mut().zip(spectrum) {
                 *o = 0.5 * (z.re + b0);
             }
         });
+    }
+
+    /// The real FFT of length 2N of `even` (a sequence's even extension, 2N values),
+    /// its first N + 1 terms handed to `read`, in the thread's kept buffers.
+    fn even_spectrum<R>(
+        &self,
+        even: impl Iterator<Item = f64>,
+        read: impl FnOnce(&[Complex<f64>]) -> R,
+    ) -> R {
+        BUFFERS.with_borrow_mut(|b| {
+            b.input.clear();
+            b.input.extend(even);
+            b.spectrum.resize(self.n + 1, Complex::new(0.0, 0.0));
+            b.scratch
+                .resize(self.fft.get_scratch_len(), Complex::new(0.0, 0.0));
+            self.fft
+                .process_with_scratch(&mut b.input, &mut b.spectrum, &mut b.scratch)
+                .expect("buffers of the planned lengths");
+            read(&b.spectrum)
+        })
     }
 }
 
