@@ -994,3 +994,137 @@ fn a_direct_landing_that_went_through_contact_is_not_taken_either() {
         );
     }
 }
+
+#[test]
+fn a_tight_coil_is_followed_at_one_stiffness_and_each_point_gets_the_least_that_holds_it() {
+    // G = 30, W_s = 0.05: past the sagging fold (A ≈ −1.3597) the rod snaps into a coil
+    // pressing on itself (κ0 ≈ −27 at A = −1.4) that tightens as the gain grows. Each
+    // trial step used to raise the penalty from the user's k̂ = 10⁶ again; from a stiff
+    // coil's shape Newton at 10⁶ fails or lets the coil sink through itself, and the
+    // raises stopped at 10⁶ to 10⁹ from one step to the next, so neighbouring states
+    // differed by more than the step and the branch "ended" at every step (a
+    // 50-point sweep to A = −5 ran past 25 minutes). Steps now run at the stiffness of
+    // the state they start from, and each point is then moved to the least stiffness of
+    // the ladder k̂·√10^j that holds it within 1 % of h.
+    let base = Params::kernel(30.0, -1.3, 0.05, 0.0);
+    let opts = SweepOptions {
+        keep_solutions: true,
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let sweep = |solver: &mut Solver, values: &[f64], start: Option<Solution>| {
+        natural(
+            solver,
+            &base,
+            SweepParam::A,
+            values,
+            start,
+            &opts,
+            &mut |_, _| {},
+        )
+        .unwrap()
+    };
+    let mut solver = Solver::new(Resolution::Fixed(256));
+    let snap = sweep(&mut solver, &[-1.3, -1.4], None);
+    let coil = snap.solutions[1].clone().expect("the coil at A = -1.4");
+    assert!(
+        coil.touching() && coil.kappa0 < -20.0,
+        "κ0 = {}",
+        coil.kappa0
+    );
+    let down = [-1.4, -1.425, -1.45, -1.475, -1.5];
+    let b = sweep(&mut solver, &down, Some(coil));
+    assert_eq!(b.events_of(EventKind::Jump).count(), 0, "{:?}", b.events);
+    let states: Vec<Solution> = b.solutions.iter().map(|s| s.clone().unwrap()).collect();
+    for w in states.windows(2) {
+        // the coil tightens steadily (old code: a jump to κ0 = −34.7 at A = −1.5)
+        let step = w[1].kappa0 - w[0].kappa0;
+        assert!(
+            (-2.0..-0.5).contains(&step),
+            "κ0 {} → {}",
+            w[0].kappa0,
+            w[1].kappa0
+        );
+    }
+    let root10 = 10f64.sqrt();
+    for (pt, sol) in b.points.iter().zip(&states) {
+        assert!(pt.converged && sol.touching(), "A = {}", pt.value);
+        let c = sol.contact.as_ref().unwrap();
+        let k = sol.params.stiffness;
+        // on the ladder from k̂
+        let j = (k / base.stiffness).log10() * 2.0;
+        assert!((j - j.round()).abs() < 1e-9, "A = {}: k̂ = {k:e}", pt.value);
+        if c.penetrating() {
+            continue;
+        }
+        // the least that holds it: √10 softer it penetrates beyond 1 % of h
+        assert!(k > base.stiffness * 1.5, "A = {}: k̂ = {k:e}", pt.value);
+        let softer = Params {
+            stiffness: k / root10,
+            ..sol.params
+        };
+        if let Ok(s) = solver.solve_at_stiffness(sol.n, &softer, sol.theta.clone()) {
+            let d = s.contact.as_ref().map_or(0.0, |c| c.penetration);
+            assert!(
+                d > PENETRATION_TOL * c.h,
+                "A = {}: at k̂ = {:e} the penetration {d:e} is within 1 % of h",
+                pt.value,
+                softer.stiffness
+            );
+        }
+    }
+    assert!(
+        states
+            .iter()
+            .filter(|s| !s.contact.as_ref().unwrap().penetrating())
+            .count()
+            >= 3,
+        "most of the coil is held within 1 % of h"
+    );
+    // and the way back reaches the same states: the stiffness is not carried along the path
+    let up: Vec<f64> = down.iter().rev().copied().collect();
+    let back = sweep(&mut solver, &up, states.last().cloned());
+    assert_eq!(
+        back.events_of(EventKind::Jump).count(),
+        0,
+        "{:?}",
+        back.events
+    );
+    let mut compared = 0;
+    for (i, s) in back.solutions.iter().enumerate() {
+        let s = s.as_ref().unwrap();
+        let there = &states[states.len() - 1 - i];
+        if s.contact.as_ref().unwrap().penetrating()
+            || there.contact.as_ref().unwrap().penetrating()
+        {
+            // a state no stiffness holds keeps what the raises from its own start reach
+            continue;
+        }
+        compared += 1;
+        let rel = (s.params.stiffness / there.params.stiffness - 1.0).abs();
+        assert!(
+            rel < 1e-9,
+            "A = {}: k̂ {:e} back, {:e} down",
+            up[i],
+            s.params.stiffness,
+            there.params.stiffness
+        );
+        // on the grid the sweep down used, from the state of the way back
+        let theta: Vec<f64> = there
+            .s()
+            .iter()
+            .map(|&t| elastica::spectral::lobatto_interpolate(s.s(), &s.theta, t))
+            .collect();
+        let again = solver
+            .solve_at_stiffness(there.n, &s.params, theta)
+            .expect("Newton from the state of the way back");
+        assert!(
+            (again.kappa0 - there.kappa0).abs() < 1e-8,
+            "A = {}: κ0 {} back, {} down",
+            up[i],
+            again.kappa0,
+            there.kappa0
+        );
+    }
+    assert!(compared >= 3, "{compared} states compared");
+}

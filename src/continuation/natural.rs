@@ -101,8 +101,14 @@ pub fn natural(
     let first = param.set(base, values[0]);
     let auto = solver.resolution == Resolution::Auto;
     let mut cur = match start {
-        Some(s) if auto => solver.refine(s),
-        Some(s) => solver.check_contact(s),
+        Some(s) if auto => {
+            let s = solver.settle_stiffness(s, base.stiffness);
+            solver.refine(s)
+        }
+        Some(s) => {
+            let s = solver.settle_stiffness(s, base.stiffness);
+            solver.check_contact(s)
+        }
         None => {
             let (sol, report) = solver.reach(&first).map_err(SweepError::Start)?;
             branch.start_off_rest = RampEnd::of(&report);
@@ -141,7 +147,10 @@ pub fn natural(
         let behind = (prev.as_ref().map(|(v, s)| (*v, s)), older.as_slice());
         match advance(solver, base, param, (cur_v, &cur), behind, v, opts) {
             Ok(Step::On(sol, trail)) => {
-                let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
+                // the point at the stiffness a solve there gives it (the steps to it ran
+                // at the last point's)
+                let sol = solver.settle_stiffness(*sol, base.stiffness);
+                let sol = regrid(solver, auto, sol, &mut branch, v, &cur);
                 let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;
                 if det_flip {
                     branch.events.push(Event::of(
@@ -171,11 +180,15 @@ pub fn natural(
                     }
                 };
                 older.retain(|(_, t)| t.len() == cur.n + 1);
-                prev = (last.1.n == cur.n).then_some(last);
+                // a prediction through points at two stiffnesses would carry the change
+                // of stiffness forward as if it were the branch's
+                let same_model = last.1.params.stiffness == cur.params.stiffness;
+                prev = (last.1.n == cur.n && same_model).then_some(last);
                 cur_v = v;
             }
             Ok(Step::Jumped(sol, _stability, note, ended, left)) => {
-                let sol = regrid(solver, auto, *sol, &mut branch, v, &cur);
+                let sol = solver.settle_stiffness(*sol, base.stiffness);
+                let sol = regrid(solver, auto, sol, &mut branch, v, &cur);
                 // where the branch ended; the state is the one the rod landed on at v
                 let mut e = Event::of(EventKind::Jump, ended, &sol, branch.points.len());
                 e.note = note;
@@ -429,19 +442,20 @@ fn advance(
         let behind = (before.as_ref().map(|(v, s)| (*v, &**s)), &*older);
         let guess = predict(solver, base, param, (cur_v, &here), behind, t);
         // Err(true): converged, but doubtful; Err(false): Newton failed
-        let attempt = match solver.solve_from_theta(here.n, &p, guess.clone()) {
-            Ok(sol) => {
-                // A solution far from the prediction, or farther than a step along a
-                // branch goes, may sit on another branch: the step shrinks until the
-                // prediction is trusted or the branch is shown to end.
-                let suspicious = left_branch(&here, &guess, &sol)
-                    || here.moved_far(&sol)
-                    || (fast(&here, behind.0, cur_v, t, &sol)
-                        && !returns_to(solver, base, param, cur_v, &here, &sol));
-                if suspicious { Err(true) } else { Ok(sol) }
-            }
-            Err(_) => Err(false),
-        };
+        let attempt =
+            match solver.solve_at_stiffness(here.n, &stiffness_of(p, &here), guess.clone()) {
+                Ok(sol) => {
+                    // A solution far from the prediction, or farther than a step along a
+                    // branch goes, may sit on another branch: the step shrinks until the
+                    // prediction is trusted or the branch is shown to end.
+                    let suspicious = left_branch(&here, &guess, &sol)
+                        || here.moved_far(&sol)
+                        || (fast(&here, behind.0, cur_v, t, &sol)
+                            && !returns_to(solver, base, param, cur_v, &here, &sol));
+                    if suspicious { Err(true) } else { Ok(sol) }
+                }
+                Err(_) => Err(false),
+            };
         match attempt {
             Ok(sol) => {
                 if t == target && matches!(here, Cow::Borrowed(_)) {
@@ -472,7 +486,9 @@ fn advance(
     }
     // The branch ends before the target: follow the rod's dynamics from its last shape,
     // pushed slightly further along the direction it was moving.
-    let p = param.set(base, target);
+    // (the rod keeps the contact it was held with: from a coil held at 10⁹, the user's
+    // softer k̂ would let it sink into itself on the way)
+    let p = stiffness_of(param.set(base, target), &here);
     let push = before
         .as_ref()
         .filter(|(_, b)| b.n == here.n)
@@ -566,7 +582,8 @@ fn returns_to(
     // which root the step back reaches is the question: plain Newton's basin, not the
     // (larger) one of chord steps on a Jacobian kept from `here`
     let chord = std::mem::replace(&mut solver.newton.chord, false);
-    let back = solver.solve_from_theta(here.n, &param.set(base, cur_v), sol.theta.clone());
+    let p = stiffness_of(param.set(base, cur_v), here);
+    let back = solver.solve_at_stiffness(here.n, &p, sol.theta.clone());
     solver.newton.chord = chord;
     match back {
         Ok(back) => weighted_norm(here, &back.theta, &here.theta) <= 1e-6 * (1.0 + size),
@@ -596,7 +613,8 @@ fn continues_to(
             break false;
         }
         let t = step.next(v);
-        match solver.solve_from_theta(cur.n, &param.set(base, t), cur.theta.clone()) {
+        let p = stiffness_of(param.set(base, t), &cur);
+        match solver.solve_at_stiffness(cur.n, &p, cur.theta.clone()) {
             Ok(next) if !cur.moved_far(&next) => {
                 cur = next;
                 v = t;
@@ -613,7 +631,16 @@ fn continues_to(
         }
     };
     solver.newton.chord = chord;
-    reached && same_state(&cur, to)
+    reached && same_state(&solver.settle_stiffness(cur, base.stiffness), to)
+}
+
+/// `p` at the stiffness a continuation step from `here` runs at: the one `here` was
+/// found with when it touches (`Solver::solve_at_stiffness`), else `p`'s own.
+fn stiffness_of(mut p: Params, here: &Solution) -> Params {
+    if here.touching() {
+        p.stiffness = here.params.stiffness;
+    }
+    p
 }
 
 /// Two solutions are one state: θ within 1e-4 of 1 + its size (far below the 2 % that

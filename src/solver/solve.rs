@@ -167,6 +167,58 @@ impl Solver {
         self.solve_below(n, params, theta0, &mut unbounded)
     }
 
+    /// Newton from `theta0` at `params`' own stiffness, never raised: a step of
+    /// continuation along a branch of touching states at the stiffness of the state it
+    /// starts from. (Raised from the user's k̂ on every step, as `solve_from_theta` does,
+    /// neighbouring steps of a tight coil stopped at stiffnesses 10⁶ to 10⁹, so their
+    /// states differed by more than the step did and every step looked like a jump.)
+    pub fn solve_at_stiffness(
+        &mut self,
+        n: usize,
+        params: &Params,
+        theta0: Vec<f64>,
+    ) -> Result<Solution, SolveError> {
+        let mut ceiling = params.stiffness;
+        self.solve_below(n, params, theta0, &mut ceiling)
+    }
+
+    /// `sol` at the least stiffness of the ladder k̂·√10^j (k̂ = `floor`, j ≤ 8) at which
+    /// it penetrates less than 1 % of h: lowered by √10 a step while it still does,
+    /// raised as `solve_from_theta` raises while it does not. From whichever stiffness a
+    /// continuation reached, a point gets the stiffness a solve from k̂ gives it (as long
+    /// as the penetration falls as the stiffness rises), so the answer at a value does not
+    /// depend on the path to it. A state no stiffness holds within 1 % stays as the
+    /// raises leave it, labelled penetrating.
+    pub fn settle_stiffness(&mut self, sol: Solution, floor: f64) -> Solution {
+        let Some(c) = sol.contact.as_ref() else {
+            return sol;
+        };
+        let op = self.operator(sol.n, &sol.params);
+        let mut p = sol.params;
+        if c.penetrating() {
+            // bounded as one solve's raises from k̂ are
+            let mut ceiling = floor * 10f64.sqrt().powi(STIFFNESS_RAISES as i32 + 1);
+            return self.raise(&op, p, sol, &mut ceiling);
+        }
+        let mut sol = sol;
+        while p.stiffness > floor * (1.0 + 1e-9) {
+            p.stiffness = (p.stiffness / 10f64.sqrt()).max(floor);
+            if p.stiffness < floor * (1.0 + 1e-9) {
+                p.stiffness = floor;
+            }
+            match self.newton_at(&op, &p, sol.theta.clone()) {
+                Ok(softer)
+                    if softer.contact.as_ref().is_none_or(|c| !c.penetrating())
+                        && (softer.crossing().is_none() || sol.crossing().is_some()) =>
+                {
+                    sol = softer
+                }
+                _ => break,
+            }
+        }
+        sol
+    }
+
     /// `solve_from_theta`, raising the stiffness only while it stays below `ceiling`; a
     /// raise that is refused lowers `ceiling` to the stiffness it tried (so a climb up the
     /// ladder does not try it again on every rung).
@@ -184,7 +236,7 @@ impl Solver {
         self.largest_grid = self.largest_grid.max(n);
         let op = self.operator(n, params);
         let mut p = *params;
-        let mut sol = match self.newton_at(&op, &p, theta0.clone()) {
+        let sol = match self.newton_at(&op, &p, theta0.clone()) {
             Ok(sol) => sol,
             Err(e) if ContactModel::of(&p).is_some() => {
                 // contact: a stiff penalty from a far guess; continue from a soft one
@@ -203,9 +255,20 @@ impl Solver {
             }
             Err(e) => return Err(e),
         };
-        // raise the stiffness (by √10 a step) until the penetration is within tolerance;
-        // a stiffer solution is kept only when it penetrates less (else the last one is
-        // returned, labelled penetrating)
+        Ok(self.raise(&op, p, sol, ceiling))
+    }
+
+    /// Raises the stiffness of `sol` (found at `p` on `op`'s grid) by √10 a step until
+    /// it penetrates less than 1 % of h, below `ceiling` only; a stiffer solution is kept
+    /// only when it penetrates less (else the last one is returned, labelled
+    /// penetrating), and a refused raise lowers `ceiling` to the stiffness it tried.
+    fn raise(
+        &mut self,
+        op: &Arc<Operator>,
+        mut p: Params,
+        mut sol: Solution,
+        ceiling: &mut f64,
+    ) -> Solution {
         for _ in 0..STIFFNESS_RAISES {
             let Some(depth) = sol
                 .contact
@@ -221,7 +284,7 @@ impl Solver {
             if p.stiffness >= *ceiling * (1.0 - 1e-9) {
                 break;
             }
-            match self.newton_at(&op, &p, sol.theta.clone()) {
+            match self.newton_at(op, &p, sol.theta.clone()) {
                 Ok(next)
                     if next.contact.as_ref().is_none_or(|c| c.penetration < depth)
                         && (next.crossing().is_none() || sol.crossing().is_some()) =>
@@ -239,7 +302,7 @@ impl Solver {
                 }
             }
         }
-        Ok(sol)
+        sol
     }
 
     /// One Newton run at `p` on `op`'s grid, as a `Solution`.
