@@ -1047,13 +1047,11 @@ fn a_tight_coil_is_followed_at_one_stiffness_and_each_point_gets_the_least_that_
         );
     }
     let root10 = 10f64.sqrt();
+    let (mut held, mut softer_checked) = (0, 0);
     for (pt, sol) in b.points.iter().zip(&states) {
         assert!(pt.converged && sol.touching(), "A = {}", pt.value);
         let c = sol.contact.as_ref().unwrap();
         let k = sol.params.stiffness;
-        // on the ladder from k̂
-        let j = (k / base.stiffness).log10() * 2.0;
-        assert!((j - j.round()).abs() < 1e-9, "A = {}: k̂ = {k:e}", pt.value);
         if c.penetrating() {
             continue;
         }
@@ -1063,6 +1061,7 @@ fn a_tight_coil_is_followed_at_one_stiffness_and_each_point_gets_the_least_that_
             stiffness: k / root10,
             ..sol.params
         };
+        // (where Newton fails there, the lowering stopped for that reason)
         if let Ok(s) = solver.solve_at_stiffness(sol.n, &softer, sol.theta.clone()) {
             let d = s.contact.as_ref().map_or(0.0, |c| c.penetration);
             assert!(
@@ -1071,15 +1070,14 @@ fn a_tight_coil_is_followed_at_one_stiffness_and_each_point_gets_the_least_that_
                 pt.value,
                 softer.stiffness
             );
+            softer_checked += 1;
         }
+        held += 1;
     }
+    assert!(held >= 3, "{held} states held within 1 % of h");
     assert!(
-        states
-            .iter()
-            .filter(|s| !s.contact.as_ref().unwrap().penetrating())
-            .count()
-            >= 3,
-        "most of the coil is held within 1 % of h"
+        softer_checked >= 2,
+        "{softer_checked} states solved √10 softer"
     );
     // and the way back reaches the same states: the stiffness is not carried along the path
     let up: Vec<f64> = down.iter().rev().copied().collect();

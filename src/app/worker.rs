@@ -355,9 +355,15 @@ impl State {
         };
         let values = [param.get(&from), param.get(params)];
         let start = last.clone();
+        // the user's stiffness, not the one the last state was held at (the floor of
+        // each point's stiffness)
+        let base = Params {
+            stiffness: params.stiffness,
+            ..from
+        };
         let branch = natural(
             &mut self.solver,
-            &from,
+            &base,
             param,
             &values,
             Some(start),

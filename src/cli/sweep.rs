@@ -237,7 +237,13 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         .iter()
         .filter(|p| p.kind.is_equilibrium() && !p.resolved)
         .count();
-    if unresolved > 0 {
+    if unresolved > 0 && resolution == crate::model::Resolution::Auto {
+        // (under automatic resolution: a touching state whose solve on a finer grid
+        // failed or whose change did not shrink, or the top of the ladder)
+        say!(
+            "  WARNING: {unresolved} points are under-resolved at their N (column resolved = false): automatic resolution could not confirm them on finer grids"
+        );
+    } else if unresolved > 0 {
         say!(
             "  WARNING: {unresolved} points are under-resolved at their N (column resolved = false); use --N auto"
         );

@@ -608,7 +608,7 @@ fn continues_to(
     let mut cur = from.clone();
     let mut v = v_from;
     let mut step = StepSize::new(v_from, v_to, opts);
-    let reached = loop {
+    let mut reached = loop {
         if cancelled(opts) {
             break false;
         }
@@ -630,8 +630,19 @@ fn continues_to(
             }
         }
     };
+    if reached && cur.params.stiffness != to.params.stiffness {
+        // compared at `to`'s stiffness: the steps ran at the relaxed state's
+        let p = Params {
+            stiffness: to.params.stiffness,
+            ..cur.params
+        };
+        match solver.solve_at_stiffness(cur.n, &p, cur.theta.clone()) {
+            Ok(there) => cur = there,
+            Err(_) => reached = false,
+        }
+    }
     solver.newton.chord = chord;
-    reached && same_state(&solver.settle_stiffness(cur, base.stiffness), to)
+    reached && same_state(&cur, to)
 }
 
 /// `p` at the stiffness a continuation step from `here` runs at: the one `here` was

@@ -189,8 +189,11 @@ impl Solver {
     /// as the penetration falls as the stiffness rises), so the answer at a value does not
     /// depend on the path to it. A state no stiffness holds within 1 % stays as the
     /// raises leave it, labelled penetrating.
-    pub fn settle_stiffness(&mut self, sol: Solution, floor: f64) -> Solution {
+    pub fn settle_stiffness(&mut self, mut sol: Solution, floor: f64) -> Solution {
         let Some(c) = sol.contact.as_ref() else {
+            // nothing touches: the penalty does not act, and the state is the user's
+            // (a step from a touching state ran at that state's stiffness)
+            sol.params.stiffness = floor;
             return sol;
         };
         let op = self.operator(sol.n, &sol.params);
@@ -200,15 +203,16 @@ impl Solver {
             let mut ceiling = floor * 10f64.sqrt().powi(STIFFNESS_RAISES as i32 + 1);
             return self.raise(&op, p, sol, &mut ceiling);
         }
-        let mut sol = sol;
         while p.stiffness > floor * (1.0 + 1e-9) {
             p.stiffness = (p.stiffness / 10f64.sqrt()).max(floor);
             if p.stiffness < floor * (1.0 + 1e-9) {
                 p.stiffness = floor;
             }
             match self.newton_at(&op, &p, sol.theta.clone()) {
+                // still the same touching state, within 1 % of h
                 Ok(softer)
-                    if softer.contact.as_ref().is_none_or(|c| !c.penetrating())
+                    if softer.contact.as_ref().is_some_and(|c| !c.penetrating())
+                        && !sol.moved_far(&softer)
                         && (softer.crossing().is_none() || sol.crossing().is_some()) =>
                 {
                     sol = softer
