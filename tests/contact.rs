@@ -26,6 +26,18 @@ fn a_sweep(
     start: Option<Solution>,
     stability: bool,
 ) -> elastica::continuation::Branch {
+    a_sweep_of(solver, &loop_params(), values, start, stability)
+}
+
+/// `base` followed in A through `values` (from `start`, else solved at the first
+/// value), every solution kept.
+fn a_sweep_of(
+    solver: &mut Solver,
+    base: &Params,
+    values: &[f64],
+    start: Option<Solution>,
+    stability: bool,
+) -> elastica::continuation::Branch {
     let opts = SweepOptions {
         keep_solutions: true,
         stability,
@@ -33,7 +45,7 @@ fn a_sweep(
     };
     natural(
         solver,
-        &loop_params(),
+        base,
         SweepParam::A,
         values,
         start,
@@ -1007,22 +1019,8 @@ fn a_tight_coil_is_followed_at_one_stiffness_and_each_point_gets_the_least_that_
     // the state they start from, and each point is then moved to the least stiffness of
     // the ladder k̂·√10^j that holds it within 1 % of h.
     let base = Params::kernel(30.0, -1.3, 0.05, 0.0);
-    let opts = SweepOptions {
-        keep_solutions: true,
-        stability: false,
-        ..SweepOptions::default()
-    };
     let sweep = |solver: &mut Solver, values: &[f64], start: Option<Solution>| {
-        natural(
-            solver,
-            &base,
-            SweepParam::A,
-            values,
-            start,
-            &opts,
-            &mut |_, _| {},
-        )
-        .unwrap()
+        a_sweep_of(solver, &base, values, start, false)
     };
     let mut solver = Solver::new(Resolution::Fixed(256));
     let snap = sweep(&mut solver, &[-1.3, -1.4], None);
