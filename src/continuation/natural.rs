@@ -101,13 +101,9 @@ pub fn natural(
     let first = param.set(base, values[0]);
     let auto = solver.resolution == Resolution::Auto;
     let mut cur = match start {
-        Some(s) if auto => {
-            let s = solver.settle_stiffness(s, base.stiffness);
-            solver.refine(s)
-        }
         Some(s) => {
             let s = solver.settle_stiffness(s, base.stiffness);
-            solver.check_contact(s)
+            solver.settle(s)
         }
         None => {
             let (sol, report) = solver.reach(&first).map_err(SweepError::Start)?;
@@ -147,8 +143,8 @@ pub fn natural(
         let behind = (prev.as_ref().map(|(v, s)| (*v, s)), older.as_slice());
         match advance(solver, base, param, (cur_v, &cur), behind, v, opts) {
             Ok(Step::On(sol, trail)) => {
-                // the point at the stiffness a solve there gives it (the steps to it ran
-                // at the last point's)
+                // the point at the least stiffness that holds it (the steps to it ran at
+                // the last point's)
                 let sol = solver.settle_stiffness(*sol, base.stiffness);
                 let sol = regrid(solver, auto, sol, &mut branch, v, &cur);
                 let det_flip = cur.n == sol.n && cur.det_sign * sol.det_sign < 0.0;

@@ -183,12 +183,13 @@ impl Solver {
     }
 
     /// `sol` at the least stiffness of the ladder k̂·√10^j (k̂ = `floor`, j ≤ 8) at which
-    /// it penetrates less than 1 % of h: lowered by √10 a step while it still does,
-    /// raised as `solve_from_theta` raises while it does not. From whichever stiffness a
-    /// continuation reached, a point gets the stiffness a solve from k̂ gives it (as long
-    /// as the penetration falls as the stiffness rises), so the answer at a value does not
-    /// depend on the path to it. A state no stiffness holds within 1 % stays as the
-    /// raises leave it, labelled penetrating.
+    /// it penetrates less than 1 % of h: lowered by √10 a step while it is still the same
+    /// state within 1 %, raised as `solve_from_theta` raises while it is not. The least
+    /// such stiffness belongs to the state, not to the stiffness a continuation reached,
+    /// so a sweep down and one back give the same points. It need not be what a lone
+    /// solve gives: on the coil at G = 30, W_s = 0.05, A = −1.45 Newton from k̂ fails, and
+    /// a raise from 3.2·10⁸ is refused at 10⁹. A state no stiffness holds within 1 %
+    /// stays as the raises leave it, labelled penetrating.
     pub fn settle_stiffness(&mut self, mut sol: Solution, floor: f64) -> Solution {
         let Some(c) = sol.contact.as_ref() else {
             // nothing touches: the penalty does not act, and the state is the user's
@@ -204,16 +205,19 @@ impl Solver {
             return self.raise(&op, p, sol, &mut ceiling);
         }
         while p.stiffness > floor * (1.0 + 1e-9) {
-            p.stiffness = (p.stiffness / 10f64.sqrt()).max(floor);
-            if p.stiffness < floor * (1.0 + 1e-9) {
-                p.stiffness = floor;
-            }
+            // (down the ladder to k̂ itself, not a rounding below it)
+            let softer = p.stiffness / 10f64.sqrt();
+            p.stiffness = if softer < floor * (1.0 + 1e-9) {
+                floor
+            } else {
+                softer
+            };
             match self.newton_at(&op, &p, sol.theta.clone()) {
                 // still the same touching state, within 1 % of h
                 Ok(softer)
                     if softer.contact.as_ref().is_some_and(|c| !c.penetrating())
                         && !sol.moved_far(&softer)
-                        && (softer.crossing().is_none() || sol.crossing().is_some()) =>
+                        && no_new_crossing(&sol, &softer) =>
                 {
                     sol = softer
                 }
@@ -291,7 +295,7 @@ impl Solver {
             match self.newton_at(op, &p, sol.theta.clone()) {
                 Ok(next)
                     if next.contact.as_ref().is_none_or(|c| c.penetration < depth)
-                        && (next.crossing().is_none() || sol.crossing().is_some()) =>
+                        && no_new_crossing(&sol, &next) =>
                 {
                     sol = next
                 }
@@ -680,6 +684,12 @@ impl Solver {
 }
 
 /// The largest change of κ0, ỹ(1), x̃(1) between two solutions.
+/// A change of the penalty's stiffness from `from` to `to` does not make the centreline
+/// cross itself where it did not.
+fn no_new_crossing(from: &Solution, to: &Solution) -> bool {
+    to.crossing().is_none() || from.crossing().is_some()
+}
+
 pub(crate) fn observable_change(a: &Solution, b: &Solution) -> f64 {
     (a.kappa0 - b.kappa0)
         .abs()
