@@ -1124,3 +1124,66 @@ fn a_tight_coil_is_followed_at_one_stiffness_and_each_point_gets_the_least_that_
     }
     assert!(compared >= 3, "{compared} states compared");
 }
+
+/// The lowering half of `Solver::settle_stiffness`, which the sweeps above never need
+/// (their points are only ever raised): the coil at rest (G = 20, A = −3.6, W_s = 0.3,
+/// N = 64, found at the user's k̂ = 10⁶, 0.55 % of h deep) is solved 100 times stiffer,
+/// and settling must bring it back down the ladder to the least stiffness at which it
+/// still penetrates less than 1 % of h, and to the state there. The reference is walked
+/// here by plain Newton solves from the coil's shape, one per stiffness, with none of
+/// the settle logic: √10 softer than k̂ the coil sinks to 1.16 % of h.
+#[test]
+fn settling_a_stiffened_state_lowers_it_to_the_least_stiffness_that_holds_it() {
+    let n = 64;
+    let coil = resting_coil_on(n);
+    let k0 = coil.params.stiffness;
+    let depth = |s: &Solution| s.contact.as_ref().expect("touching").penetration;
+    let h = coil.params.h;
+    assert!((k0 / 1e6 - 1.0).abs() < 1e-12, "found at k̂ = {k0:e}");
+    assert!((0.004..0.007).contains(&(depth(&coil) / h)));
+    let mut solver = Solver::new(Resolution::Fixed(n));
+    let at = |solver: &mut Solver, k: f64| {
+        let p = Params {
+            stiffness: k,
+            ..coil.params
+        };
+        solver
+            .solve_at_stiffness(n, &p, coil.theta.clone())
+            .expect("Newton from the coil's shape")
+    };
+    // the reference ladder: √10 softer the coil is no longer held
+    let soft = at(&mut solver, k0 / 10f64.sqrt());
+    assert!(
+        (0.011..0.013).contains(&(depth(&soft) / h)),
+        "√10 softer: {:.3e} of h",
+        depth(&soft) / h
+    );
+    let stiff = at(&mut solver, k0 * 100.0);
+    assert!(depth(&stiff) < 0.5 * depth(&coil));
+    assert!(
+        (stiff.kappa0 - coil.kappa0).abs() > 1e-4,
+        "the stiffness matters"
+    );
+    // far below k0: four rungs down, and not a fifth
+    let back = solver.settle_stiffness(stiff.clone(), 100.0);
+    let rel = back.params.stiffness / k0 - 1.0;
+    assert!(rel.abs() < 1e-9, "settled at {:e}", back.params.stiffness);
+    assert!(
+        (back.kappa0 - coil.kappa0).abs() < 1e-10 && (back.tip_y - coil.tip_y).abs() < 1e-10,
+        "κ0 {} against {}",
+        back.kappa0,
+        coil.kappa0
+    );
+    // a floor above k0 and off the ladder (2·10⁶): clamped to it, the state there
+    let floor = 2e6;
+    let clamped = solver.settle_stiffness(stiff, floor);
+    assert_eq!(clamped.params.stiffness, floor);
+    let reference = at(&mut solver, floor);
+    assert!(
+        (clamped.kappa0 - reference.kappa0).abs() < 1e-10,
+        "κ0 {} against {}",
+        clamped.kappa0,
+        reference.kappa0
+    );
+    assert!((reference.kappa0 - coil.kappa0).abs() > 1e-6);
+}
