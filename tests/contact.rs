@@ -795,7 +795,12 @@ fn a_touching_state_that_does_not_converge_in_n_stops_climbing_and_stays_unresol
     // state is labelled unresolved (it used to solve up to N = 2048, 86 s). Which start
     // lands where depends on rounding (from the straight rod Newton converged to such a
     // state with separate multiply-adds and fails with fused ones), so several starts are
-    // tried and at least one must land on such a state.
+    // tried and at least one must land on such a state. (From c = −8: κ0 −1.45 at N = 32,
+    // change 0.27, sunk 96 % of h into itself. Its finer rungs come within 1.1e-4 of each
+    // other from N = 320 before the change stops shrinking, but they are as deep, and
+    // checked again from N = 448 they drift to κ0 −1.13 by N = 1536 at a stiffness 10⁴
+    // times higher: a stalled climb hands back a finer rung only when it is held within
+    // 1 % of h, so here it hands back the state given.)
     let p = Params::kernel(20.0, -3.6, 0.3, 0.0);
     let n = 32;
     let nodes = elastica::spectral::Grid::new(n).nodes().to_vec();
@@ -1186,4 +1191,68 @@ fn settling_a_stiffened_state_lowers_it_to_the_least_stiffness_that_holds_it() {
         reference.kappa0
     );
     assert!((reference.kappa0 - coil.kappa0).abs() > 1e-6);
+}
+
+/// The snap at G = 30, W_s = 0.05 (the sagging branch ends at A ≈ −1.3597) lands on a
+/// tight coil at A = −1.4286 (−5·14/49, a point of `sweep --from 0 --to -5 --steps 50`).
+/// Found at N = 64 it is held by no stiffness (4.6 % of h deep at 3.2·10⁷, κ0 −28.740);
+/// finer grids hold it at 10⁹ and converge to about 5e-4 in κ0 before the change stops
+/// shrinking. The climb used to hand back the N = 64 state, 0.33 off, labelled with that
+/// change; it now hands back its best-resolved held rung, labelled with its own change.
+/// Checked against the same state solved here on three fixed finer grids.
+#[test]
+fn a_stalled_climb_hands_back_its_best_resolved_rung_that_is_held() {
+    let (from, to) = (-5.0 * 13.0 / 49.0, -5.0 * 14.0 / 49.0);
+    let base = Params::kernel(30.0, from, 0.05, 0.0);
+    let mut solver = Solver::new(Resolution::Auto);
+    let b = a_sweep_of(&mut solver, &base, &[from, to], None, false);
+    let sol = b.solutions[1].clone().expect("a state at the second point");
+    assert!(b.points[1].jump, "the snap is reported as a jump");
+    let h = sol.params.h;
+    let depth = |s: &Solution| s.contact.as_ref().expect("touching").penetration / h;
+    assert!(sol.kappa0 < -25.0, "the coil, κ0 = {}", sol.kappa0);
+    assert!(
+        depth(&sol) < PENETRATION_TOL,
+        "{:.2e} of h deep",
+        depth(&sol)
+    );
+    assert!(sol.params.stiffness > 100.0 * base.stiffness);
+    let d = sol.n_check.expect("compared with finer grids");
+    assert!(
+        sol.n >= 256 && !sol.resolved() && (elastica::solver::CONTACT_N_TOL..1e-3).contains(&d),
+        "N = {}, change {d:.2e}, resolved {}",
+        sol.n,
+        sol.resolved()
+    );
+    // the climb stopped where the change stopped shrinking, not at the ladder's top
+    assert!(
+        solver.largest_grid() <= 768,
+        "N = {}",
+        solver.largest_grid()
+    );
+    // independent: the state on three finer grids, each solved on its own, is within
+    // twice the label of the state handed back (the handed-back one was 0.33 off)
+    for m in [512, 640, 768] {
+        let mut fine = Solver::new(Resolution::Fixed(m));
+        let s = fine.solve_on(m, &sol.params, Some(&sol)).unwrap();
+        assert!(depth(&s) < PENETRATION_TOL);
+        assert!(
+            (s.kappa0 - sol.kappa0).abs() <= 2.0 * d,
+            "N = {m}: κ0 {} against {} (change {d:.2e})",
+            s.kappa0,
+            sol.kappa0
+        );
+    }
+    // checked again (as the next point of a sweep would check its state), it stays
+    let mut again = sol.clone();
+    again.n_check = None;
+    let mut fresh = Solver::new(Resolution::Auto);
+    let again = fresh.check_contact(again);
+    assert!(
+        again.n == sol.n && (again.kappa0 - sol.kappa0).abs() < 1e-8,
+        "checked again: N = {}, κ0 {}",
+        again.n,
+        again.kappa0
+    );
+    assert!(fresh.largest_grid() <= 768, "N = {}", fresh.largest_grid());
 }

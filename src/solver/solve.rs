@@ -26,6 +26,10 @@ pub const CONTACT_RUNGS: usize = 2;
 /// Rungs in a row on which a touching state's change may fail to shrink before the
 /// climb up the ladder stops.
 const CONTACT_STALLS: usize = 2;
+/// A climb that stalls hands back its best-resolved rung instead of the state it was
+/// given when that rung's change is below this fraction of the given state's (the grids
+/// did converge, only not to `CONTACT_N_TOL`).
+const CONTACT_PROGRESS: f64 = 0.1;
 /// Stiffness raises by √10 allowed per solve (k̂ up to 10⁴ times the start).
 const STIFFNESS_RAISES: usize = 8;
 /// The soft start of the stiffness ladder when Newton fails at full stiffness.
@@ -383,6 +387,8 @@ impl Solver {
         }
         let first = if states[0].is_some() { 0 } else { at };
         let (mut last_change, mut stalls, mut given_change) = (None, 0, f64::NAN);
+        // the rung (from the given one up) with the smallest change so far
+        let mut best: Option<(usize, f64)> = None;
         for i in first..sizes.len() {
             let last = i + 1 + CONTACT_RUNGS;
             // compared with the full number of finer rungs (the top of the ladder has
@@ -435,13 +441,28 @@ impl Solver {
             if i == at {
                 given_change = change;
             }
+            let held = judged.contact.as_ref().is_some_and(|c| !c.penetrating());
+            if i >= at && held && best.is_none_or(|(_, c)| change < c) {
+                best = Some((i, change));
+            }
             states[i] = Some(judged);
             if stalls >= CONTACT_STALLS {
-                // the state given, with its own change (so that the next call, e.g. at
-                // the next point of a sweep, does not start two rungs higher)
-                let mut given = states[at].take().expect("the state given is kept");
-                given.n_check = Some(given_change);
-                return given;
+                // Where the grids converged by a factor of ten or more before the change
+                // stopped shrinking, the best-resolved rung held within 1 % of h, labelled
+                // with its change: the coil after the snap at G = 30, W_s = 0.05,
+                // A = −1.4286 was handed back at N = 64 (κ0 −28.740, 4.6 % of h deep at
+                // 3.2·10⁷, change 0.33) where N = 320 holds it at 10⁹ (κ0 −28.4077,
+                // change 4.6e-4). Otherwise the state given, with its own change (a state
+                // found from far away that differs on every grid, or one sunk 96 % of h
+                // into itself whose rungs drift on when checked again; so the next call,
+                // e.g. at the next point of a sweep, does not start two rungs higher).
+                let (k, c) = match best {
+                    Some((k, c)) if c < CONTACT_PROGRESS * given_change => (k, c),
+                    _ => (at, given_change),
+                };
+                let mut chosen = states[k].take().expect("judged rungs are kept");
+                chosen.n_check = Some(c);
+                return chosen;
             }
         }
         unreachable!("the top rung has no finer one and returns unchecked")
