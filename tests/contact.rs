@@ -1219,10 +1219,25 @@ fn a_stalled_climb_hands_back_its_best_resolved_rung_that_is_held() {
     assert!(sol.params.stiffness > 100.0 * base.stiffness);
     let d = sol.n_check.expect("compared with finer grids");
     assert!(
-        sol.n >= 256 && !sol.resolved() && (elastica::solver::CONTACT_N_TOL..1e-3).contains(&d),
+        sol.n == 320 && !sol.resolved() && (elastica::solver::CONTACT_N_TOL..1e-3).contains(&d),
         "N = {}, change {d:.2e}, resolved {}",
         sol.n,
         sol.resolved()
+    );
+    // the label is that rung's own change: against the next two rungs (N = 384, 448),
+    // solved here from it
+    let change_to = |m: usize| {
+        let mut fine = Solver::new(Resolution::Fixed(m));
+        let s = fine.solve_on(m, &sol.params, Some(&sol)).unwrap();
+        (s.kappa0 - sol.kappa0)
+            .abs()
+            .max((s.tip_y - sol.tip_y).abs())
+            .max((s.tip_x - sol.tip_x).abs())
+    };
+    let own = change_to(384).max(change_to(448));
+    assert!(
+        (own - d).abs() < 1e-6,
+        "label {d:.3e}, own change {own:.3e}"
     );
     // the climb stopped where the change stopped shrinking, not at the ladder's top
     assert!(
@@ -1231,7 +1246,9 @@ fn a_stalled_climb_hands_back_its_best_resolved_rung_that_is_held() {
         solver.largest_grid()
     );
     // independent: the state on three finer grids, each solved on its own, is within
-    // twice the label of the state handed back (the handed-back one was 0.33 off)
+    // twice the label of the state handed back (the label is a change between grids,
+    // not an error bound: N = 640 is 5.3e-4 off against a label of 4.6e-4; the state
+    // the climb used to hand back was 0.33 off)
     for m in [512, 640, 768] {
         let mut fine = Solver::new(Resolution::Fixed(m));
         let s = fine.solve_on(m, &sol.params, Some(&sol)).unwrap();
@@ -1243,16 +1260,22 @@ fn a_stalled_climb_hands_back_its_best_resolved_rung_that_is_held() {
             sol.kappa0
         );
     }
-    // checked again (as the next point of a sweep would check its state), it stays
+    // checked again (as the next point of a sweep would check its state), it stays, with
+    // the same label (a guard on what the sweep does next, not a test of the rule: there
+    // the best rung is the given one)
     let mut again = sol.clone();
     again.n_check = None;
     let mut fresh = Solver::new(Resolution::Auto);
     let again = fresh.check_contact(again);
     assert!(
-        again.n == sol.n && (again.kappa0 - sol.kappa0).abs() < 1e-8,
-        "checked again: N = {}, κ0 {}",
+        again.n == sol.n
+            && (again.kappa0 - sol.kappa0).abs() < 1e-8
+            && !again.resolved()
+            && again.n_check.is_some_and(|c| (c - d).abs() < 0.1 * d),
+        "checked again: N = {}, κ0 {}, change {:?}",
         again.n,
-        again.kappa0
+        again.kappa0,
+        again.n_check
     );
     assert!(fresh.largest_grid() <= 768, "N = {}", fresh.largest_grid());
 }

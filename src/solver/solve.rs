@@ -451,8 +451,8 @@ impl Solver {
                 // stopped shrinking, the best-resolved rung held within 1 % of h, labelled
                 // with its change: the coil after the snap at G = 30, W_s = 0.05,
                 // A = −1.4286 was handed back at N = 64 (κ0 −28.740, 4.6 % of h deep at
-                // 3.2·10⁷, change 0.33) where N = 320 holds it at 10⁹ (κ0 −28.4077,
-                // change 4.6e-4). Otherwise the state given, with its own change (a state
+                // 3.2·10⁷, change 0.30, 0.33 off) where N = 320 holds it at 10⁹
+                // (κ0 −28.4077, change 4.6e-4). Otherwise the state given, with its own change (a state
                 // found from far away that differs on every grid, or one sunk 96 % of h
                 // into itself whose rungs drift on when checked again; so the next call,
                 // e.g. at the next point of a sweep, does not start two rungs higher).
