@@ -1018,3 +1018,75 @@ fn equilibria_labels_what_each_state_is() {
     assert_eq!(curled["touching"], false);
     assert!(curled["tail"].as_f64().unwrap() > 1e-9);
 }
+
+/// A touching point says how far it is from resolved and which stiffness holds it: the
+/// coil after the snap at G = 30, W_s = 0.05 (tests/contact.rs follows it on finer grids)
+/// in the sweep's CSV and JSON, and the coil at rest at G = 20, A = −3.6, W_s = 0.3 in
+/// `solve --json` (resolved at N = 32 with a change of 7.8e-5, the contact tests' number).
+#[test]
+fn touching_points_carry_their_grid_change_and_stiffness() {
+    let sweep = |json: bool| {
+        let mut args = vec![
+            "sweep",
+            "--G",
+            "30",
+            "--Ws",
+            "0.05",
+            "--param",
+            "A",
+            "--from",
+            "-1.3265306122448979",
+            "--to",
+            "-1.4285714285714286",
+            "--steps",
+            "2",
+        ];
+        if json {
+            args.push("--json");
+        }
+        let out = Command::new(BIN).args(&args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let csv = sweep(false);
+    // (the events and warnings come first, then the table)
+    let mut rows = csv.lines().skip_while(|l| !l.starts_with("A,kind,"));
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (change, stiffness, touching) = (col("grid_change"), col("stiffness"), col("touching"));
+    let rows: Vec<Vec<&str>> = rows.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    // the free point: nothing to say
+    assert_eq!(rows[0][touching], "false");
+    assert_eq!((rows[0][change], rows[0][stiffness]), ("", ""));
+    // the coil: under-resolved by a change of about 5e-4, held at 10⁹
+    assert_eq!(rows[1][touching], "true");
+    let d: f64 = rows[1][change].parse().unwrap();
+    let k: f64 = rows[1][stiffness].parse().unwrap();
+    assert!((1e-4..1e-3).contains(&d), "change {d:e}");
+    assert!((k / 1e9 - 1.0).abs() < 1e-9, "stiffness {k:e}");
+    let v: serde_json::Value = serde_json::from_str(&sweep(true)).unwrap();
+    let coil = &v["points"][1];
+    assert_eq!(coil["resolved"], false);
+    assert!((coil["grid_change"].as_f64().unwrap() / d - 1.0).abs() < 1e-3);
+    assert!((coil["stiffness"].as_f64().unwrap() / k - 1.0).abs() < 1e-12);
+    assert!(v["points"][0]["grid_change"].is_null() && v["points"][0]["stiffness"].is_null());
+    // solve: the resting coil, resolved at N = 32
+    let out = Command::new(BIN)
+        .args(["solve", "--G", "20", "--A", "-3.6", "--Ws", "0.3", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v["solution"];
+    assert_eq!(
+        (s["N"].as_u64(), &s["resolved"]),
+        (Some(32), &serde_json::Value::Bool(true))
+    );
+    let d = s["grid_change"].as_f64().unwrap();
+    assert!((7.0e-5..8.5e-5).contains(&d), "change {d:e}");
+}

@@ -84,6 +84,14 @@ pub struct BranchPoint {
     /// Total contact force (0 when not touching).
     #[serde(default)]
     pub contact_force: f64,
+    /// A touching state's largest change in κ0 and the tip to the next finer grids, what
+    /// `resolved` judges against 1e-4 (none when not touching, or not compared: a free
+    /// state is judged by its coefficient tail instead).
+    #[serde(default)]
+    pub grid_change: Option<f64>,
+    /// The penalty stiffness k̂ holding a touching state (none when not touching).
+    #[serde(default)]
+    pub stiffness: Option<f64>,
 }
 
 impl BranchPoint {
@@ -119,6 +127,8 @@ impl BranchPoint {
             touching: sol.touching(),
             penetrating: sol.contact.as_ref().is_some_and(|c| c.penetrating()),
             contact_force: sol.contact.as_ref().map_or(0.0, |c| c.force()),
+            grid_change: sol.n_check.filter(|_| sol.touching()),
+            stiffness: sol.contact.as_ref().map(|c| c.stiffness),
         }
     }
 
@@ -148,6 +158,8 @@ impl BranchPoint {
             touching: false,
             penetrating: false,
             contact_force: 0.0,
+            grid_change: None,
+            stiffness: None,
         }
     }
 
@@ -418,7 +430,7 @@ impl Branch {
 /// CSV of branch points (one row each), with `param` naming the first column.
 pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
     let mut out = format!(
-        "{},kind,kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N,resolved,self_intersecting,touching,penetrating,contact_force\n",
+        "{},kind,kappa0,tip_y,tip_x,converged,jump,fold,unstable,iterations,residual,N,resolved,self_intersecting,touching,penetrating,contact_force,grid_change,stiffness\n",
         param
     );
     for p in points {
@@ -427,7 +439,7 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             .map(|s| s.unstable.to_string())
             .unwrap_or_default();
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{},{},{},{},{},{}\n",
             num(p.value),
             p.kind.name(),
             num(p.kappa0),
@@ -444,7 +456,11 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             p.self_intersecting,
             p.touching,
             p.penetrating,
-            num(p.contact_force)
+            num(p.contact_force),
+            p.grid_change
+                .map(|d| format!("{d:.3e}"))
+                .unwrap_or_default(),
+            p.stiffness.map(|k| format!("{k:e}")).unwrap_or_default()
         ));
     }
     out

@@ -175,6 +175,9 @@ pub struct Summary {
     pub contact: Option<ContactReport>,
     /// Touching deeper than 1 % of h: the penalty, not the rod, holds it.
     pub penetrating: bool,
+    /// A touching state's largest change in κ0 and the tip to the next finer grids, what
+    /// `resolved` judges against 1e-4 (none when free, or not compared).
+    pub grid_change: Option<f64>,
 }
 
 impl Solution {
@@ -448,6 +451,7 @@ impl Solution {
             h: p.h,
             penetrating: self.contact.as_ref().is_some_and(|c| c.penetrating()),
             contact: self.contact.clone(),
+            grid_change: self.n_check.filter(|_| self.touching()),
         }
     }
 

@@ -31,6 +31,8 @@ pub struct ShapeView {
     pub crossing: Option<Crossing>,
     /// Where the rod touches itself or the wall, with the contact forces.
     pub contact: Option<ContactReport>,
+    /// A touching state's largest change to the next finer grids (see `BranchPoint`).
+    pub grid_change: Option<f64>,
 }
 
 impl ShapeView {
@@ -56,6 +58,7 @@ impl ShapeView {
             resolved: sol.resolved(),
             crossing: None,
             contact: sol.contact.clone(),
+            grid_change: sol.n_check.filter(|_| sol.touching()),
         };
         for i in 0..m {
             let t = i as f64 / (m - 1) as f64;
@@ -101,6 +104,8 @@ impl ShapeView {
             touching: self.contact.is_some(),
             penetrating: self.contact.as_ref().is_some_and(|c| c.penetrating()),
             contact_force: self.contact.as_ref().map_or(0.0, |c| c.force()),
+            grid_change: self.grid_change,
+            stiffness: self.contact.as_ref().map(|c| c.stiffness),
         }
     }
 }
