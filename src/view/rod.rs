@@ -372,7 +372,14 @@ pub fn draw_rod_with(
         ));
     }
     if !shape.resolved {
-        notes.push((format!("under-resolved at N = {}", shape.n), warn));
+        let note = match shape.grid_change {
+            Some(d) => format!(
+                "under-resolved at N = {} (changes by {d:.1e} on finer grids)",
+                shape.n
+            ),
+            None => format!("under-resolved at N = {}", shape.n),
+        };
+        notes.push((note, warn));
     }
     if shape.stable == Some(false) {
         notes.push(("unstable state".into(), warn));

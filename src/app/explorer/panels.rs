@@ -141,7 +141,20 @@ impl Explorer {
                     }
                     if !s.resolved {
                         ui.separator();
-                        ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (use auto)", s.n));
+                        match s.grid_change {
+                            // a touching state: its finer grids disagree by that much
+                            Some(d) => {
+                                ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (Δ {d:.1e})", s.n))
+                                    .on_hover_text(format!(
+                                        "κ0 and the tip change by {d:.1e} on the next {} finer grids (tolerance {:.0e})",
+                                        crate::solver::CONTACT_RUNGS,
+                                        crate::solver::CONTACT_N_TOL
+                                    ));
+                            }
+                            None => {
+                                ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (use auto)", s.n));
+                            }
+                        }
                     }
                     if let Some(c) = s.crossing {
                         ui.separator();
