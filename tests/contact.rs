@@ -1279,3 +1279,69 @@ fn a_stalled_climb_hands_back_its_best_resolved_rung_that_is_held() {
     );
     assert!(fresh.largest_grid() <= 768, "N = {}", fresh.largest_grid());
 }
+
+/// Automatic resolution along a pseudo-arclength sweep of the resting coil (G = 30,
+/// W_s = 0.3, A from −3.95 to −4.3): every touching point is judged against finer grids,
+/// also where N stays. The judged state used to be dropped when N did not move, so those
+/// points (three of the ten) were labelled under-resolved with no change recorded.
+/// Checked against the same states solved here on the next two rungs of the ladder.
+#[test]
+fn an_arclength_sweep_judges_every_touching_point_also_where_n_stays() {
+    let start = coil_at(-3.95, 64);
+    let bounds = ArclengthBounds {
+        from: -3.95,
+        to: -4.3,
+        steps: 8,
+        max_points: 100,
+    };
+    let opts = SweepOptions {
+        keep_solutions: true,
+        stability: false,
+        ..SweepOptions::default()
+    };
+    let mut solver = Solver::new(Resolution::Auto);
+    let arc = arclength(
+        &mut solver,
+        &start.params.clone(),
+        SweepParam::A,
+        bounds,
+        Some(start),
+        &opts,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let ladder = elastica::solver::AUTO_LADDER;
+    let mut kept = 0;
+    let mut last_n = 0;
+    for (pt, sol) in arc.points.iter().zip(&arc.solutions) {
+        let sol = sol.as_ref().expect("every point kept");
+        assert!(pt.touching, "A = {}: the coil rests on itself", pt.value);
+        let d = sol.n_check.expect("judged against finer grids");
+        assert!(
+            pt.resolved && d <= elastica::solver::CONTACT_N_TOL,
+            "A = {}: N = {}, change {d:.2e}",
+            pt.value,
+            pt.n
+        );
+        kept += usize::from(sol.n == last_n);
+        last_n = sol.n;
+        // independent: the next two rungs, solved here from the state
+        let i = ladder.iter().position(|&m| m == sol.n).unwrap();
+        for &m in &ladder[i + 1..i + 3] {
+            let mut fine = Solver::new(Resolution::Fixed(m));
+            let s = fine.solve_on(m, &sol.params, Some(sol)).unwrap();
+            let change = (s.kappa0 - sol.kappa0)
+                .abs()
+                .max((s.tip_y - sol.tip_y).abs())
+                .max((s.tip_x - sol.tip_x).abs());
+            assert!(
+                change <= elastica::solver::CONTACT_N_TOL,
+                "A = {}: N = {} against {m}: {change:.2e}",
+                pt.value,
+                sol.n
+            );
+        }
+    }
+    assert!(arc.points.len() >= 8);
+    assert!(kept >= 3, "points that kept the N before them: {kept}");
+}

@@ -238,6 +238,13 @@ fn regrid_node(
     let from = node.sol.n;
     let sol = solver.refine(node.sol.clone());
     if sol.n == from {
+        let mut node = node;
+        if sol.theta == node.sol.theta {
+            // the same state, now judged (a touching state's change to finer grids);
+            // dropping it left every touching point that kept its N labelled
+            // under-resolved
+            node.sol.n_check = sol.n_check;
+        }
         return Ok((node, None));
     }
     let nodes = solver.grid(sol.n).nodes().to_vec();
