@@ -1074,7 +1074,14 @@ fn touching_points_carry_their_grid_change_and_stiffness() {
     assert_eq!(coil["resolved"], false);
     assert!((coil["grid_change"].as_f64().unwrap() / d - 1.0).abs() < 1e-3);
     assert!((coil["stiffness"].as_f64().unwrap() / k - 1.0).abs() < 1e-12);
-    assert!(v["points"][0]["grid_change"].is_null() && v["points"][0]["stiffness"].is_null());
+    // present, and null, for the free point (a missing key would read as null too)
+    let free = v["points"][0].as_object().unwrap();
+    for key in ["grid_change", "stiffness"] {
+        assert!(
+            free.get(key).is_some_and(|x| x.is_null()),
+            "{key}: {free:?}"
+        );
+    }
     // solve: the resting coil, resolved at N = 32
     let out = Command::new(BIN)
         .args(["solve", "--G", "20", "--A", "-3.6", "--Ws", "0.3", "--json"])

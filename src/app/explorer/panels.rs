@@ -151,6 +151,11 @@ impl Explorer {
                                         crate::solver::CONTACT_N_TOL
                                     ));
                             }
+                            // a touching state not compared (the ladder's top, or a finer
+                            // solve that failed): auto cannot help it
+                            None if s.contact.is_some() => {
+                                ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (not compared with finer grids)", s.n));
+                            }
                             None => {
                                 ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (use auto)", s.n));
                             }
