@@ -1082,6 +1082,46 @@ fn touching_points_carry_their_grid_change_and_stiffness() {
             "{key}: {free:?}"
         );
     }
+    // the data.csv beside rendered frames carries the same cells (render: lavapipe)
+    let dir = temp("grid-change");
+    std::fs::create_dir_all(&dir).unwrap();
+    let toml = dir.join("coil.toml");
+    std::fs::write(
+        &toml,
+        "title = \"coil\"\nregime = \"mixed\"\nbc = \"paper\"\nresolution = \"auto\"\n\
+         [params]\nG = 30.0\nWs = 0.05\nh = 0.02\n\
+         [sweep]\nparam = \"A\"\nfrom = -1.3265306122448979\nto = -1.4285714285714286\nframes = 2\n",
+    )
+    .unwrap();
+    let frames = dir.join("frames");
+    let out = Command::new(BIN)
+        .args([
+            "render",
+            toml.to_str().unwrap(),
+            "--out",
+            frames.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let data = std::fs::read_to_string(frames.join("data.csv")).unwrap();
+    let mut lines = data.lines().filter(|l| !l.starts_with('#'));
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &head[head.len() - 3..],
+        ["contact_force", "grid_change", "stiffness"]
+    );
+    let last: Vec<&str> = lines.nth(1).unwrap().split(',').collect();
+    assert_eq!(
+        last[last.len() - 3..],
+        rows[1][rows[1].len() - 3..],
+        "data.csv against the sweep's CSV"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     // solve: the resting coil, resolved at N = 32
     let out = Command::new(BIN)
         .args(["solve", "--G", "20", "--A", "-3.6", "--Ws", "0.3", "--json"])

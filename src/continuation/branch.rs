@@ -439,7 +439,7 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             .map(|s| s.unstable.to_string())
             .unwrap_or_default();
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{:.3e},{},{},{},{},{},{}\n",
             num(p.value),
             p.kind.name(),
             num(p.kappa0),
@@ -456,12 +456,21 @@ pub fn points_csv(param: SweepParam, points: &[BranchPoint]) -> String {
             p.self_intersecting,
             p.touching,
             p.penetrating,
-            num(p.contact_force),
-            p.grid_change
-                .map(|d| format!("{d:.3e}"))
-                .unwrap_or_default(),
-            p.stiffness.map(|k| format!("{k:e}")).unwrap_or_default()
+            contact_cells(p)
         ));
     }
     out
+}
+
+/// The CSV cells `contact_force,grid_change,stiffness` of a point (the last two empty
+/// when it touches nothing), shared by every CSV of branch points.
+pub fn contact_cells(p: &BranchPoint) -> String {
+    format!(
+        "{},{},{}",
+        num(p.contact_force),
+        p.grid_change
+            .map(|d| format!("{d:.3e}"))
+            .unwrap_or_default(),
+        p.stiffness.map(|k| format!("{k:e}")).unwrap_or_default()
+    )
 }

@@ -13,7 +13,9 @@ mod relax;
 mod snaking;
 
 pub use arclength::{ArclengthBounds, arclength};
-pub use branch::{Branch, BranchPoint, Event, EventKind, PointKind, RampEnd, points_csv};
+pub use branch::{
+    Branch, BranchPoint, Event, EventKind, PointKind, RampEnd, contact_cells, points_csv,
+};
 pub use cancel::CancelToken;
 pub use deflation::{Equilibrium, EquilibriumSummary, STARTING_SHAPES, equilibria};
 pub use linearize::{Linearization, linearize};

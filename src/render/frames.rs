@@ -288,7 +288,7 @@ pub fn encode_png(image: &RgbaImage) -> Result<Vec<u8>> {
 /// The head of data.csv: the kernel convention, then the column names.
 pub fn data_header(scenario: &Scenario) -> String {
     format!(
-        "# kernel convention: {}\nframe,{},kappa0,tip_y,tip_x,converged,jump,unstable,kind,N,resolved,self_intersecting,touching,penetrating\n",
+        "# kernel convention: {}\nframe,{},kappa0,tip_y,tip_x,converged,jump,unstable,kind,N,resolved,self_intersecting,touching,penetrating,contact_force,grid_change,stiffness\n",
         scenario.base.convention, scenario.label
     )
 }
@@ -301,7 +301,7 @@ pub fn data_row(index: usize, p: &BranchPoint) -> String {
         .map(|s| s.unstable.to_string())
         .unwrap_or_default();
     format!(
-        "{index},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+        "{index},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
         num(p.value),
         num(p.kappa0),
         num(p.tip_y),
@@ -314,7 +314,8 @@ pub fn data_row(index: usize, p: &BranchPoint) -> String {
         p.resolved,
         p.self_intersecting,
         p.touching,
-        p.penetrating
+        p.penetrating,
+        crate::continuation::contact_cells(p)
     )
 }
 
