@@ -1044,13 +1044,7 @@ fn touching_points_carry_their_grid_change_and_stiffness() {
         if json {
             args.push("--json");
         }
-        let out = Command::new(BIN).args(&args).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).unwrap()
+        String::from_utf8(common::elastica_ok(&args).stdout).unwrap()
     };
     let csv = sweep(false);
     // (the events and warnings come first, then the table)
@@ -1094,20 +1088,12 @@ fn touching_points_carry_their_grid_change_and_stiffness() {
     )
     .unwrap();
     let frames = dir.join("frames");
-    let out = Command::new(BIN)
-        .args([
-            "render",
-            toml.to_str().unwrap(),
-            "--out",
-            frames.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::elastica_ok([
+        "render",
+        toml.to_str().unwrap(),
+        "--out",
+        frames.to_str().unwrap(),
+    ]);
     let data = std::fs::read_to_string(frames.join("data.csv")).unwrap();
     let mut lines = data.lines().filter(|l| !l.starts_with('#'));
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -1123,11 +1109,7 @@ fn touching_points_carry_their_grid_change_and_stiffness() {
     );
     let _ = std::fs::remove_dir_all(&dir);
     // solve: the resting coil, resolved at N = 32
-    let out = Command::new(BIN)
-        .args(["solve", "--G", "20", "--A", "-3.6", "--Ws", "0.3", "--json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    let out = common::elastica_ok(["solve", "--G", "20", "--A", "-3.6", "--Ws", "0.3", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let s = &v["solution"];
     assert_eq!(
