@@ -127,7 +127,7 @@ impl BranchPoint {
             touching: sol.touching(),
             penetrating: sol.contact.as_ref().is_some_and(|c| c.penetrating()),
             contact_force: sol.contact.as_ref().map_or(0.0, |c| c.force()),
-            grid_change: sol.n_check.filter(|_| sol.touching()),
+            grid_change: sol.n_check,
             stiffness: sol.contact.as_ref().map(|c| c.stiffness),
         }
     }

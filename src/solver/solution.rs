@@ -451,7 +451,7 @@ impl Solution {
             h: p.h,
             penetrating: self.contact.as_ref().is_some_and(|c| c.penetrating()),
             contact: self.contact.clone(),
-            grid_change: self.n_check.filter(|_| self.touching()),
+            grid_change: self.n_check,
         }
     }
 

@@ -452,10 +452,11 @@ impl Solver {
                 // with its change: the coil after the snap at G = 30, W_s = 0.05,
                 // A = −1.4286 was handed back at N = 64 (κ0 −28.740, 4.6 % of h deep at
                 // 3.2·10⁷, change 0.30, 0.33 off) where N = 320 holds it at 10⁹
-                // (κ0 −28.4077, change 4.6e-4). Otherwise the state given, with its own change (a state
-                // found from far away that differs on every grid, or one sunk 96 % of h
-                // into itself whose rungs drift on when checked again; so the next call,
-                // e.g. at the next point of a sweep, does not start two rungs higher).
+                // (κ0 −28.4077, change 4.6e-4). Otherwise the state given, with its own
+                // change (a state found from far away that differs on every grid, or one
+                // sunk 96 % of h into itself whose rungs drift on when checked again; so
+                // the next call, e.g. at the next point of a sweep, does not start two
+                // rungs higher).
                 let (k, c) = match best {
                     Some((k, c)) if c < CONTACT_PROGRESS * given_change => (k, c),
                     _ => (at, given_change),
@@ -704,13 +705,13 @@ impl Solver {
     }
 }
 
-/// The largest change of κ0, ỹ(1), x̃(1) between two solutions.
 /// A change of the penalty's stiffness from `from` to `to` does not make the centreline
 /// cross itself where it did not.
 fn no_new_crossing(from: &Solution, to: &Solution) -> bool {
     to.crossing().is_none() || from.crossing().is_some()
 }
 
+/// The largest change of κ0, ỹ(1), x̃(1) between two solutions.
 pub(crate) fn observable_change(a: &Solution, b: &Solution) -> f64 {
     (a.kappa0 - b.kappa0)
         .abs()

@@ -58,7 +58,7 @@ impl ShapeView {
             resolved: sol.resolved(),
             crossing: None,
             contact: sol.contact.clone(),
-            grid_change: sol.n_check.filter(|_| sol.touching()),
+            grid_change: sol.n_check,
         };
         for i in 0..m {
             let t = i as f64 / (m - 1) as f64;

@@ -141,24 +141,21 @@ impl Explorer {
                     }
                     if !s.resolved {
                         ui.separator();
-                        match s.grid_change {
+                        let why = match s.grid_change {
                             // a touching state: its finer grids disagree by that much
-                            Some(d) => {
-                                ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (Δ {d:.1e})", s.n))
-                                    .on_hover_text(format!(
-                                        "κ0 and the tip change by {d:.1e} on the next {} finer grids (tolerance {:.0e})",
-                                        crate::solver::CONTACT_RUNGS,
-                                        crate::solver::CONTACT_N_TOL
-                                    ));
-                            }
+                            Some(d) => format!("Δ {d:.1e}"),
                             // a touching state not compared (the ladder's top, or a finer
                             // solve that failed): auto cannot help it
-                            None if s.contact.is_some() => {
-                                ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (not compared with finer grids)", s.n));
-                            }
-                            None => {
-                                ui.colored_label(red, format!("UNDER-RESOLVED at N = {} (use auto)", s.n));
-                            }
+                            None if s.contact.is_some() => "not compared with finer grids".into(),
+                            None => "use auto".into(),
+                        };
+                        let label = ui.colored_label(red, format!("UNDER-RESOLVED at N = {} ({why})", s.n));
+                        if let Some(d) = s.grid_change {
+                            label.on_hover_text(format!(
+                                "κ0 and the tip change by {d:.1e} on the next {} finer grids (tolerance {:.0e})",
+                                crate::solver::CONTACT_RUNGS,
+                                crate::solver::CONTACT_N_TOL
+                            ));
                         }
                     }
                     if let Some(c) = s.crossing {
